@@ -1,0 +1,89 @@
+"""Numba drivers of the z-buffer: fill and deferred resolve.
+
+Drivers only iterate; the arithmetic is the leaf math of
+`visibility.edges`. The fill runs in parallel over disjoint bands of rows,
+each band walking every triangle in submission order, so each pixel has one
+writer and sees triangles in the same order at any thread count: the result
+is deterministic and ties in depth go to the earlier triangle.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
+from rasterizer.kernels.jit import jit
+from rasterizer.visibility.edges import edge_function, perspective_weights, screen_depth
+
+ROWS_PER_BAND = 16
+
+
+@jit(parallel=True)
+def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
+    """Depth-test every covered pixel centre; `depth` and `tri` are in/out.
+
+    Returns the number of depth tests (covered fragments) per band."""
+    n_tri = x.shape[0]
+    tests = np.zeros(n_bands, dtype=np.int64)
+    for band in numba.prange(n_bands):
+        row_lo = band * rows_per_band
+        row_hi = row_lo + rows_per_band - 1
+        count = 0
+        for t in range(n_tri):
+            r0 = max(bbox[t, 2], row_lo)
+            r1 = min(bbox[t, 3], row_hi)
+            if r0 > r1:
+                continue
+            c0 = bbox[t, 0]
+            c1 = bbox[t, 1]
+            x0, x1, x2 = x[t, 0], x[t, 1], x[t, 2]
+            y0, y1, y2 = y[t, 0], y[t, 1], y[t, 2]
+            # Stepping one pixel right changes E_k by -dy_k * 256: exact in int64.
+            step0 = -(y2 - y1) * SUBPIXEL_SCALE
+            step1 = -(y0 - y2) * SUBPIXEL_SCALE
+            step2 = -(y1 - y0) * SUBPIXEL_SCALE
+            b0, b1, b2 = bias[t, 0], bias[t, 1], bias[t, 2]
+            px = c0 * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
+            for row in range(r0, r1 + 1):
+                py = row * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
+                e0 = edge_function(x1, y1, x2, y2, px, py)
+                e1 = edge_function(x2, y2, x0, y0, px, py)
+                e2 = edge_function(x0, y0, x1, y1, px, py)
+                for col in range(c0, c1 + 1):
+                    if e0 + b0 >= 0 and e1 + b1 >= 0 and e2 + b2 >= 0:
+                        count += 1
+                        d = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
+                        if d < depth[row, col]:
+                            depth[row, col] = d
+                            tri[row, col] = t
+                    e0 += step0
+                    e1 += step1
+                    e2 += step2
+        tests[band] = count
+    return tests
+
+
+@jit(parallel=True)
+def resolve_fragments(x, y, inv_w, corner_bary, source, tri, triangle_out, bary_out):
+    """Deferred resolve: barycentrics only for the triangle each pixel kept.
+
+    `tri` holds screen-triangle ids; the outputs speak of packed (source)
+    triangles and barycentrics with respect to their unclipped vertices."""
+    height, width = tri.shape
+    for row in numba.prange(height):
+        py = row * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
+        for col in range(width):
+            t = tri[row, col]
+            if t < 0:
+                continue
+            px = col * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
+            e0 = edge_function(x[t, 1], y[t, 1], x[t, 2], y[t, 2], px, py)
+            e1 = edge_function(x[t, 2], y[t, 2], x[t, 0], y[t, 0], px, py)
+            e2 = edge_function(x[t, 0], y[t, 0], x[t, 1], y[t, 1], px, py)
+            w0, w1, w2 = perspective_weights(e0, e1, e2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
+            for k in range(3):
+                bary_out[row, col, k] = (
+                    w0 * corner_bary[t, 0, k] + w1 * corner_bary[t, 1, k] + w2 * corner_bary[t, 2, k]
+                )
+            triangle_out[row, col] = source[t]

@@ -1,0 +1,79 @@
+"""Numba drivers of shading: per pixel (Phong shading), per vertex or face
+(Gouraud, flat) and the per-pixel interpolation of their colours.
+
+Rows run in parallel; each pixel is written by one thread. The lighting
+arithmetic is `shading.illumination.shade_point`, shared with NumPy.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from rasterizer.kernels.jit import jit
+from rasterizer.shading.illumination import shade_point
+
+
+@jit(parallel=True)
+def shade_points(p, n, material, mats, lights, ga, out):
+    """Radiance at each of N points (vertices for Gouraud, face centroids for flat)."""
+    for i in numba.prange(p.shape[0]):
+        r, g, b = shade_point(p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], mats, material[i], lights, ga[0], ga[1], ga[2])
+        out[i, 0] = r
+        out[i, 1] = g
+        out[i, 2] = b
+
+
+@jit(parallel=True)
+def shade_pixels_phong(tri, bary, triangles, p, n, tri_material, mats, lights, ga, background, out):
+    """Phong shading: position and normal interpolated, lit per pixel."""
+    height, width = tri.shape
+    for row in numba.prange(height):
+        for col in range(width):
+            t = tri[row, col]
+            if t < 0:
+                out[row, col, 0] = background[0]
+                out[row, col, 1] = background[1]
+                out[row, col, 2] = background[2]
+                continue
+            w0, w1, w2 = bary[row, col, 0], bary[row, col, 1], bary[row, col, 2]
+            i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+            px = w0 * p[i0, 0] + w1 * p[i1, 0] + w2 * p[i2, 0]
+            py = w0 * p[i0, 1] + w1 * p[i1, 1] + w2 * p[i2, 1]
+            pz = w0 * p[i0, 2] + w1 * p[i1, 2] + w2 * p[i2, 2]
+            nx = w0 * n[i0, 0] + w1 * n[i1, 0] + w2 * n[i2, 0]
+            ny = w0 * n[i0, 1] + w1 * n[i1, 1] + w2 * n[i2, 1]
+            nz = w0 * n[i0, 2] + w1 * n[i1, 2] + w2 * n[i2, 2]
+            r, g, b = shade_point(px, py, pz, nx, ny, nz, mats, tri_material[t], lights, ga[0], ga[1], ga[2])
+            out[row, col, 0] = r
+            out[row, col, 1] = g
+            out[row, col, 2] = b
+
+
+@jit(parallel=True)
+def interpolate_vertex_colors(tri, bary, triangles, vertex_rgb, background, out):
+    """Gouraud shading: vertex colours interpolated (perspective-correct)."""
+    height, width = tri.shape
+    for row in numba.prange(height):
+        for col in range(width):
+            t = tri[row, col]
+            for c in range(3):
+                if t < 0:
+                    out[row, col, c] = background[c]
+                else:
+                    out[row, col, c] = (
+                        bary[row, col, 0] * vertex_rgb[triangles[t, 0], c]
+                        + bary[row, col, 1] * vertex_rgb[triangles[t, 1], c]
+                        + bary[row, col, 2] * vertex_rgb[triangles[t, 2], c]
+                    )
+
+
+@jit(parallel=True)
+def lookup_face_colors(tri, triangle_face, face_rgb, background, out):
+    """Flat shading: one colour per polygon."""
+    height, width = tri.shape
+    for row in numba.prange(height):
+        for col in range(width):
+            t = tri[row, col]
+            for c in range(3):
+                out[row, col, c] = background[c] if t < 0 else face_rgb[triangle_face[t], c]

@@ -1,0 +1,58 @@
+"""Compile (or load from Numba's cache) every kernel on a tiny input.
+
+The pipeline calls this before its timed stages, so the first-call cost is
+reported as `stats["time"]["compile"]` and never mixed into render time.
+The argument types here must match the pipeline's exactly (float64 and
+int64 C-contiguous arrays), or the real call would compile again.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+_warm = False
+
+
+def warm_up() -> float:
+    """Seconds spent compiling or loading kernels; 0 after the first call."""
+    global _warm
+    if _warm:
+        return 0.0
+    start = time.perf_counter()
+    from rasterizer.kernels import raster, shade
+    from rasterizer.shading.tables import LIGHT_COLUMNS, MATERIAL_COLUMNS
+
+    x = np.array([[0, 512, 0]], dtype=np.int64)
+    y = np.array([[0, 0, 512]], dtype=np.int64)
+    z = np.zeros((1, 3))
+    area = np.array([512 * 512], dtype=np.int64)
+    bias = np.zeros((1, 3), dtype=np.int64)
+    bbox = np.array([[0, 1, 0, 1]], dtype=np.int64)
+    depth = np.full((2, 2), np.inf)
+    tri = np.full((2, 2), -1, dtype=np.int64)
+    raster.zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, 1, 2)
+    inv_w = np.ones((1, 3))
+    corner = np.broadcast_to(np.eye(3), (1, 3, 3)).copy()
+    source = np.zeros(1, dtype=np.int64)
+    tri_out = np.full((2, 2), -1, dtype=np.int64)
+    bary = np.zeros((2, 2, 3))
+    raster.resolve_fragments(x, y, inv_w, corner, source, tri, tri_out, bary)
+
+    p = np.zeros((3, 3))
+    n = np.tile([0.0, 0.0, 1.0], (3, 1))
+    mat = np.zeros(3, dtype=np.int64)
+    mats = np.zeros((1, MATERIAL_COLUMNS))
+    lights = np.zeros((1, LIGHT_COLUMNS))
+    ga = np.zeros(3)
+    out_pts = np.empty((3, 3))
+    shade.shade_points(p, n, mat, mats, lights, ga, out_pts)
+    triangles = np.array([[0, 1, 2]], dtype=np.int64)
+    img = np.empty((2, 2, 3))
+    tmat = np.zeros(1, dtype=np.int64)
+    shade.shade_pixels_phong(tri_out, bary, triangles, p, n, tmat, mats, lights, ga, ga, img)
+    shade.interpolate_vertex_colors(tri_out, bary, triangles, out_pts, ga, img)
+    shade.lookup_face_colors(tri_out, tmat, out_pts, ga, img)
+    _warm = True
+    return time.perf_counter() - start

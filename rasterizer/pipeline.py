@@ -1,0 +1,166 @@
+"""render(scene) -> Result: one call per stage of DESIGN section 1.
+
+load+validate (done by the caller) -> pack -> transform/clip -> setup ->
+visibility -> shade -> (box filter) -> Result. Each stage's wall time goes
+into `stats["time"]`; the first-call Numba compile (or cache load) is
+measured apart, in `stats["time"]["compile"]`, by warming the kernels on
+a tiny input before the timed stages.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Callable
+
+import numpy as np
+
+from rasterizer.geometry.clipping import clip_triangles
+from rasterizer.geometry.transforms import apply_directions, apply_homogeneous, apply_points, clip_from_view, view_from_world
+from rasterizer.pack import pack_scene
+from rasterizer.result import Result
+from rasterizer.scene.errors import SceneError
+from rasterizer.scene.schema import Scene
+from rasterizer.shading.shade import ShadingInputs, shade
+from rasterizer.shading.tables import light_table, material_table
+from rasterizer.visibility.fragments import Fragments
+from rasterizer.visibility.setup import setup_triangles
+
+Progress = Callable[[str, int, int], None]
+STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
+
+_RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background"}
+
+
+def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Result:
+    """Render a validated scene. Keyword overrides replace `[render]` settings
+    (visibility, shading, width, height, samples, backend, background)."""
+    scene = _with_overrides(scene, overrides)
+    settings = scene.render
+    stats: dict = {"time": {}, "settings": dataclasses.asdict(settings)}
+    clock = _StageClock(stats["time"], progress)
+
+    if settings.backend == "numba":
+        from rasterizer.kernels.warmup import warm_up
+
+        stats["time"]["compile"] = warm_up()
+
+    with clock("pack"):
+        packed = pack_scene(scene)
+    s = settings.samples
+    width, height = settings.width * s, settings.height * s
+
+    with clock("transform"):
+        view = view_from_world(scene.camera)
+        clip_from_world = clip_from_view(scene.camera, settings.width / settings.height) @ view
+        clipped = clip_triangles(apply_homogeneous(clip_from_world, packed.positions), packed.triangles)
+
+    with clock("setup"):
+        screen = setup_triangles(clipped, width, height, packed.triangle_cull)
+
+    with clock("visibility"):
+        method = _visibility_method(settings.visibility)
+        frags = _visible(screen, method, settings.backend)
+
+    with clock("shade"):
+        nm = view[:3, :3]  # rigid: its own inverse transpose
+        inputs = ShadingInputs(
+            triangles=packed.triangles,
+            triangle_face=packed.triangle_face,
+            triangle_material=packed.triangle_material,
+            positions=np.ascontiguousarray(apply_points(view, packed.positions)),
+            normals=np.ascontiguousarray(apply_directions(nm, packed.normals)),
+            vertex_material=packed.vertex_material,
+            face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids)),
+            face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals)),
+            face_material=packed.face_material,
+            materials=material_table(list(packed.materials)),
+            lights=light_table(scene.lights, view),
+            global_ambient=np.asarray(scene.ambient, dtype=np.float64),
+            background=np.asarray(settings.background, dtype=np.float64),
+        )
+        rgb, shade_stats = shade(frags, inputs, settings.shading, settings.backend)
+
+    with clock("resolve"):
+        face = np.where(frags.covered, packed.triangle_face[np.maximum(frags.triangle, 0)], -1)
+        depth = frags.depth
+        if s > 1:
+            rgb, depth, face = _box_filter(rgb, depth, face, s)
+
+    stats.update(frags.stats)
+    stats.update(shade_stats)
+    stats.update(
+        {
+            "visibility": method,
+            "triangles_in": packed.n_triangles,
+            "triangles_rasterized": len(screen),
+            "pixels": settings.width * settings.height,
+            "samples_per_pixel": s * s,
+        }
+    )
+    stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)
+    return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output)
+
+
+def _with_overrides(scene: Scene, overrides: dict) -> Scene:
+    unknown = set(overrides) - _RENDER_OVERRIDES
+    if unknown:
+        raise TypeError(f"render() got unknown keyword(s): {', '.join(sorted(unknown))}")
+    if not overrides:
+        return scene
+    # Re-validate through the scene dict path so overrides get the same checks.
+    from rasterizer.scene.validate import scene_from_dict
+
+    checked = scene_from_dict({"render": {k: v for k, v in overrides.items()}}, source="render() overrides")
+    fields = {k: getattr(checked.render, k) for k in overrides}
+    return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **fields))
+
+
+def _visibility_method(requested: str) -> str:
+    # "auto" chooses among the paths this build has; the scanline engine and
+    # the A-buffer will join the choice (issues 4-6).
+    if requested == "auto":
+        return "zbuffer"
+    if requested != "zbuffer":
+        raise SceneError([f"render.visibility: '{requested}' is not available in this version; use 'zbuffer' or 'auto'"])
+    return requested
+
+
+def _visible(screen, method: str, backend: str) -> Fragments:
+    from rasterizer.visibility.zbuffer import zbuffer
+
+    return zbuffer(screen, backend)
+
+
+def _box_filter(rgb: np.ndarray, depth: np.ndarray, face: np.ndarray, s: int):
+    """Average s x s samples per pixel (supersampling); depth is the nearest
+    sample, the face id that of the sample at the block's (s//2, s//2)."""
+    h, w = rgb.shape[0] // s, rgb.shape[1] // s
+    rgb = rgb.reshape(h, s, w, s, 3).mean(axis=(1, 3))
+    depth = depth.reshape(h, s, w, s).min(axis=(1, 3))
+    face = face.reshape(h, s, w, s)[:, s // 2, :, s // 2]
+    return rgb, depth, face
+
+
+class _StageClock:
+    def __init__(self, times: dict, progress: Progress | None):
+        self.times = times
+        self.progress = progress
+        self.done = 0
+
+    def __call__(self, name: str):
+        clock = self
+
+        class _Stage:
+            def __enter__(self):
+                self.start = time.perf_counter()
+
+            def __exit__(self, *exc):
+                clock.times[name] = time.perf_counter() - self.start
+                clock.done += 1
+                if clock.progress is not None and exc[0] is None:
+                    clock.progress(name, clock.done, len(STAGES))
+                return False
+
+        return _Stage()
+

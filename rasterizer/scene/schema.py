@@ -1,0 +1,174 @@
+"""The validated scene: frozen dataclasses, every value already checked.
+
+These are what `load_scene` and `scene_from_dict` return (DESIGN section 4).
+Nothing here validates; `rasterizer.scene.validate` builds them from a dict
+and guarantees the invariants stated in each docstring. Colours are linear
+RGB; positions and directions are world space (right-handed, y up).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+
+VISIBILITY_METHODS = ("auto", "scanline", "zbuffer", "abuffer", "raycast")
+SHADING_MODES = ("flat", "gouraud", "phong")
+REFLECTION_MODELS = (
+    "unlit",
+    "lambert",
+    "phong",
+    "blinn-phong",
+    "phong-normalized",
+    "blinn-phong-normalized",
+    "cook-torrance",
+)
+LIGHT_TYPES = ("point", "directional", "spot")
+ENCODINGS = ("srgb", "gamma", "linear")
+RANGES = ("clamp", "normalize")
+BACKENDS = ("numba", "numpy")
+PROJECTIONS = ("perspective", "orthographic")
+PRIMITIVES = ("sphere", "uv-sphere", "cube", "plane", "teapot")
+
+
+@dataclass(frozen=True)
+class OutputSettings:
+    """How linear radiance becomes 8-bit pixels (seed 000's image pipeline)."""
+
+    encoding: str = "srgb"  # one of ENCODINGS
+    gamma: float = 2.2  # used when encoding == "gamma"; > 0
+    dither: bool = False
+    range: str = "clamp"  # one of RANGES; normalize divides by the maximum (seed 003)
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    width: int = 640  # 1 .. MAX_IMAGE_SIDE
+    height: int = 480
+    background: Vec3 = (0.0, 0.0, 0.0)
+    visibility: str = "auto"  # one of VISIBILITY_METHODS
+    shading: str = "phong"  # one of SHADING_MODES
+    samples: int = 1  # supersampling per axis, >= 1
+    backend: str = "numba"  # one of BACKENDS
+    output: OutputSettings = field(default_factory=OutputSettings)
+
+
+@dataclass(frozen=True)
+class Camera:
+    projection: str = "perspective"  # one of PROJECTIONS
+    position: Vec3 = (0.0, 0.0, 5.0)
+    look_at: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 1.0, 0.0)  # not parallel to look_at - position
+    fov: float = 45.0  # vertical field of view in degrees, 0 < fov < 180
+    height: float = 2.0  # orthographic: world-space height of the view, > 0
+    near: float = 0.1  # 0 < near < far (orthographic: near may be <= 0)
+    far: float = 100.0
+
+
+@dataclass(frozen=True)
+class Light:
+    """One light, with OpenGL's separate ambient, diffuse and specular colours.
+
+    `color` in a scene file sets diffuse and specular (ambient stays 0, as
+    OpenGL's GL_LIGHT0); the separate keys override it. `direction` is the way
+    the light travels (from the light toward the scene), unit length.
+    """
+
+    type: str  # one of LIGHT_TYPES
+    position: Vec3 | None = None  # point and spot lights
+    direction: Vec3 | None = None  # directional and spot lights, normalized
+    ambient: Vec3 = (0.0, 0.0, 0.0)
+    diffuse: Vec3 = (1.0, 1.0, 1.0)
+    specular: Vec3 = (1.0, 1.0, 1.0)
+    attenuation: Vec3 = (1.0, 0.0, 0.0)  # a0 + a1 d + a2 d^2, each >= 0, not all 0
+    cutoff: float = 180.0  # spot: cone half-angle in degrees, [0, 90] or 180
+    exponent: float = 0.0  # spot: cos^exponent falloff, [0, 128]
+
+
+@dataclass(frozen=True)
+class Material:
+    """OpenGL-style material. Defaults are OpenGL's glMaterial defaults."""
+
+    name: str
+    model: str = "blinn-phong"  # one of REFLECTION_MODELS
+    ambient: Vec3 = (0.2, 0.2, 0.2)
+    diffuse: Vec3 = (0.8, 0.8, 0.8)
+    specular: Vec3 = (0.0, 0.0, 0.0)
+    shininess: float = 0.0  # >= 0
+    emission: Vec3 = (0.0, 0.0, 0.0)
+    opacity: float = 1.0  # [0, 1]
+
+
+#: The material an object gets when it names none.
+DEFAULT_MATERIAL = Material(name="default")
+
+
+@dataclass(frozen=True)
+class Transform:
+    """Object to world: scale, then rotate (degrees about x, then y, then z), then translate.
+
+    When `matrix` is given (a 4x4, row-major, acting on column vectors) it is
+    applied after the scale/rotate/translate above.
+    """
+
+    translate: Vec3 = (0.0, 0.0, 0.0)
+    rotate: Vec3 = (0.0, 0.0, 0.0)
+    scale: Vec3 = (1.0, 1.0, 1.0)
+    matrix: tuple[tuple[float, ...], ...] | None = None
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """Where an object's geometry comes from.
+
+    kind == "primitive": `primitive` is one of PRIMITIVES and `params` holds
+    its parameters (already validated, defaults filled in):
+      sphere:    subdivisions (int 0..8, default 3), radius (> 0, default 1)
+      uv-sphere: segments (int >= 3, default 32), rings (int >= 2, default 16), radius
+      cube:      size (> 0, default 1): edge length, centred on the origin
+      plane:     size (> 0, default 1), divisions (int >= 1, default 1): in the
+                 xz plane, normal +y, centred on the origin
+      teapot:    level (int 1..64, default 8): samples per patch side
+    kind == "inline": `positions` (V, 3) float64 read-only array, `faces` a
+    tuple of index tuples (each >= 3 indices, all in range), optional
+    `normals` (V, 3).
+    kind == "file": `path` an existing file (resolved against the scene's
+    directory).
+    """
+
+    kind: str
+    primitive: str | None = None
+    params: Mapping[str, float | int] = field(default_factory=lambda: MappingProxyType({}))
+    positions: np.ndarray | None = None
+    faces: tuple[tuple[int, ...], ...] | None = None
+    normals: np.ndarray | None = None
+    path: Path | None = None
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    mesh: MeshSpec
+    material: str = "default"  # a key of Scene.materials, or "default"
+    transform: Transform = field(default_factory=Transform)
+    cull_backfaces: bool = False  # scene key: `cull = true`
+    name: str = ""  # scene key `name`; defaults to "objects[i]"
+
+
+@dataclass(frozen=True)
+class Scene:
+    render: RenderSettings = field(default_factory=RenderSettings)
+    camera: Camera = field(default_factory=Camera)
+    ambient: Vec3 = (0.2, 0.2, 0.2)  # global ambient; OpenGL's default
+    lights: tuple[Light, ...] = ()
+    materials: Mapping[str, Material] = field(default_factory=lambda: MappingProxyType({}))
+    objects: tuple[SceneObject, ...] = ()
+    source: str = "<dict>"  # file name used in error messages
+    base_dir: Path | None = None  # relative paths resolve against this
+
+    def material_of(self, obj: SceneObject) -> Material:
+        return self.materials.get(obj.material, DEFAULT_MATERIAL)

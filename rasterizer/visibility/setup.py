@@ -1,0 +1,134 @@
+"""Triangle setup in screen space: divide, viewport, snap, orient, bound.
+
+After this step every visibility path sees the same integers:
+
+* Screen x right, y down, origin at the top-left corner; pixel (i, j)
+  samples its centre (i + 0.5, j + 0.5) (DESIGN section 3).
+* Positions snapped to 1/256 pixel (`conventions.SUBPIXEL_BITS`) as int64,
+  so edge functions are exact integer polynomials: coverage is watertight
+  and identical in NumPy, Numba and the scanline engine.
+* Every triangle oriented so its doubled signed area
+  A = (x1 - x0)(y2 - y0) - (x2 - x0)(y1 - y0) is positive (clockwise as seen
+  on the y-down screen). Front faces are counter-clockwise in NDC (y up),
+  which is exactly A > 0 before any swap, so `front` records that.
+* Edge k runs from vertex k+1 to vertex k+2 (mod 3); its edge function
+  E_k(p) = dx (p.y - a.y) - dy (p.x - a.x) is positive inside, equals A at
+  vertex k, so E_k / A is the screen-space barycentric of vertex k.
+* Top-left fill rule: a sample with E_k == 0 is inside only when edge k is a
+  top edge (dy == 0, dx > 0) or a left edge (dy < 0). Written as an integer
+  bias of 0 or -1: inside iff E_k + bias_k >= 0 for all k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_BITS, SUBPIXEL_SCALE
+from rasterizer.geometry.clipping import ClippedTriangles
+
+
+@dataclass(frozen=True)
+class ScreenTriangles:
+    x: np.ndarray  # (T, 3) int64 fixed point (1/256 pixel)
+    y: np.ndarray  # (T, 3) int64
+    z: np.ndarray  # (T, 3) float64 window depth
+    inv_w: np.ndarray  # (T, 3) float64 1/w_clip, for perspective correction
+    area: np.ndarray  # (T,) int64 doubled signed area, > 0
+    bias: np.ndarray  # (T, 3) int64 top-left bias of edge k: 0 or -1
+    bbox: np.ndarray  # (T, 4) int64 pixel columns x0..x1, rows y0..y1, inclusive, clamped
+    bary: np.ndarray  # (T, 3, 3) corner barycentrics w.r.t. the source triangle
+    source: np.ndarray  # (T,) int64 packed triangle id
+    front: np.ndarray  # (T,) bool: counter-clockwise in NDC
+    width: int
+    height: int
+
+    def __len__(self) -> int:
+        return len(self.source)
+
+
+def snap(coord_pixels: np.ndarray) -> np.ndarray:
+    """Pixel coordinates to int64 fixed point, round half to even."""
+    return np.rint(coord_pixels * SUBPIXEL_SCALE).astype(np.int64)
+
+
+def edge_bias(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Top-left bias per edge k (from vertex k+1 to vertex k+2) of oriented triangles."""
+    ax, ay = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
+    bx, by = np.roll(x, -2, axis=1), np.roll(y, -2, axis=1)
+    dx, dy = bx - ax, by - ay
+    top_left = (dy < 0) | ((dy == 0) & (dx > 0))
+    return np.where(top_left, 0, -1).astype(np.int64)
+
+
+def pixel_range(lo_fixed: np.ndarray, hi_fixed: np.ndarray, limit: int):
+    """Pixels whose centre lies in [lo, hi] (fixed point), clamped to [0, limit)."""
+    first = -((PIXEL_CENTER_FIXED - lo_fixed) >> SUBPIXEL_BITS)  # ceil((lo - c) / 256)
+    last = (hi_fixed - PIXEL_CENTER_FIXED) >> SUBPIXEL_BITS  # floor((hi - c) / 256)
+    return np.maximum(first, 0), np.minimum(last, limit - 1)
+
+
+def setup_triangles(
+    clipped: ClippedTriangles, width: int, height: int, cull_back: np.ndarray | None = None
+) -> ScreenTriangles:
+    """Divide, map to the viewport, snap, orient and bound clipped triangles.
+
+    `cull_back[source]` says whether the source triangle's object culls back
+    faces. Zero-area triangles (after snapping) cover nothing and are dropped.
+    """
+    clip = clipped.clip
+    inv_w = 1.0 / clip[:, :, 3]
+    x = snap((clip[:, :, 0] * inv_w + 1.0) * 0.5 * width)
+    y = snap((1.0 - clip[:, :, 1] * inv_w) * 0.5 * height)
+    z = (clip[:, :, 2] * inv_w + 1.0) * 0.5
+    cull = None if cull_back is None else cull_back[clipped.source]
+    return setup_snapped(x, y, z, inv_w, clipped.bary, clipped.source, width, height, cull)
+
+
+def setup_snapped(x, y, z, inv_w, bary, source, width: int, height: int, cull=None) -> ScreenTriangles:
+    """Orient and bound triangles already in fixed-point screen coordinates.
+
+    `cull[t]` drops triangle t when it is a back face. Tests and teaching
+    notebooks enter here with exact integer input."""
+    x = np.asarray(x, dtype=np.int64).reshape(-1, 3)
+    y = np.asarray(y, dtype=np.int64).reshape(-1, 3)
+    n = len(x)
+    z = np.asarray(z, dtype=np.float64).reshape(n, 3)
+    inv_w = np.ones((n, 3)) if inv_w is None else np.asarray(inv_w, dtype=np.float64).reshape(n, 3)
+    bary = np.broadcast_to(np.eye(3), (n, 3, 3)) if bary is None else np.asarray(bary, dtype=np.float64)
+    source = np.arange(n, dtype=np.int64) if source is None else np.asarray(source, dtype=np.int64)
+
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    front = area > 0
+    keep = area != 0
+    if cull is not None:
+        keep &= front | ~np.asarray(cull, dtype=bool)
+
+    # Orient clockwise-on-screen by swapping corners 1 and 2 of back faces.
+    order = np.where(front[:, None], np.array([0, 1, 2]), np.array([0, 2, 1]))
+    rows = np.arange(n)[:, None]
+    x, y, z, inv_w = x[rows, order], y[rows, order], z[rows, order], inv_w[rows, order]
+    bary = bary[rows, order]
+    area = np.abs(area)
+
+    x0, x1 = pixel_range(x.min(axis=1), x.max(axis=1), width)
+    y0, y1 = pixel_range(y.min(axis=1), y.max(axis=1), height)
+    keep &= (x0 <= x1) & (y0 <= y1)
+    bbox = np.stack([x0, x1, y0, y1], axis=1).reshape(n, 4)
+
+    k = np.flatnonzero(keep)
+    return ScreenTriangles(
+        x=np.ascontiguousarray(x[k]),
+        y=np.ascontiguousarray(y[k]),
+        z=np.ascontiguousarray(z[k]),
+        inv_w=np.ascontiguousarray(inv_w[k]),
+        area=np.ascontiguousarray(area[k]),
+        bias=edge_bias(x[k], y[k]),
+        bbox=np.ascontiguousarray(bbox[k]),
+        bary=np.ascontiguousarray(bary[k]),
+        source=np.ascontiguousarray(source[k]),
+        front=np.ascontiguousarray(front[k]),
+        width=width,
+        height=height,
+    )

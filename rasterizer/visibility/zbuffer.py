@@ -1,0 +1,131 @@
+"""Z-buffer visibility: nearest fragment per pixel centre, deferred resolve.
+
+Visibility first, shading later (deferred): the fill pass keeps only the
+window depth and the screen-triangle id per pixel; barycentrics are resolved
+once per pixel for the triangle that won. Ties in depth go to the earlier
+triangle in submission order (strict less-than, in order), on both backends.
+
+Two backends run the same leaf math (`visibility.edges`):
+  numba  `kernels.raster`: row bands in parallel, incremental integer steps.
+  numpy  this module: all (triangle, pixel) candidates of a chunk of
+         triangles at once, the winner per pixel chosen by a lexicographic
+         sort on (pixel, depth, triangle).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rasterizer.conventions import DEPTH_EMPTY, NO_FACE, PIXEL_CENTER_FIXED, SUBPIXEL_BITS
+from rasterizer.kernels.jit import python_function
+from rasterizer.visibility import edges
+from rasterizer.visibility.fragments import Fragments
+from rasterizer.visibility.setup import ScreenTriangles
+
+_edge = python_function(edges.edge_function)
+_depth = python_function(edges.screen_depth)
+_weights = python_function(edges.perspective_weights)
+
+#: Candidate (triangle, pixel) pairs per NumPy chunk: bounds memory to ~0.5 GB.
+CHUNK_CANDIDATES = 1 << 22
+
+
+def zbuffer(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
+    height, width = screen.height, screen.width
+    depth = np.full((height, width), DEPTH_EMPTY, dtype=np.float64)
+    tri = np.full((height, width), NO_FACE, dtype=np.int64)
+    if backend == "numba":
+        from rasterizer.kernels import raster
+
+        n_bands = (height + raster.ROWS_PER_BAND - 1) // raster.ROWS_PER_BAND
+        tests = int(
+            raster.zbuffer_fill(
+                screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, depth, tri,
+                n_bands, raster.ROWS_PER_BAND,
+            ).sum()
+        )
+        frags = Fragments.empty(height, width)
+        raster.resolve_fragments(screen.x, screen.y, screen.inv_w, screen.bary, screen.source, tri, frags.triangle, frags.bary)
+        frags.depth[...] = depth
+    else:
+        tests = _fill_numpy(screen, depth, tri)
+        frags = resolve_numpy(screen, tri, depth)
+    frags.stats.update({"depth_tests": tests, "fragments": tests, "triangles": len(screen)})
+    return frags
+
+
+def pixel_edges(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row: np.ndarray):
+    """Edge functions E_0, E_1, E_2 of screen triangles `t` at pixel centres."""
+    px = (col << SUBPIXEL_BITS) + PIXEL_CENTER_FIXED
+    py = (row << SUBPIXEL_BITS) + PIXEL_CENTER_FIXED
+    x, y = screen.x[t], screen.y[t]
+    e0 = _edge(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py)
+    e1 = _edge(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py)
+    e2 = _edge(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py)
+    return e0, e1, e2
+
+
+def _fill_numpy(screen: ScreenTriangles, depth: np.ndarray, tri: np.ndarray) -> int:
+    width = screen.width
+    bbox = screen.bbox
+    box_w = bbox[:, 1] - bbox[:, 0] + 1
+    box_n = box_w * (bbox[:, 3] - bbox[:, 2] + 1)
+    depth_flat, tri_flat = depth.reshape(-1), tri.reshape(-1)
+    tests = 0
+    for ids in _chunks(box_n):
+        t = np.repeat(ids, box_n[ids])
+        start = np.repeat(np.cumsum(box_n[ids]) - box_n[ids], box_n[ids])
+        local = np.arange(len(t)) - start
+        col = bbox[t, 0] + local % box_w[t]
+        row = bbox[t, 2] + local // box_w[t]
+        e0, e1, e2 = pixel_edges(screen, t, col, row)
+        b = screen.bias[t]
+        inside = (e0 + b[:, 0] >= 0) & (e1 + b[:, 1] >= 0) & (e2 + b[:, 2] >= 0)
+        t, e0, e1, e2 = t[inside], e0[inside], e1[inside], e2[inside]
+        pix = (row * width + col)[inside]
+        tests += len(t)
+        z = screen.z[t]
+        d = _depth(e0, e1, e2, z[:, 0], z[:, 1], z[:, 2], screen.area[t])
+        # Per pixel: nearest depth, then lowest triangle id (the earlier one).
+        order = np.lexsort((t, d, pix))
+        pix, d, t = pix[order], d[order], t[order]
+        first = np.ones(len(pix), dtype=bool)
+        first[1:] = pix[1:] != pix[:-1]
+        pix, d, t = pix[first], d[first], t[first]
+        # Earlier chunks hold lower triangle ids, so only a strictly nearer
+        # fragment replaces what they left.
+        better = d < depth_flat[pix]
+        depth_flat[pix[better]] = d[better]
+        tri_flat[pix[better]] = t[better]
+    return tests
+
+
+def _chunks(box_n: np.ndarray):
+    """Consecutive runs of triangles whose bounding boxes hold at most
+    CHUNK_CANDIDATES pixels (a single larger triangle is a chunk of its own)."""
+    n = len(box_n)
+    ends = np.cumsum(box_n)
+    start = 0
+    while start < n:
+        base = ends[start - 1] if start else 0
+        stop = int(np.searchsorted(ends, base + CHUNK_CANDIDATES, side="right"))
+        stop = max(stop, start + 1)
+        yield np.arange(start, stop)
+        start = stop
+
+
+def resolve_numpy(screen: ScreenTriangles, tri: np.ndarray, depth: np.ndarray) -> Fragments:
+    """Barycentrics of the kept triangle at each covered pixel (deferred resolve)."""
+    height, width = tri.shape
+    frags = Fragments.empty(height, width)
+    row, col = np.nonzero(tri >= 0)
+    t = tri[row, col]
+    e0, e1, e2 = pixel_edges(screen, t, col, row)
+    iw = screen.inv_w[t]
+    w0, w1, w2 = _weights(e0, e1, e2, iw[:, 0], iw[:, 1], iw[:, 2])
+    corner = screen.bary[t]
+    for k in range(3):
+        frags.bary[row, col, k] = w0 * corner[:, 0, k] + w1 * corner[:, 1, k] + w2 * corner[:, 2, k]
+    frags.triangle[row, col] = screen.source[t]
+    frags.depth[...] = depth
+    return frags
