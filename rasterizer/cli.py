@@ -1,0 +1,434 @@
+"""The `rasterizer` command: `render` a scene file to an image, or `check` it.
+
+Start-up cost matters for a command line tool, and `--help` or `check` must
+never pay for compiling kernels: this module imports only the standard
+library at import time. The scene package (NumPy) is imported by the
+commands, and the render pipeline (Numba) only inside `render`.
+
+Exit codes follow BSD sysexits so scripts can tell failures apart:
+0 ok, 2 usage (argparse), 65 invalid scene or override (EX_DATAERR),
+66 missing input (EX_NOINPUT), 73 cannot write output (EX_CANTCREAT),
+130 interrupted (128 + SIGINT, as shells report it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+EX_OK = 0
+EX_USAGE = 2
+EX_DATAERR = 65
+EX_NOINPUT = 66
+EX_CANTCREAT = 73
+EX_INTERRUPTED = 130
+
+PROG = "rasterizer"
+
+
+# --------------------------------------------------------------------------
+# -D key.path=value overrides
+
+
+class OverrideError(Exception):
+    """A -D override names a path that cannot be set in the scene dict."""
+
+
+def parse_value(text: str) -> Any:
+    """A -D value: TOML if it parses as one value, else the text itself.
+
+    So `320` is an int, `[0,1,5]` a list, `true` a bool, `"x"` and `x` both
+    the string x. Anything that would smuggle in further TOML keys (a
+    newline) is taken literally rather than half-parsed.
+    """
+    import tomllib
+
+    try:
+        parsed = tomllib.loads("v = " + text)
+    except tomllib.TOMLDecodeError:
+        return text
+    if set(parsed) != {"v"}:
+        return text
+    return parsed["v"]
+
+
+# A key is bare (letters, digits, _ and -, as in TOML) or "quoted", followed
+# by any number of [index] suffixes. Negative indices count from the end.
+_SEGMENT = re.compile(r'(?:(?P<bare>[A-Za-z0-9_-]+)|"(?P<quoted>[^"]*)")(?P<idx>(?:\[\s*-?\d+\s*\])*)')
+_INDEX = re.compile(r"\[\s*(-?\d+)\s*\]")
+
+
+def parse_key_path(key_path: str) -> list[str | int]:
+    """`lights[0].color` -> ["lights", 0, "color"]. Raises OverrideError."""
+    steps: list[str | int] = []
+    pos = 0
+    text = key_path.strip()
+    if not text:
+        raise OverrideError("empty key path")
+    while True:
+        m = _SEGMENT.match(text, pos)
+        if m is None or m.end() == pos:
+            raise OverrideError(f"bad key path '{key_path}' (near character {pos + 1})")
+        name = m.group("bare") if m.group("bare") is not None else m.group("quoted")
+        steps.append(name)
+        steps.extend(int(i) for i in _INDEX.findall(m.group("idx")))
+        pos = m.end()
+        if pos == len(text):
+            return steps
+        if text[pos] != ".":
+            raise OverrideError(f"bad key path '{key_path}' (near character {pos + 1})")
+        pos += 1
+
+
+def _show(steps: Sequence[str | int]) -> str:
+    out = ""
+    for s in steps:
+        if isinstance(s, int):
+            out += f"[{s}]"
+        else:
+            shown = s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else f'"{s}"'
+            out += ("." if out else "") + shown
+    return out
+
+
+def apply_override(d: dict, key_path: str, value: Any) -> None:
+    """Set `key_path` (e.g. `lights[0].color`) in the scene dict `d` to `value`.
+
+    Missing tables along the way are created; list indices must already
+    exist (an override edits a list, it does not invent its other entries).
+    Raises OverrideError naming the offending part of the path.
+    """
+    steps = parse_key_path(key_path)
+    created: list[tuple[dict, str]] = []
+    try:
+        _set_path(d, steps, value, created)
+    except OverrideError:
+        # A failed override leaves the dict as it was, not half-extended.
+        for parent, key in reversed(created):
+            parent.pop(key, None)
+        raise
+
+
+def _set_path(d: dict, steps: list[str | int], value: Any, created: list[tuple[dict, str]]) -> None:
+    node: Any = d
+    for i, step in enumerate(steps):
+        last = i == len(steps) - 1
+        here = _show(steps[: i + 1])
+        parent = _show(steps[:i])
+        if isinstance(step, int):
+            if not isinstance(node, list):
+                raise OverrideError(f"{here}: '{parent}' is not a list")
+            if not -len(node) <= step < len(node):
+                n = len(node)
+                raise OverrideError(
+                    f"{here}: index {step} out of range ('{parent}' has {n} entr{'y' if n == 1 else 'ies'})"
+                )
+            if last:
+                node[step] = value
+                return
+            node = node[step]
+        else:
+            if not isinstance(node, dict):
+                raise OverrideError(f"{here}: '{parent}' is not a table")
+            if last:
+                node[step] = value
+                return
+            nxt = steps[i + 1]
+            if step not in node:
+                if isinstance(nxt, int):
+                    raise OverrideError(f"{_show(steps[: i + 2])}: index {nxt} out of range ('{here}' does not exist)")
+                node[step] = {}
+                created.append((node, step))
+            node = node[step]
+
+
+def _override_arg(text: str) -> tuple[str, str]:
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected key.path=value, got '{text}'")
+    return key.strip(), value.strip()
+
+
+def _size_arg(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if m is None or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT with positive integers, e.g. 320x240, got '{text}'")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got '{text}'") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {n}")
+    return n
+
+
+# --------------------------------------------------------------------------
+# argument parsing
+
+# Kept literal (not imported from the schema) so --help loads nothing but the
+# standard library; tests check they match rasterizer.scene.schema.
+SHADING_CHOICES = ("flat", "gouraud", "phong")
+VISIBILITY_CHOICES = ("auto", "scanline", "zbuffer", "abuffer", "raycast")
+BACKEND_CHOICES = ("numba", "numpy")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from rasterizer import __version__
+
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="A software rasterizer: render TOML scene files to images.",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    overrides = argparse.ArgumentParser(add_help=False)
+    overrides.add_argument(
+        "-D",
+        dest="overrides",
+        metavar="KEY.PATH=VALUE",
+        action="append",
+        default=[],
+        type=_override_arg,
+        help="override a scene value; VALUE is TOML (else a plain string), "
+        "e.g. -D render.width=320 -D camera.position=[0,1,5] -D lights[0].color=[1,0,0]",
+    )
+
+    r = sub.add_parser(
+        "render",
+        parents=[overrides],
+        help="render a scene to an image",
+        description="Render SCENE to an image (.png, or .npy for float32 linear radiance).",
+    )
+    r.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML)")
+    r.add_argument("-o", "--output", metavar="OUT", type=Path, help="output file (default: SCENE's name with .png, here)")
+    r.add_argument("--size", metavar="WxH", type=_size_arg, help="image size, e.g. 320x240")
+    r.add_argument("--shading", choices=SHADING_CHOICES)
+    r.add_argument("--visibility", choices=VISIBILITY_CHOICES)
+    r.add_argument("--backend", choices=BACKEND_CHOICES)
+    r.add_argument("--samples", metavar="N", type=_positive_int, help="supersampling per axis")
+    r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    r.set_defaults(func=cmd_render)
+
+    c = sub.add_parser(
+        "check",
+        parents=[overrides],
+        help="validate a scene without rendering it",
+        description="Validate SCENE and report what it contains; renders nothing.",
+    )
+    c.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML)")
+    c.set_defaults(func=cmd_check)
+    return parser
+
+
+# --------------------------------------------------------------------------
+# commands
+
+
+class _Exit(Exception):
+    """A user error already reported; carries the exit code."""
+
+    def __init__(self, code: int):
+        super().__init__(code)
+        self.code = code
+
+
+def _error(msg: str) -> None:
+    print(f"{PROG}: {msg}", file=sys.stderr)
+
+
+def _print_scene_error(exc: Exception) -> None:
+    lines = getattr(exc, "errors", None) or str(exc).splitlines() or [type(exc).__name__]
+    for line in lines:
+        print(line, file=sys.stderr)
+
+
+def _read_dict(path: Path) -> dict:
+    from rasterizer.scene import read_scene_dict
+
+    try:
+        return read_scene_dict(path)
+    except FileNotFoundError:
+        _error(f"cannot open '{path}': no such file")
+        raise _Exit(EX_NOINPUT) from None
+    except IsADirectoryError:
+        _error(f"cannot open '{path}': is a directory")
+        raise _Exit(EX_NOINPUT) from None
+    except PermissionError:
+        _error(f"cannot open '{path}': permission denied")
+        raise _Exit(EX_NOINPUT) from None
+
+
+def _apply_all(d: dict, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]]) -> None:
+    # Flags first, then -D in command-line order, so the most explicit,
+    # lowest-level setting has the last word.
+    for key, value in settings:
+        try:
+            apply_override(d, key, value)
+        except OverrideError as exc:
+            _error(f"cannot apply command-line option to the scene: {exc}")
+            raise _Exit(EX_DATAERR) from None
+    for key, text in overrides:
+        try:
+            apply_override(d, key, parse_value(text))
+        except OverrideError as exc:
+            _error(f"bad override -D {key}={text}: {exc}")
+            raise _Exit(EX_DATAERR) from None
+
+
+def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]]):
+    from rasterizer.scene import SceneError, scene_from_dict
+
+    try:
+        d = _read_dict(path)
+        _apply_all(d, settings, overrides)
+        return scene_from_dict(d, source=str(path), base_dir=path.parent)
+    except SceneError as exc:
+        _print_scene_error(exc)
+        raise _Exit(EX_DATAERR) from None
+
+
+def cmd_check(args) -> int:
+    scene = _load(args.scene, [], args.overrides)
+    print(
+        f"{args.scene}: ok ({len(scene.objects)} objects, {len(scene.lights)} lights, "
+        f"{len(scene.materials)} materials)"
+    )
+    return EX_OK
+
+
+class _Progress:
+    """The pipeline's progress callback, drawn as one tqdm bar on stderr.
+
+    `callback(stage, done, total)`: `stage` names what is running or just
+    finished, `done` of `total` units are complete; `total` may change from
+    call to call (per-stage units). tqdm's `delay` keeps quick renders quiet;
+    the bar is created lazily so a disabled bar never imports tqdm.
+    """
+
+    def __init__(self, quiet: bool):
+        self.enabled = not quiet and sys.stderr.isatty()
+        self._bar = None
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total, delay=1.0, disable=not self.enabled, file=sys.stderr, leave=False, unit="step"
+            )
+        bar = self._bar
+        try:
+            if total != bar.total:
+                bar.total = total
+            bar.set_description_str(str(stage), refresh=False)
+            # update(), unlike refresh(), honours `delay`.
+            bar.update(done - bar.n)
+        except (TypeError, ValueError):
+            # A malformed progress report must not abort a render; drop the bar.
+            self.close()
+            self.enabled = False
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def _check_output_path(out: Path) -> None:
+    # Fail before a long render, not after, for the mistakes visible up front.
+    from rasterizer.image.write import SUPPORTED_EXTENSIONS, OutputError
+
+    if out.suffix.lower() not in SUPPORTED_EXTENSIONS:
+        raise OutputError(f"unsupported output format '{out.suffix or '(no extension)'}'; use .png or .npy")
+    parent = out.parent
+    if not parent.is_dir():
+        raise OutputError(f"cannot write '{out}': directory '{parent}' does not exist")
+    if out.is_dir():
+        raise OutputError(f"cannot write '{out}': it is a directory")
+
+
+def cmd_render(args) -> int:
+    from rasterizer import __version__
+    from rasterizer.image.write import OutputError
+    from rasterizer.scene import SceneError
+
+    out: Path = args.output if args.output is not None else Path(args.scene.stem + ".png")
+    settings: list[tuple[str, Any]] = []
+    if args.size is not None:
+        settings += [("render.width", args.size[0]), ("render.height", args.size[1])]
+    for name in ("shading", "visibility", "backend", "samples"):
+        value = getattr(args, name)
+        if value is not None:
+            settings.append((f"render.{name}", value))
+
+    scene = _load(args.scene, settings, args.overrides)
+    try:
+        _check_output_path(out)
+    except OutputError as exc:
+        _error(str(exc))
+        return EX_CANTCREAT
+
+    from rasterizer.pipeline import render
+
+    progress = _Progress(args.quiet)
+    t0 = time.perf_counter()
+    try:
+        result = render(scene, progress=progress)
+    except SceneError as exc:
+        # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
+        _print_scene_error(exc)
+        return EX_DATAERR
+    finally:
+        progress.close()
+    wall = time.perf_counter() - t0
+
+    try:
+        result.save(out, metadata={"Software": f"{PROG} {__version__}"})
+    except OutputError as exc:
+        _error(str(exc))
+        return EX_CANTCREAT
+
+    if not args.quiet:
+        times = (result.stats or {}).get("time", {}) or {}
+        h, w = result.rgb.shape[:2]
+        msg = f"wrote {out} ({w}x{h}) in {float(times.get('render', wall)):.2f} s"
+        if "compile" in times:
+            msg += f" (compile {float(times['compile']):.2f} s)"
+        print(msg, file=sys.stderr)
+    return EX_OK
+
+
+# --------------------------------------------------------------------------
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status instead of exiting."""
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:
+            # --help / --version exit 0, usage errors 2; return, don't exit,
+            # so main() is callable from tests and other programs.
+            return exc.code if isinstance(exc.code, int) else (EX_OK if exc.code is None else EX_USAGE)
+        return args.func(args)
+    except _Exit as exc:
+        return exc.code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EX_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,139 @@
+"""Write a rendered image to disk, atomically, in a format chosen by extension.
+
+`.png` is the display image (encoded and quantized to 8 bits per channel as
+the scene's output settings say); `.npy` is the linear radiance itself as
+float32, for tests, notebooks and anything that wants to post-process.
+
+Every write goes to a temporary file in the target's own directory and is
+then renamed over the target with `os.replace`, which is atomic on POSIX and
+Windows when source and target share a file system. So a render that is
+interrupted or fails while writing never leaves a truncated image behind and
+never destroys a good image that was already there.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from rasterizer.image.encode import to_display
+from rasterizer.image.quantize import to_uint8
+from rasterizer.scene.schema import OutputSettings
+
+SUPPORTED_EXTENSIONS = (".png", ".npy")
+
+
+class OutputError(Exception):
+    """The output file cannot be written: bad format, missing directory, permissions."""
+
+
+def display_uint8(rgb_linear, output: OutputSettings) -> np.ndarray:
+    """The (H, W, 3) uint8 pixels a PNG of this radiance would hold."""
+    return to_uint8(to_display(rgb_linear, output), dither=output.dither)
+
+
+def _check_image(rgb_linear) -> np.ndarray:
+    rgb = np.asarray(rgb_linear)
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.shape[0] < 1 or rgb.shape[1] < 1:
+        raise ValueError(f"expected an (H, W, 3) image, got shape {rgb.shape}")
+    return rgb
+
+
+def _write_png(fileobj, rgb, output: OutputSettings, metadata: Mapping[str, str] | None) -> None:
+    from PIL import Image, PngImagePlugin
+
+    info = PngImagePlugin.PngInfo()
+    for key, value in (metadata or {}).items():
+        # Pillow falls back to an iTXt chunk for text latin-1 cannot hold.
+        info.add_text(str(key), str(value))
+    img = Image.fromarray(np.ascontiguousarray(display_uint8(rgb, output)))
+    img.save(fileobj, format="PNG", pnginfo=info)
+
+
+def _write_npy(fileobj, rgb, output: OutputSettings, metadata) -> None:
+    # Raw radiance, before any range mapping or encoding: the float output
+    # exists precisely so nothing is lost to clipping.
+    np.save(fileobj, np.ascontiguousarray(rgb, dtype=np.float32), allow_pickle=False)
+
+
+_WRITERS = {".png": _write_png, ".npy": _write_npy}
+
+
+def _new_file_mode(target: Path) -> int:
+    # mkstemp creates files 0600; a finished image should get the mode an
+    # ordinary open() would have given it (or keep the one it replaces).
+    try:
+        return target.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
+def _describe(exc: OSError, path: Path) -> str:
+    parent = path.parent
+    if isinstance(exc, FileNotFoundError) and not parent.is_dir():
+        return f"cannot write '{path}': directory '{parent}' does not exist"
+    if isinstance(exc, NotADirectoryError):
+        return f"cannot write '{path}': '{parent}' is not a directory"
+    if isinstance(exc, PermissionError):
+        return f"cannot write '{path}': permission denied"
+    if isinstance(exc, IsADirectoryError) or path.is_dir():
+        return f"cannot write '{path}': it is a directory"
+    reason = exc.strerror or str(exc)
+    return f"cannot write '{path}': {reason}"
+
+
+def write_image(
+    path,
+    rgb_linear,
+    output: OutputSettings | None = None,
+    metadata: Mapping[str, str] | None = None,
+) -> Path:
+    """Write (H, W, 3) linear radiance to `path`; returns the path written.
+
+    Raises OutputError for an unsupported extension or an unwritable path.
+    """
+    if output is None:
+        output = OutputSettings()
+    path = Path(path)
+    ext = path.suffix.lower()
+    writer = _WRITERS.get(ext)
+    if writer is None:
+        shown = path.suffix or "(no extension)"
+        raise OutputError(f"unsupported output format '{shown}'; use .png or .npy")
+    rgb = _check_image(rgb_linear)
+    if path.is_dir():
+        raise OutputError(f"cannot write '{path}': it is a directory")
+
+    parent = path.parent
+    try:
+        fd, tmp_name = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=path.suffix)
+    except OSError as exc:
+        raise OutputError(_describe(exc, path)) from None
+
+    # BaseException, not Exception: a Ctrl-C mid-write must also leave no
+    # temporary file behind.
+    try:
+        with os.fdopen(fd, "wb") as f:
+            writer(f, rgb, output, metadata)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp_name, _new_file_mode(path))
+        os.replace(tmp_name, path)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp_name)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise OutputError(_describe(exc, path)) from exc
+        raise
+    return path
+
+
+__all__ = ["OutputError", "SUPPORTED_EXTENSIONS", "write_image", "display_uint8"]

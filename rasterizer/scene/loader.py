@@ -1,0 +1,76 @@
+"""Reading scene files: TOML text to a dict, and a dict to a validated Scene.
+
+A missing file raises FileNotFoundError unchanged (the CLI maps it to its own
+exit status); everything else that is wrong with the file, from unreadable
+bytes to TOML syntax, is a SceneError naming the file and, for syntax, the
+line and column.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+from rasterizer.scene.errors import SceneError
+from rasterizer.scene.schema import Scene
+from rasterizer.scene.validate import scene_from_dict
+
+__all__ = ["read_scene_dict", "load_scene"]
+
+# Python 3.11-3.13 put the position only in the message text.
+_POSITION = re.compile(r"^(?P<msg>.*?)\s*\(at line (?P<line>\d+), column (?P<col>\d+)\)$", re.S)
+_AT_END = re.compile(r"^(?P<msg>.*?)\s*\(at end of document\)$", re.S)
+
+
+def _end_position(text: str) -> tuple[int, int]:
+    lines = text.split("\n")
+    return len(lines), len(lines[-1]) + 1
+
+
+def _syntax_error(path: Path, err: tomllib.TOMLDecodeError, text: str) -> SceneError:
+    line = getattr(err, "lineno", None)
+    col = getattr(err, "colno", None)
+    msg = getattr(err, "msg", None)
+    if line is None or col is None or msg is None:
+        text_msg = str(err)
+        m = _POSITION.match(text_msg)
+        if m:
+            msg, line, col = m["msg"], int(m["line"]), int(m["col"])
+        else:
+            m = _AT_END.match(text_msg)
+            msg = m["msg"] if m else text_msg
+            line, col = _end_position(text)
+    return SceneError(f"{path}: line {line}, column {col}: {msg}")
+
+
+def read_scene_dict(path: str | Path) -> dict:
+    """The TOML file at `path` as a plain dict, not yet validated."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a directory, not a scene file") from None
+    except PermissionError:
+        raise SceneError(f"{path}: cannot read: permission denied") from None
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise SceneError(f"{path}: line {line}, column {col}: not UTF-8 text (TOML files are UTF-8)") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise _syntax_error(path, e, text) from None
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file; relative paths in it resolve against its directory."""
+    path = Path(path)
+    d = read_scene_dict(path)
+    return scene_from_dict(d, source=str(path), base_dir=path.parent)

@@ -1,0 +1,30 @@
+"""Hypothesis profiles and shared fixtures.
+
+HYPOTHESIS_PROFILE selects the profile: `ci` (default, bounded so the whole
+suite stays within CI's time), `dev` (a few examples, for quick edits) or
+`thorough` (many examples, run on request:
+`HYPOTHESIS_PROFILE=thorough pytest -m stability`).
+Jitted paths compile on first use, so examples have no deadline.
+"""
+
+import os
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile("dev", max_examples=15, deadline=None)
+settings.register_profile(
+    "ci", max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile(
+    "thorough", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def warm_kernels():
+    """Compile (or load) the Numba kernels once, before any timed example."""
+    from rasterizer.kernels.warmup import warm_up
+
+    warm_up()

@@ -1,0 +1,256 @@
+"""Wavefront OBJ reading: indices, n-gons, normals, names, and line-numbered errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rasterizer.scene import SceneError
+from rasterizer.scene.obj import MAX_ERRORS, ObjData, parse_obj, read_obj
+
+QUAD = """\
+# a unit quad
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+f 1 2 3 4
+"""
+
+
+def write(tmp_path, text, name="m.obj"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def obj_errors(text, source="m.obj"):
+    with pytest.raises(SceneError) as info:
+        parse_obj(text, source)
+    return info.value.errors
+
+
+def test_quad_keeps_its_ngon(tmp_path):
+    data = read_obj(write(tmp_path, QUAD))
+    assert isinstance(data, ObjData)
+    assert data.positions.dtype == np.float64 and data.positions.shape == (4, 3)
+    assert np.array_equal(data.positions, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    assert data.faces == ((0, 1, 2, 3),)
+    assert data.normals is None
+    assert data.face_material == (None,) and data.face_group == (None,)
+
+
+def test_corner_forms_and_negative_indices():
+    text = """
+v 0 0 0
+v 1 0 0
+v 0 1 0
+vt 0 0
+vt 1 0
+vt 0 1
+vn 0 0 1
+f 1/1/1 2/2/1 3/3/1
+f -3//-1 -2//-1 -1//-1
+f 1/1 2/2 3/3
+v 1 1 0
+f -4 -3 -1
+"""
+    data = parse_obj(text)
+    assert data.faces == ((0, 1, 2), (0, 1, 2), (0, 1, 2), (0, 1, 3))
+    assert data.positions.shape == (4, 3)
+    # The third face has no normals, so normals cannot be per vertex.
+    assert data.normals is None
+
+
+def test_consistent_vertex_normals_are_kept():
+    text = """
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 1 1 0
+vn 0 0 1
+vn 0 0 1
+f 1//1 2//1 3//1
+f 2//2 4//2 3//2
+"""
+    data = parse_obj(text)
+    assert data.normals is not None and data.normals.shape == (4, 3)
+    assert np.array_equal(data.normals, np.tile([0.0, 0.0, 1.0], (4, 1)))
+
+
+def test_conflicting_vertex_normals_give_none():
+    text = """
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 0 0 1
+vn 0 0 1
+vn 1 0 0
+f 1//1 2//1 3//1
+f 1//2 3//2 4//2
+"""
+    assert parse_obj(text).normals is None
+
+
+def test_unreferenced_vertex_gets_zero_normal():
+    text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nvn 0 0 1\nf 1//1 2//1 3//1\n"
+    data = parse_obj(text)
+    assert np.array_equal(data.normals[3], [0.0, 0.0, 0.0])
+    assert np.array_equal(data.normals[:3], np.tile([0.0, 0.0, 1.0], (3, 1)))
+
+
+def test_groups_materials_objects_per_face():
+    text = """
+mtllib scene.mtl
+o thing
+v 0 0 0
+v 1 0 0
+v 0 1 0
+g left side
+usemtl red
+f 1 2 3
+g right
+usemtl blue
+s off
+f 3 2 1
+"""
+    data = parse_obj(text)
+    assert data.face_group == ("left side", "right")
+    assert data.face_material == ("red", "blue")
+    assert data.face_object == ("thing", "thing")
+    assert data.mtllibs == ("scene.mtl",)
+
+
+def test_standard_statements_and_comments_are_ignored():
+    text = """
+# comment
+v 0 0 0 1.0
+v 1 0 0 0.5 0.5 0.5
+v 0 1 0   # trailing comment
+vp 0.5
+l 1 2
+p 1
+cstype bezier
+deg 3
+s 1
+f 1 2 \\
+  3
+"""
+    data = parse_obj(text)
+    assert data.faces == ((0, 1, 2),)
+    assert np.array_equal(data.positions[1], [1.0, 0.0, 0.0])
+
+
+def test_forward_positive_references_resolve_against_final_count():
+    data = parse_obj("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    assert data.faces == ((0, 1, 2),)
+
+
+def test_empty_file_is_an_empty_mesh():
+    data = parse_obj("")
+    assert data.positions.shape == (0, 3) and data.faces == () and data.normals is None
+
+
+@pytest.mark.parametrize(
+    "text, line, needle",
+    [
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4, "vertex index 4 out of range (3 vertices defined)"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", 4, "vertex index -4 out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n", 4, "index 0"),
+        ("v 0 0 0\nv 1 0 0\nf 1 2\n", 3, "face with 2 vertices: expected 3 or more"),
+        ("v 0 0 zero\n", 1, "vertex: expected a number, got 'zero'"),
+        ("v 0 0\n", 1, "vertex: expected 3 coordinates"),
+        ("v 0 0 nan\n", 1, "expected a finite number"),
+        ("vn 0 1\n", 1, "normal: expected 3 numbers, got 2"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", 4, "expected an integer vertex index, got 'x'"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n", 4, "expected v, v/vt, v/vt/vn or v//vn"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n", 4, "normal index 1 out of range (0 normals defined)"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2/2 3/2\n", 4, "texture coordinate index 2 out of range"),
+        ("bogus 1 2 3\n", 1, "unknown statement 'bogus'"),
+    ],
+)
+def test_bad_lines(text, line, needle):
+    errors = obj_errors(text)
+    assert len(errors) == 1, errors
+    assert errors[0].startswith(f"m.obj:{line}: "), errors
+    assert needle in errors[0], errors
+
+
+def test_all_bad_lines_are_collected_up_to_the_limit():
+    text = "v 0 0 0\n" + "v a b c\n" * 30
+    errors = obj_errors(text)
+    assert len(errors) == MAX_ERRORS + 1
+    assert [e.split(":")[1] for e in errors[:MAX_ERRORS]] == [str(i) for i in range(2, 2 + MAX_ERRORS)]
+    assert errors[-1] == f"m.obj: ... and {30 - MAX_ERRORS} more bad lines"
+
+
+def test_several_different_errors_in_one_file():
+    text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nvn x 0 0\nf 1 2 9\n"
+    errors = obj_errors(text)
+    assert [e.split(": ", 1)[0] for e in errors] == ["m.obj:4", "m.obj:5", "m.obj:6"]
+
+
+def test_continuation_line_errors_name_the_first_line():
+    errors = obj_errors("v 0 0 0\nf 1 \\\n 2\n")
+    assert errors == ["m.obj:2: face with 2 vertices: expected 3 or more"]
+
+
+def test_read_obj_names_the_file_and_handles_filesystem_errors(tmp_path):
+    p = write(tmp_path, "v 0 0\n", "bad.obj")
+    with pytest.raises(SceneError) as info:
+        read_obj(p)
+    assert info.value.errors[0].startswith(f"{p}:1: ")
+    with pytest.raises(FileNotFoundError):
+        read_obj(tmp_path / "missing.obj")
+    with pytest.raises(SceneError, match="is a directory"):
+        read_obj(tmp_path)
+
+
+def test_latin1_names_are_read(tmp_path):
+    p = tmp_path / "l1.obj"
+    p.write_bytes(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl caf\xe9\nf 1 2 3\n")
+    assert read_obj(p).face_material == ("caf\u00e9",)
+
+
+def test_positions_are_read_only():
+    data = parse_obj(QUAD)
+    with pytest.raises(ValueError):
+        data.positions[0, 0] = 1.0
+
+
+@st.composite
+def meshes(draw):
+    n = draw(st.integers(min_value=3, max_value=12))
+    pts = draw(st.lists(st.tuples(*[st.floats(-1e6, 1e6, allow_nan=False)] * 3), min_size=n, max_size=n))
+    faces = draw(
+        st.lists(st.lists(st.integers(0, n - 1), min_size=3, max_size=6), min_size=0, max_size=8)
+    )
+    negative = draw(st.lists(st.booleans(), min_size=len(faces), max_size=len(faces)))
+    return pts, faces, negative
+
+
+@settings(max_examples=150, deadline=None)
+@given(meshes())
+def test_round_trip(mesh):
+    pts, faces, negative = mesh
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in pts]
+    for face, neg in zip(faces, negative):
+        idx = [str(i - len(pts)) if neg else str(i + 1) for i in face]
+        lines.append("f " + " ".join(idx))
+    data = parse_obj("\n".join(lines))
+    assert np.array_equal(data.positions, np.array(pts, dtype=np.float64).reshape(-1, 3))
+    assert data.faces == tuple(tuple(f) for f in faces)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.text(alphabet=" vnftg/-0123456789.#\\xe", max_size=20), max_size=12))
+def test_junk_lines_give_data_or_scene_error(lines):
+    try:
+        data = parse_obj("\n".join(lines), "j.obj")
+    except SceneError as e:
+        assert e.errors and all(line.startswith("j.obj:") for line in e.errors)
+        return
+    n = len(data.positions)
+    assert all(len(f) >= 3 and all(0 <= i < n for i in f) for f in data.faces)
