@@ -52,8 +52,7 @@ def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Re
 
     with clock("transform"):
         view = view_from_world(scene.camera)
-        clip_from_world = clip_from_view(scene.camera, settings.width / settings.height) @ view
-        clipped = clip_triangles(apply_homogeneous(clip_from_world, packed.positions), packed.triangles)
+        clipped = _clip(scene, packed, view)
 
     with clock("setup"):
         screen = setup_triangles(clipped, width, height, packed.triangle_cull)
@@ -102,6 +101,20 @@ def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Re
     return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output)
 
 
+def _clip(scene: Scene, packed, view: np.ndarray):
+    clip_from_world = clip_from_view(scene.camera, scene.render.width / scene.render.height) @ view
+    return clip_triangles(apply_homogeneous(clip_from_world, packed.positions), packed.triangles)
+
+
+def screen_triangles(scene: Scene, **overrides):
+    """The setup stage's output for a scene (for traces and notebooks)."""
+    scene = _with_overrides(scene, overrides)
+    packed = pack_scene(scene)
+    s = scene.render.samples
+    clipped = _clip(scene, packed, view_from_world(scene.camera))
+    return setup_triangles(clipped, scene.render.width * s, scene.render.height * s, packed.triangle_cull)
+
+
 def _with_overrides(scene: Scene, overrides: dict) -> Scene:
     unknown = set(overrides) - _RENDER_OVERRIDES
     if unknown:
@@ -116,17 +129,27 @@ def _with_overrides(scene: Scene, overrides: dict) -> Scene:
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **fields))
 
 
+AVAILABLE_VISIBILITY = ("zbuffer", "scanline")
+
+
 def _visibility_method(requested: str) -> str:
-    # "auto" chooses among the paths this build has; the scanline engine and
-    # the A-buffer will join the choice (issues 4-6).
+    # "auto" chooses among the paths this build has; the A-buffer and the ray
+    # cast will join the choice (issues 5, 6, 8).
     if requested == "auto":
         return "zbuffer"
-    if requested != "zbuffer":
-        raise SceneError([f"render.visibility: '{requested}' is not available in this version; use 'zbuffer' or 'auto'"])
+    if requested not in AVAILABLE_VISIBILITY:
+        raise SceneError(
+            [f"render.visibility: '{requested}' is not available in this version; use one of "
+             + ", ".join(("auto",) + AVAILABLE_VISIBILITY)]
+        )
     return requested
 
 
 def _visible(screen, method: str, backend: str) -> Fragments:
+    if method == "scanline":
+        from rasterizer.visibility.scanline import scanline
+
+        return scanline(screen, backend)
     from rasterizer.visibility.zbuffer import zbuffer
 
     return zbuffer(screen, backend)

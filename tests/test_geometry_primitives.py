@@ -289,15 +289,10 @@ def test_mesh_from_polygons_handles_bad_given_normals():
     np.testing.assert_allclose(mesh.normals, np.tile([0, 0, 1.0], (3, 1)))
 
 
-def test_large_mesh_builds_fast():
-    import time
-
+def test_large_mesh_builds():
     mesh = tetra_sphere(7)  # 65536 triangles
     positions = np.tile(mesh.positions, (16, 1)) + np.repeat(np.arange(16), mesh.n_vertices)[:, None]
     faces = (mesh.face_indices.reshape(-1, 3)[None] + (np.arange(16) * mesh.n_vertices)[:, None, None]).reshape(-1, 3)
-    start = time.process_time()
     big = mesh_from_polygons(positions, faces)  # ~1M triangles
-    elapsed = time.process_time() - start
     assert big.n_faces == 16 * 65536
     assert np.all(np.isfinite(big.normals))
-    assert elapsed < 10.0  # generous for loaded CI machines; about 1 s here

@@ -238,16 +238,14 @@ def test_missing_directory(tmp_path):
         write_image(target, _ramp(), OutputSettings())
 
 
-@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="needs POSIX permissions and non-root")
-def test_unwritable_directory(tmp_path):
-    d = tmp_path / "ro"
-    d.mkdir()
-    d.chmod(0o500)
-    try:
-        with pytest.raises(OutputError, match="permission denied"):
-            write_image(d / "out.png", _ramp(), OutputSettings())
-    finally:
-        d.chmod(0o700)
+def test_output_under_a_regular_file_is_an_output_error(tmp_path):
+    """A parent that is a file cannot hold the output, even for root (CI runs as root,
+    so a permission-based test could not fail there)."""
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    with pytest.raises(OutputError, match="file"):
+        write_image(blocker / "out.png", _ramp(), OutputSettings())
+    assert blocker.read_text() == "not a directory"
 
 
 def test_failed_write_leaves_existing_file_and_no_temp(tmp_path, monkeypatch):

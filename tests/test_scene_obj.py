@@ -192,6 +192,17 @@ def test_several_different_errors_in_one_file():
     assert [e.split(": ", 1)[0] for e in errors] == ["m.obj:4", "m.obj:5", "m.obj:6"]
 
 
+def test_errors_are_in_line_order_across_kinds():
+    # Line 2's index error is found only after the whole file is read.
+    text = "v 0 0 0\nf 1 2 9\nv 1 0 0\nv 0 1 0\nv x 0 0\n"
+    errors = obj_errors(text)
+    assert [e.split(": ", 1)[0] for e in errors] == ["m.obj:2", "m.obj:5"]
+    many = "v 0 0 0\nv 1 0 0\n" + "f 1 2 9\n" * 15 + "v q 0 0\n" * 15
+    errors = obj_errors(many)
+    assert len(errors) == MAX_ERRORS + 1 and errors[-1] == "m.obj: ... and 10 more bad lines"
+    assert [int(e.split(":")[1]) for e in errors[:-1]] == list(range(3, 3 + MAX_ERRORS))
+
+
 def test_continuation_line_errors_name_the_first_line():
     errors = obj_errors("v 0 0 0\nf 1 \\\n 2\n")
     assert errors == ["m.obj:2: face with 2 vertices: expected 3 or more"]
@@ -231,7 +242,7 @@ def meshes(draw):
     return pts, faces, negative
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=2 * settings.default.max_examples, deadline=None)
 @given(meshes())
 def test_round_trip(mesh):
     pts, faces, negative = mesh
@@ -244,7 +255,7 @@ def test_round_trip(mesh):
     assert data.faces == tuple(tuple(f) for f in faces)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=4 * settings.default.max_examples, deadline=None)
 @given(st.lists(st.text(alphabet=" vnftg/-0123456789.#\\xe", max_size=20), max_size=12))
 def test_junk_lines_give_data_or_scene_error(lines):
     try:

@@ -836,6 +836,11 @@ scene_like = st.fixed_dictionaries(
 )
 
 
+# Validation is cheap, so the fuzz tests run several times the profile's
+# example count (tests/conftest.py: dev, ci, thorough) rather than a fixed one.
+FUZZ_EXAMPLES = 6 * settings.default.max_examples
+
+
 def check_never_crashes(d):
     try:
         scene = scene_from_dict(d, source="fuzz.toml")
@@ -847,13 +852,13 @@ def check_never_crashes(d):
     assert isinstance(scene, Scene)
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(junk)
 def test_fuzz_arbitrary_values(d):
     check_never_crashes(d)
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scene_like)
 def test_fuzz_scene_shaped_junk(d):
     check_never_crashes(d)
@@ -872,7 +877,7 @@ def _leaf_paths(node, prefix=()):
 LEAF_PATHS = [p for p in _leaf_paths(DESIGN_SCENE) if p]
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
 @given(st.sampled_from(LEAF_PATHS), junk)
 def test_fuzz_one_value_of_a_valid_scene(path, value):
     d = copy.deepcopy(DESIGN_SCENE)

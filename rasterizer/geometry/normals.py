@@ -2,15 +2,16 @@
 
 Faces are packed polygons (see `rasterizer.geometry.mesh`): the corners of
 face f are `face_indices[face_offsets[f]:face_offsets[f + 1]]`. Everything
-here is vectorized over all corners at once (no Python loop over faces), so a
-mesh of a million triangles takes a fraction of a second.
+here is vectorized over all corners at once (no Python loop over faces) and
+works on component rows (structure of arrays), so the face and vertex
+normals of a million triangles take about a second.
 
 Newell's method: the vector area of a polygon is half the sum over its edges
 of cross(p_i, p_{i+1}); for a planar polygon it is the plane normal times the
 area, for a non-planar one the normal of the best-fitting plane, and it
 handles concave polygons and collinear vertices without special cases. The
 corners are taken relative to the face centroid first, which keeps the sum
-translation invariant in floating point (no cancellation far from the origin).
+accurate far from the origin (no cancellation of large coordinates).
 
 Vertex normals follow seed 004_e399e93550d2857a.txt ("Gouraud shading": "the
 normal at a vertex [is] the normalized average of the normals of the polygons

@@ -10,22 +10,26 @@ bottom 28-31. The data is z up, spout toward +x, bottom on z = 0.
 Steps of `teapot(level)`:
 1. Evaluate every patch S(u, v) = sum_ij B_i(u) B_j(v) P_ij and its
    derivatives on the (level + 1)^2 grid u, v in {0, 1/level, ..., 1}, all
-   patches at once (Bernstein matrices and one einsum).
+   patches at once (Bernstein matrices and einsum).
 2. Rotate z-up to the world's y-up: (x, y, z) -> (x, z, -y), a proper
    rotation (determinant +1) so windings and cross products keep their sense.
    The result spans about x in [-3, 3.43], y in [0, 3.15], z in [-2, 2].
 3. Weld samples that coincide (within 1e-9 of the model size) into one
-   vertex. Patches meeting along a curve evaluate it at the same parameters,
-   so this closes every seam: no cracks, not even T-junctions. Twelve
-   control points are duplicated under different indices in the data, so
-   welding is by position, not by control-point index.
+   vertex, within each part (patches connected through shared boundary
+   curves: body with rim and bottom, lid, handle, spout). Patches meeting
+   along a curve evaluate it at the same parameters, so this closes every
+   seam: no cracks, not even T-junctions. Twelve control points are
+   duplicated under different indices in the data, so curves and samples
+   are matched by position, not by control-point index.
 4. Quads (i, j) -> (i, j+1) -> (i+1, j+1) -> (i+1, j). In Newell's data
    dS/du x dS/dv points INTO the teapot on all 32 patches (checked by
    tests/test_geometry_teapot.py with winding numbers), so walking v before
    u winds every face counter-clockwise seen from outside. Quads touching a
    collapsed patch edge (the knob's top and the bottom's centre, where a
    whole row of control points is one point) lose their repeated corner and
-   become triangles; a face left with fewer than 3 corners would be dropped.
+   become triangles; a face left with fewer than 3 corners, or with zero
+   area (at level 1 the spout tip's two quads have collinear corners), is
+   dropped.
 5. Vertex normals: -(dS/du x dS/dv), normalized, averaged over the samples
    welded into a vertex; where that cross product vanishes (the two poles)
    the angle-weighted average of the incident face normals.
@@ -118,7 +122,61 @@ def evaluate_patches(nets: np.ndarray, u: np.ndarray, v: np.ndarray):
     return s, s_u, s_v
 
 
-def weld(points: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+def boundary_curves(nets: np.ndarray) -> np.ndarray:
+    """The four boundary curves of every patch as control polygons, (P, 4, 4, 3).
+
+    Side 0 is u = 0, side 1 is u = 1, side 2 is v = 0, side 3 is v = 1; each
+    curve's 4 control points run in increasing parameter.
+    """
+    return np.stack([nets[:, 0, :], nets[:, 3, :], nets[:, :, 0], nets[:, :, 3]], axis=1)
+
+
+def shared_curves(nets: np.ndarray) -> np.ndarray:
+    """(P, 4) bool: the patch side is a curve another patch side has too (either direction).
+
+    A collapsed side (four equal control points, a pole) is never shared: it
+    is a point, not a seam. Sides are compared by control-point position,
+    not index, since the data repeats some points under two indices.
+    """
+    curves = boundary_curves(nets)
+    collapsed = np.all(curves == curves[:, :, :1], axis=(2, 3))
+    canonical = {}
+    owners = []
+    for p in range(len(nets)):
+        for side in range(4):
+            fwd = tuple(map(tuple, curves[p, side]))
+            key = min(fwd, fwd[::-1])
+            owners.append(key)
+            canonical[key] = canonical.get(key, 0) + 1
+    counts = np.array([canonical[key] for key in owners]).reshape(-1, 4)
+    return (counts > 1) & ~collapsed
+
+
+def patch_parts(nets: np.ndarray) -> np.ndarray:
+    """Part label of every patch: connected components of patches that share a boundary curve.
+
+    For Newell's data: rim + body + bottom, handle, spout and lid (4 parts).
+    """
+    curves = boundary_curves(nets)
+    n = len(nets)
+    label = np.arange(n)
+    seen: dict = {}
+    for p in range(n):
+        for side in range(4):
+            c = curves[p, side]
+            if np.all(c == c[0]):
+                continue
+            fwd = tuple(map(tuple, c))
+            key = min(fwd, fwd[::-1])
+            if key in seen:
+                a, b = label[seen[key]], label[p]
+                label[label == max(a, b)] = min(a, b)  # union: tiny P, plain relabel
+            else:
+                seen[key] = p
+    return np.unique(label, return_inverse=True)[1].reshape(-1)
+
+
+def weld(points: np.ndarray, tol: float, groups: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Merge points closer than about `tol` -> (vertex of each point (N,), index of each vertex's first point).
 
     Rounding to one grid can split two near-identical points that straddle a
@@ -126,17 +184,19 @@ def weld(points: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     axis (8 grids), two points within tol/2 per axis share a cell in at least
     one grid. Groups are joined through any grid (connected components by
     repeated minimum-label propagation), so the result does not depend on
-    where the walls fall.
+    where the walls fall. Points of different `groups` (when given) never merge.
     """
     n = len(points)
     scaled = points / tol
-    groups = []
+    group_column = np.zeros((n, 1), dtype=np.int64) if groups is None else np.asarray(groups).reshape(n, 1)
+    grids = []
     for shift in product((0.0, 0.5), repeat=3):
-        groups.append(_cells(np.floor(scaled + np.array(shift)).astype(np.int64)))
+        keys = np.floor(scaled + np.array(shift)).astype(np.int64)
+        grids.append(_cells(np.concatenate([keys, group_column], axis=1)))
     label = np.arange(n, dtype=np.int64)
     while True:
         previous = label
-        for group, n_groups in groups:
+        for group, n_groups in grids:
             smallest = np.full(n_groups, n, dtype=np.int64)
             np.minimum.at(smallest, group, label)
             label = smallest[group]
@@ -161,8 +221,9 @@ def _cells(keys: np.ndarray) -> tuple[np.ndarray, int]:
 def teapot(level: int = 8) -> Mesh:
     """The Utah teapot with `level` x `level` quads per patch, y up, outward normals.
 
-    32 * level**2 faces: quads, and 8 * level triangles around the knob's top
-    and the bottom's centre. Bottom on y = 0, spout toward +x, lid up.
+    32 * level**2 faces (30 at level 1, see step 4): quads, and 8 * level
+    triangles around the knob's top and the bottom's centre. Bottom on y = 0,
+    spout toward +x, lid up.
     """
     level = int(level)
     if level < 1:
@@ -174,7 +235,11 @@ def teapot(level: int = 8) -> Mesh:
     samples = s.reshape(-1, 3)
 
     size = float(np.ptp(samples, axis=0).max())
-    vertex_of, first = weld(samples, _WELD_RELATIVE * size)
+    # Weld within each part only: the handle's lower end passes through a
+    # point of the body, and welding that would pinch two unrelated surfaces
+    # (and their normals) into one vertex.
+    part_of_sample = np.repeat(patch_parts(nets), n * n)
+    vertex_of, first = weld(samples, _WELD_RELATIVE * size, part_of_sample)
     positions = samples[first]
 
     # Step 4: the quads of every patch, v before u so they wind outward.
@@ -183,6 +248,9 @@ def teapot(level: int = 8) -> Mesh:
         [grid[:, :-1, :-1], grid[:, :-1, 1:], grid[:, 1:, 1:], grid[:, 1:, :-1]], axis=-1
     ).reshape(-1, 4)
     face_indices, face_offsets = _drop_repeated_corners(quads)
+    face_indices, face_offsets, positions, vertex_of = _drop_flat_faces(
+        positions, face_indices, face_offsets, vertex_of
+    )
 
     # Step 5: analytic normals where the patch is regular ...
     cross = _DATA_NORMAL_SIGN * cross3(s_u, s_v).reshape(-1, 3)
@@ -190,8 +258,9 @@ def teapot(level: int = 8) -> Mesh:
     regular = length > _DEGENERATE_RELATIVE * size**2
     unit = np.zeros_like(cross)
     unit[regular] = cross[regular] / length[regular, None]
+    kept = vertex_of >= 0
     summed = np.stack(
-        [np.bincount(vertex_of, weights=unit[:, k], minlength=len(positions)) for k in range(3)], axis=1
+        [np.bincount(vertex_of[kept], weights=unit[kept, k], minlength=len(positions)) for k in range(3)], axis=1
     )
     summed_length = np.linalg.norm(summed, axis=1)
     analytic = summed_length > 1e-6
@@ -203,6 +272,21 @@ def teapot(level: int = 8) -> Mesh:
         averaged = vertex_normals(positions, face_indices, face_offsets, face_normals, "angle")
         normals[~analytic] = averaged[~analytic]
     return mesh_from_packed(positions, face_indices, face_offsets, normals=normals)
+
+
+def _drop_flat_faces(positions, face_indices, face_offsets, vertex_of):
+    """Remove faces of zero area (at level 1 the spout tip's quads have collinear corners) and orphaned vertices."""
+    flat = ~np.any(polygon_normals(positions, face_indices, face_offsets), axis=1)
+    if not flat.any():
+        return face_indices, face_offsets, positions, vertex_of
+    sizes = np.diff(face_offsets)[~flat]
+    face_indices = face_indices[np.repeat(~flat, np.diff(face_offsets))]
+    face_offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    used = np.zeros(len(positions), dtype=bool)
+    used[face_indices] = True
+    new_index = np.cumsum(used) - 1
+    # Samples of a dropped vertex map to -1 (they no longer carry a normal).
+    return new_index[face_indices], face_offsets, positions[used], np.where(used[vertex_of], new_index[vertex_of], -1)
 
 
 def _drop_repeated_corners(quads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,14 +5,14 @@ face (each triangle's vertices appear in the face's cyclic order), and the
 triangles of face f are contiguous and in face order: rows
 `tri_start[f] : tri_start[f] + k_f - 2` with `tri_start = cumsum(k - 2)`.
 
-- Triangles pass through; quads are split along the diagonal a-c when both
-  halves turn the same way as the quad (always for a convex quad), else
-  along b-d (a concave "dart" quad, whose reflex vertex is b or d). Both are
-  vectorized, so all-triangle and all-quad meshes never enter a Python loop.
+- Triangles pass through; quads are fanned along a-c unless that diagonal
+  leaves the quad (a concave "dart") or passes through a corner (a
+  zero-area half), then split along b-d. Both are vectorized, so
+  all-triangle and all-quad meshes never enter a Python loop.
 - Larger faces are fanned from their first vertex, vectorized, and the fan
-  is kept when none of its triangles turns against the face's Newell normal
-  (beyond rounding): then it is a valid triangulation (every convex face,
-  and every face star-shaped around its first vertex, passes).
+  is kept when every one of its triangles turns the way of the face's
+  Newell normal: then it is a valid triangulation (every strictly convex
+  face, and every face star-shaped around its first vertex, passes).
 - The remaining faces are ear clipped one by one in the polygon's dominant
   plane (the coordinate plane most nearly perpendicular to its Newell
   normal), oriented so the face runs counter-clockwise there.
@@ -78,7 +78,7 @@ def triangulate(positions, face_indices, face_offsets) -> tuple[np.ndarray, np.n
     big_faces = np.flatnonzero(sizes >= 5)
     if len(big_faces):
         _fan_into(triangles, tri_start, face_indices, face_offsets, big_faces)
-        bad = _fans_turning_back(positions, face_indices, face_offsets, triangles, tri_start, big_faces)
+        bad = _fans_to_redo(positions, face_indices, face_offsets, triangles, tri_start, big_faces)
         for f in big_faces[bad]:
             corners = face_indices[face_offsets[f] : face_offsets[f + 1]]
             local = ear_clip(positions[corners])
@@ -87,45 +87,56 @@ def triangulate(positions, face_indices, face_offsets) -> tuple[np.ndarray, np.n
 
 
 def _split_quads(positions: np.ndarray, quads: np.ndarray) -> np.ndarray:
-    """Two triangles per quad (Q, 4) -> (2Q, 3): diagonal a-c unless that leaves the quad."""
+    """Two triangles per quad (Q, 4) -> (2Q, 3): the fan's diagonal a-c unless it fails.
+
+    a-c fails when one of its halves does not turn the quad's way: it runs
+    outside a concave "dart" quad (reflex vertex b or d), or b or d lies on
+    it (a zero-area half). Then b-d is taken if its smaller half is larger.
+    """
     p = positions[quads]
-    centre = p.mean(axis=1, keepdims=True)
-    q = p - centre
+    q = p - p.mean(axis=1, keepdims=True)
     normal = sum(cross3(q[:, i], q[:, (i + 1) % 4]) for i in range(4))
     a, b, c, d = (q[:, i] for i in range(4))
-    # Diagonal a-c is inside iff b and d lie on opposite sides of it, i.e. both
-    # halves turn like the whole quad (a reflex vertex at b or d breaks this).
-    turn_abc = np.einsum("ij,ij->i", cross3(b - a, c - a), normal)
-    turn_acd = np.einsum("ij,ij->i", cross3(c - a, d - a), normal)
-    use_bd = (turn_abc < 0.0) | (turn_acd < 0.0)
+    tol = _STRAIGHT_RELATIVE * np.einsum("ijk,ijk->i", q, q) * np.sqrt(np.einsum("ij,ij->i", normal, normal))
+
+    def turn(u, v, w):
+        return np.einsum("ij,ij->i", cross3(v - u, w - u), normal)
+
+    worst_ac = np.minimum(turn(a, b, c), turn(a, c, d))
+    worst_bd = np.minimum(turn(a, b, d), turn(b, c, d))
+    use_bd = (worst_ac <= tol) & (worst_bd > worst_ac)
     qa, qb, qc, qd = (quads[:, i] for i in range(4))
     first = np.where(use_bd[:, None], np.stack([qa, qb, qd], 1), np.stack([qa, qb, qc], 1))
     second = np.where(use_bd[:, None], np.stack([qb, qc, qd], 1), np.stack([qa, qc, qd], 1))
     return np.stack([first, second], axis=1).reshape(-1, 3)
 
 
-def _fans_turning_back(positions, face_indices, face_offsets, triangles, tri_start, faces) -> np.ndarray:
-    """For each of `faces`, whether a triangle of its fan turns against the face's Newell normal.
+def _fans_to_redo(positions, face_indices, face_offsets, triangles, tri_start, faces) -> np.ndarray:
+    """For each of `faces`, whether its fan must be replaced by ear clipping.
 
-    A fan whose triangles all turn the face's way is a valid triangulation of
-    a simple polygon: the polygon's winding number at any point is the number
-    of fan triangles covering it, which can only be 0 or 1. This holds for
-    every convex face and also for faces star-shaped around their first
-    vertex, and, unlike a per-corner convexity test, it is not fooled by
-    repeated vertices hiding a reflex corner.
+    A fan none of whose triangles turns against the face's Newell normal is a
+    valid triangulation of a simple polygon: the polygon's winding number at
+    any point is the number of fan triangles covering it, which can only be
+    0 or 1. This holds for every convex face and every face star-shaped
+    around its first vertex, and, unlike a per-corner convexity test, it is
+    not fooled by repeated vertices hiding a reflex corner. Fans with a
+    zero-area triangle (a vertex on a diagonal from the first vertex) are
+    redone too, since ear clipping avoids those when it can; fans of a
+    degenerate face (zero Newell normal) are kept.
     """
     sub_offsets = np.concatenate([[0], np.cumsum(np.diff(face_offsets)[faces])])
     sub_indices = face_indices[np.repeat(face_offsets[faces], np.diff(sub_offsets)) + _ranges(np.diff(sub_offsets))]
     vec, extent = newell_vectors(positions, sub_indices, sub_offsets)
     length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
+    flat = length <= _STRAIGHT_RELATIVE * extent
     unit = np.divide(vec, length[:, None], out=np.zeros_like(vec), where=length[:, None] > 0.0)
     counts = np.diff(sub_offsets) - 2
     rows = np.repeat(tri_start[faces], counts) + _ranges(counts)
     a, b, c = (positions[triangles[rows, i]] for i in range(3))
     owner = np.repeat(np.arange(len(faces)), counts)
     turn = np.einsum("ij,ij->i", cross3(b - a, c - a), unit[owner])
-    backwards = turn < -_STRAIGHT_RELATIVE * extent[owner]
-    return np.bincount(owner, weights=backwards.astype(np.float64), minlength=len(faces)) > 0
+    not_proper = turn <= _STRAIGHT_RELATIVE * extent[owner]
+    return (np.bincount(owner, weights=not_proper.astype(np.float64), minlength=len(faces)) > 0) & ~flat
 
 
 def _fan_into(triangles, tri_start, face_indices, face_offsets, faces) -> None:
@@ -169,8 +180,9 @@ def ear_clip(points: np.ndarray) -> np.ndarray:
     a-b-c contains no other remaining vertex, not even on its boundary
     (vertices at the same position as a, b or c excepted, as in bridged
     holes); clipping it leaves a simple polygon with one vertex fewer (the
-    two-ears theorem guarantees one exists). Only the neighbours of a clipped
-    corner change their ear status, so each clip re-tests two corners.
+    two-ears theorem guarantees one exists). Ear status is cached: a clip
+    re-tests the two neighbours, whose triangles changed, and the whole
+    polygon is re-tested only when the cache runs out of ears.
     """
     points = np.asarray(points, dtype=np.float64)
     k = len(points)
@@ -220,6 +232,11 @@ def ear_clip(points: np.ndarray) -> np.ndarray:
     cursor = 0
     for n_out in range(k - 3):
         b = _next_ear(ear, alive, nxt, cursor, remaining)
+        if b < 0:
+            # The cache can be stale only by missing ears: refresh it once.
+            for v in np.flatnonzero(alive):
+                ear[v] = is_ear(v)
+            b = _next_ear(ear, alive, nxt, cursor, remaining)
         if b < 0 or not is_ear(b):
             b = _fallback_corner(alive, turn, tol)
         a, c = prv[b], nxt[b]

@@ -65,8 +65,8 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
 
 
 @jit(parallel=True)
-def resolve_fragments(x, y, inv_w, corner_bary, source, tri, triangle_out, bary_out):
-    """Deferred resolve: barycentrics only for the triangle each pixel kept.
+def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_out, depth_out, bary_out):
+    """Deferred resolve: depth and barycentrics only for the triangle each pixel kept.
 
     `tri` holds screen-triangle ids; the outputs speak of packed (source)
     triangles and barycentrics with respect to their unclipped vertices."""
@@ -81,6 +81,7 @@ def resolve_fragments(x, y, inv_w, corner_bary, source, tri, triangle_out, bary_
             e0 = edge_function(x[t, 1], y[t, 1], x[t, 2], y[t, 2], px, py)
             e1 = edge_function(x[t, 2], y[t, 2], x[t, 0], y[t, 0], px, py)
             e2 = edge_function(x[t, 0], y[t, 0], x[t, 1], y[t, 1], px, py)
+            depth_out[row, col] = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
             w0, w1, w2 = perspective_weights(e0, e1, e2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
             for k in range(3):
                 bary_out[row, col, k] = (

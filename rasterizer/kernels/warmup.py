@@ -21,24 +21,16 @@ def warm_up() -> float:
     if _warm:
         return 0.0
     start = time.perf_counter()
-    from rasterizer.kernels import raster, shade
+    from rasterizer.kernels import shade
     from rasterizer.shading.tables import LIGHT_COLUMNS, MATERIAL_COLUMNS
+    from rasterizer.visibility.scanline import scanline
+    from rasterizer.visibility.setup import setup_snapped
+    from rasterizer.visibility.zbuffer import zbuffer
 
-    x = np.array([[0, 512, 0]], dtype=np.int64)
-    y = np.array([[0, 0, 512]], dtype=np.int64)
-    z = np.zeros((1, 3))
-    area = np.array([512 * 512], dtype=np.int64)
-    bias = np.zeros((1, 3), dtype=np.int64)
-    bbox = np.array([[0, 1, 0, 1]], dtype=np.int64)
-    depth = np.full((2, 2), np.inf)
-    tri = np.full((2, 2), -1, dtype=np.int64)
-    raster.zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, 1, 2)
-    inv_w = np.ones((1, 3))
-    corner = np.broadcast_to(np.eye(3), (1, 3, 3)).copy()
-    source = np.zeros(1, dtype=np.int64)
-    tri_out = np.full((2, 2), -1, dtype=np.int64)
-    bary = np.zeros((2, 2, 3))
-    raster.resolve_fragments(x, y, inv_w, corner, source, tri, tri_out, bary)
+    screen = setup_snapped([[0, 512, 0]], [[0, 0, 512]], np.zeros((1, 3)), None, None, None, 2, 2)
+    zbuffer(screen, "numba")
+    frags = scanline(screen, "numba")
+    tri_out, bary = frags.triangle, frags.bary
 
     p = np.zeros((3, 3))
     n = np.tile([0.0, 0.0, 1.0], (3, 1))

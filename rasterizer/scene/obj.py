@@ -28,10 +28,10 @@ MAX_ERRORS = 20
 # geometry: skipped without complaint.
 _IGNORED = frozenset(
     {
-        "vp", "l", "p", "s", "mg", "mtllib", "maplib", "usemap", "lod", "bevel", "c_interp",
+        "vp", "l", "p", "s", "mg", "maplib", "usemap", "lod", "bevel", "c_interp",
         "d_interp", "shadow_obj", "trace_obj", "ctech", "stech", "cstype", "deg", "bmat",
         "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con",
-        "call", "csh", "vt",
+        "call", "csh",
     }
 )  # fmt: skip
 
@@ -88,13 +88,17 @@ def _index(tok: str, count: int, what: str) -> int:
 
 def parse_obj(text: str, source: str = "<obj>") -> ObjData:
     """Parse OBJ text; `source` names it in error messages."""
-    errors: list[str] = []
+    # Syntax errors are found in line order, index range errors only at the
+    # end; keeping the first MAX_ERRORS of each and merging gives exactly the
+    # first MAX_ERRORS bad lines overall.
+    errors: list[tuple[int, str]] = []
+    range_errors: list[tuple[int, str]] = []
     dropped = 0
 
-    def bad(lineno: int, message: str) -> None:
+    def bad(lineno: int, message: str, into: list[tuple[int, str]]) -> None:
         nonlocal dropped
-        if len(errors) < MAX_ERRORS:
-            errors.append(f"{source}:{lineno}: {message}")
+        if len(into) < MAX_ERRORS:
+            into.append((lineno, message))
         else:
             dropped += 1
 
@@ -172,7 +176,7 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
             else:
                 raise _ObjError(f"unknown statement {keyword!r}")
         except _ObjError as e:
-            bad(start, str(e))
+            bad(start, str(e), errors)
 
     n_vertices = len(positions)
     n_normals = len(normals)
@@ -186,12 +190,16 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
         ):
             over = [i for i in indices if i >= count]
             if over:
-                bad(start, f"{what} index {over[0] + 1} out of range ({count} {_PLURAL[what]} defined)")
+                bad(start, f"{what} index {over[0] + 1} out of range ({count} {_PLURAL[what]} defined)",
+                    range_errors)
 
-    if errors:
+    if errors or range_errors:
+        merged = sorted(errors + range_errors, key=lambda e: e[0])
+        dropped += max(0, len(merged) - MAX_ERRORS)
+        lines = [f"{source}:{n}: {msg}" for n, msg in merged[:MAX_ERRORS]]
         if dropped:
-            errors.append(f"{source}: ... and {dropped} more bad lines")
-        raise SceneError(errors)
+            lines.append(f"{source}: ... and {dropped} more bad lines")
+        raise SceneError(lines)
 
     pos = np.array(positions, dtype=np.float64).reshape(n_vertices, 3)
     pos.flags.writeable = False

@@ -44,12 +44,9 @@ def zbuffer(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
                 n_bands, raster.ROWS_PER_BAND,
             ).sum()
         )
-        frags = Fragments.empty(height, width)
-        raster.resolve_fragments(screen.x, screen.y, screen.inv_w, screen.bary, screen.source, tri, frags.triangle, frags.bary)
-        frags.depth[...] = depth
     else:
         tests = _fill_numpy(screen, depth, tri)
-        frags = resolve_numpy(screen, tri, depth)
+    frags = resolve(screen, tri, backend)
     frags.stats.update({"depth_tests": tests, "fragments": tests, "triangles": len(screen)})
     return frags
 
@@ -114,18 +111,29 @@ def _chunks(box_n: np.ndarray):
         start = stop
 
 
-def resolve_numpy(screen: ScreenTriangles, tri: np.ndarray, depth: np.ndarray) -> Fragments:
-    """Barycentrics of the kept triangle at each covered pixel (deferred resolve)."""
+def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba") -> Fragments:
+    """Deferred resolve shared by every path that yields a screen-triangle id
+    per pixel: depth and perspective-correct barycentrics of the kept
+    triangle at each covered pixel centre, in source-triangle terms."""
     height, width = tri.shape
     frags = Fragments.empty(height, width)
+    if backend == "numba":
+        from rasterizer.kernels import raster
+
+        raster.resolve_fragments(
+            screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source,
+            tri, frags.triangle, frags.depth, frags.bary,
+        )
+        return frags
     row, col = np.nonzero(tri >= 0)
     t = tri[row, col]
     e0, e1, e2 = pixel_edges(screen, t, col, row)
+    z = screen.z[t]
+    frags.depth[row, col] = _depth(e0, e1, e2, z[:, 0], z[:, 1], z[:, 2], screen.area[t])
     iw = screen.inv_w[t]
     w0, w1, w2 = _weights(e0, e1, e2, iw[:, 0], iw[:, 1], iw[:, 2])
     corner = screen.bary[t]
     for k in range(3):
         frags.bary[row, col, k] = w0 * corner[:, 0, k] + w1 * corner[:, 1, k] + w2 * corner[:, 2, k]
     frags.triangle[row, col] = screen.source[t]
-    frags.depth[...] = depth
     return frags
