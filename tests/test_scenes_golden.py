@@ -50,3 +50,14 @@ def test_numba_and_numpy_backends_agree(path, shading):
     np.testing.assert_array_equal(a.face, b.face)
     np.testing.assert_array_equal(a.depth, b.depth)
     np.testing.assert_allclose(a.rgb, b.rgb, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_scanline_and_zbuffer_give_the_same_image(path):
+    scene = rz.load_scene(path)
+    a = rz.render(scene, visibility="scanline")
+    b = rz.render(scene, visibility="zbuffer")
+    np.testing.assert_array_equal(a.face, b.face)
+    np.testing.assert_array_equal(a.depth, b.depth)
+    np.testing.assert_array_equal(a.rgb, b.rgb)
+    assert a.stats["depth_evaluations"] < b.stats["depth_tests"]

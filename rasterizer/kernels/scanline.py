@@ -85,17 +85,19 @@ def scan_band(
     row_lo, row_hi, width,
     e_first, e_last, e_num, e_den, e_step, e_poly, bucket,
     px_, py_, pz_, parea, z_min, z_max,
-    out, stats,
+    out, stats, capacity,
     trace_rows, tr_aet, tr_aet_c, tr_aet_n, tr_span, tr_span_n,
 ):
     """Scan rows row_lo..row_hi-1 into `out` (polygon id per pixel, -1 empty).
 
+    `capacity` bounds the number of simultaneously active edges (computed
+    exactly by the caller), so per-band memory is O(capacity + polygons).
+
     `trace_rows[r] = slot >= 0` asks for row r's AET (edge ids, columns) and
     spans (x0, x1, polygon, kind, depth evaluations) to be recorded in slot."""
-    n_edges = e_first.shape[0]
     n_poly = parea.shape[0]
-    aet = np.empty(n_edges, dtype=np.int64)
-    col_of = np.empty(n_edges, dtype=np.int64)
+    aet = np.empty(capacity, dtype=np.int64)
+    col_of = np.empty(capacity, dtype=np.int64)  # column of the edge in the same AET slot
     n = 0
     # AET at the band's first row: edges that started above it and are still active.
     for e in range(bucket[row_lo]):
@@ -105,12 +107,12 @@ def scan_band(
     inside = np.zeros(n_poly, dtype=np.uint8)
     act = np.empty(n_poly, dtype=np.int64)
     act_pos = np.full(n_poly, -1, dtype=np.int64)
-    prev_aet = np.empty(n_edges, dtype=np.int64)
+    prev_aet = np.empty(capacity, dtype=np.int64)
     prev_n = -1
-    prev_poly = np.empty(n_edges, dtype=np.int64)
-    prev_valid = np.zeros(n_edges, dtype=np.uint8)
-    cur_poly = np.empty(n_edges, dtype=np.int64)
-    cur_valid = np.zeros(n_edges, dtype=np.uint8)
+    prev_poly = np.empty(capacity, dtype=np.int64)
+    prev_valid = np.zeros(capacity, dtype=np.uint8)
+    cur_poly = np.empty(capacity, dtype=np.int64)
+    cur_valid = np.zeros(capacity, dtype=np.uint8)
 
     for row in range(row_lo, row_hi):
         # 1. Insert this row's ET bucket (the band's first row already has them
@@ -122,16 +124,18 @@ def scan_band(
         for k in range(n):
             e = aet[k]
             num = e_num[e] + (row - e_first[e]) * e_step[e]
-            col_of[e] = -((-num) // e_den[e])
+            col_of[k] = -((-num) // e_den[e])
         # 3. Re-sort by (column, edge id): insertion sort, nearly sorted already.
         for k in range(1, n):
             e = aet[k]
-            c = col_of[e]
+            c = col_of[k]
             m = k - 1
-            while m >= 0 and (col_of[aet[m]] > c or (col_of[aet[m]] == c and aet[m] > e)):
+            while m >= 0 and (col_of[m] > c or (col_of[m] == c and aet[m] > e)):
                 aet[m + 1] = aet[m]
+                col_of[m + 1] = col_of[m]
                 m -= 1
             aet[m + 1] = e
+            col_of[m + 1] = c
         if n > stats[S_AET_MAX]:
             stats[S_AET_MAX] = n
 
@@ -146,7 +150,7 @@ def scan_band(
             tr_aet_n[slot] = n
             for k in range(n):
                 tr_aet[slot, k] = aet[k]
-                tr_aet_c[slot, k] = col_of[aet[k]]
+                tr_aet_c[slot, k] = col_of[k]
             tr_span_n[slot] = 0
 
         # 4. Walk the spans, toggling in/out flags.
@@ -173,8 +177,8 @@ def scan_band(
             if k + 1 >= n or n_act == 0:
                 front = -1 if n_act == 0 else front
                 continue
-            x0 = max(col_of[e], 0)
-            x1 = min(col_of[aet[k + 1]], width)
+            x0 = max(col_of[k], 0)
+            x1 = min(col_of[k + 1], width)
             if x1 <= x0:
                 continue
             stats[S_SPANS] += 1
@@ -249,7 +253,7 @@ def scan_band(
 def scanline_fill(
     height, width, rows_per_band,
     e_first, e_last, e_num, e_den, e_step, e_poly, bucket,
-    px_, py_, pz_, parea, z_min, z_max, out, stats,
+    px_, py_, pz_, parea, z_min, z_max, out, stats, capacity,
 ):
     """All rows, in parallel bands; `stats` is (n_bands, N_STATS)."""
     n_bands = (height + rows_per_band - 1) // rows_per_band
@@ -262,6 +266,6 @@ def scanline_fill(
         tr_n = np.empty(0, dtype=np.int64)
         scan_band(
             lo, hi, width, e_first, e_last, e_num, e_den, e_step, e_poly, bucket,
-            px_, py_, pz_, parea, z_min, z_max, out[lo:hi], stats[band],
+            px_, py_, pz_, parea, z_min, z_max, out[lo:hi], stats[band], capacity,
             no_trace, tr_aet, tr_aet, tr_n, tr_span, tr_n,
         )

@@ -52,19 +52,28 @@ def scanline(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
     if backend == "numba":
         n_bands = (height + ROWS_PER_BAND - 1) // ROWS_PER_BAND
         stats = np.zeros((max(n_bands, 1), k.N_STATS), dtype=np.int64)
-        k.scanline_fill(height, width, ROWS_PER_BAND, *args, tri, stats)
+        k.scanline_fill(height, width, ROWS_PER_BAND, *args, tri, stats, aet_capacity(et, height))
     else:
         # The NumPy backend runs the same row kernel as plain Python: the
         # scanline walk is inherently sequential per row, so it is the slow,
         # readable reference for teaching (and for NUMBA_DISABLE_JIT runs).
         stats = np.zeros((1, k.N_STATS), dtype=np.int64)
-        _scan_python(0, height, width, *args, tri, stats[0], *_no_trace(height))
+        _scan_python(0, height, width, *args, tri, stats[0], aet_capacity(et, height), *_no_trace(height))
     totals = stats.sum(axis=0)
     totals[k.S_AET_MAX] = stats[:, k.S_AET_MAX].max()
     frags = resolve(screen, tri, backend)
     frags.stats.update({name: int(v) for name, v in zip(STAT_NAMES, totals)})
     frags.stats.update({"edges": len(et), "triangles": len(screen), "fragments": int(frags.covered.sum())})
     return frags
+
+
+def aet_capacity(et: EdgeTable, height: int) -> int:
+    """The most edges active on any one row (exact): the AET's size bound."""
+    if len(et) == 0:
+        return 1
+    starts = np.bincount(et.first_row, minlength=height + 1)
+    ends = np.bincount(et.last_row + 1, minlength=height + 1)
+    return int(max(np.max(np.cumsum(starts - ends)), 1))
 
 
 def _scan_python(*args):
@@ -114,7 +123,7 @@ def scanline_trace(scene_or_polygons, rows, *, width=None, height=None, max_span
     stats = np.zeros(k.N_STATS, dtype=np.int64)
     k.scan_band(
         0, height, width, et.first_row, et.last_row, et.num, et.den, et.step, et.polygon, et.bucket,
-        pt.x, pt.y, pt.z, pt.area, pt.z_min, pt.z_max, tri, stats,
+        pt.x, pt.y, pt.z, pt.area, pt.z_min, pt.z_max, tri, stats, aet_capacity(et, height),
         trace_rows, tr_aet, tr_aet_c, tr_aet_n, tr_span, tr_span_n,
     )
     increments = et.x_increment()
