@@ -98,6 +98,8 @@ def scan_band(
     n_poly = parea.shape[0]
     aet = np.empty(capacity, dtype=np.int64)
     col_of = np.empty(capacity, dtype=np.int64)  # column of the edge in the same AET slot
+    merged = np.empty(capacity, dtype=np.int64)
+    merged_c = np.empty(capacity, dtype=np.int64)
     n = 0
     # AET at the band's first row: edges that started above it and are still active.
     for e in range(bucket[row_lo]):
@@ -115,17 +117,13 @@ def scan_band(
     cur_valid = np.zeros(capacity, dtype=np.uint8)
 
     for row in range(row_lo, row_hi):
-        # 1. Insert this row's ET bucket (the band's first row already has them
-        #    unless they start exactly here).
-        for e in range(bucket[row], bucket[row + 1]):
-            aet[n] = e
-            n += 1
-        # 2. Exact column of every active edge on this row.
+        # 1. Exact column of every edge already active on this row.
         for k in range(n):
             e = aet[k]
             num = e_num[e] + (row - e_first[e]) * e_step[e]
             col_of[k] = -((-num) // e_den[e])
-        # 3. Re-sort by (column, edge id): insertion sort, nearly sorted already.
+        # 2. Re-sort by (column, edge id) where edges crossed since the last
+        #    row: insertion sort, linear on an AET that is nearly sorted.
         for k in range(1, n):
             e = aet[k]
             c = col_of[k]
@@ -136,6 +134,34 @@ def scan_band(
                 m -= 1
             aet[m + 1] = e
             col_of[m + 1] = c
+        # 3. Merge this row's ET bucket, already sorted by (column, id) in the
+        #    ET: linear in the AET's size, so many new edges per row never
+        #    make a row quadratic.
+        b0 = bucket[row]
+        b1 = bucket[row + 1]
+        if b1 > b0:
+            i = 0
+            j = b0
+            m = 0
+            while i < n or j < b1:
+                take_new = False
+                if j < b1:
+                    cj = -((-e_num[j]) // e_den[j])
+                    if i >= n or cj < col_of[i] or (cj == col_of[i] and j < aet[i]):
+                        take_new = True
+                if take_new:
+                    merged[m] = j
+                    merged_c[m] = cj
+                    j += 1
+                else:
+                    merged[m] = aet[i]
+                    merged_c[m] = col_of[i]
+                    i += 1
+                m += 1
+            n = m
+            for k in range(n):
+                aet[k] = merged[k]
+                col_of[k] = merged_c[k]
         if n > stats[S_AET_MAX]:
             stats[S_AET_MAX] = n
 

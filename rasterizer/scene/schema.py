@@ -31,6 +31,9 @@ REFLECTION_MODELS = (
 LIGHT_TYPES = ("point", "directional", "spot")
 ENCODINGS = ("srgb", "gamma", "linear")
 RANGES = ("clamp", "normalize")
+TONES = ("none", "reinhard")
+DITHERS = ("ordered", "noise")  # dither = true means "ordered"; false means none
+BITS = (8, 16)
 BACKENDS = ("numba", "numpy")
 PROJECTIONS = ("perspective", "orthographic")
 PRIMITIVES = ("sphere", "uv-sphere", "cube", "plane", "teapot")
@@ -38,12 +41,20 @@ PRIMITIVES = ("sphere", "uv-sphere", "cube", "plane", "teapot")
 
 @dataclass(frozen=True)
 class OutputSettings:
-    """How linear radiance becomes 8-bit pixels (seed 000's image pipeline)."""
+    """How linear radiance becomes 8- or 16-bit pixels (seed 000's image pipeline).
+
+    In order: exposure (rgb * 2**exposure), tone curve, range (clamp or
+    normalize, seed 003), transfer curve (encoding), dither, quantization.
+    """
 
     encoding: str = "srgb"  # one of ENCODINGS
     gamma: float = 2.2  # used when encoding == "gamma"; > 0
-    dither: bool = False
+    dither: bool | str = False  # False, True (= "ordered"), or one of DITHERS
     range: str = "clamp"  # one of RANGES; normalize divides by the maximum (seed 003)
+    exposure: float = 0.0  # stops: rgb * 2**exposure before the tone curve; finite, |exposure| <= 64
+    tone: str = "none"  # one of TONES; reinhard is x / (1 + x) per channel
+    bits: int = 8  # one of BITS: bits per channel of a PNG
+    dither_seed: int = 0  # >= 0; seeds dither = "noise"
 
 
 @dataclass(frozen=True)

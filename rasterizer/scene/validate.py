@@ -64,7 +64,7 @@ __all__ = [
 
 TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects")
 RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output")
-OUTPUT_KEYS = ("encoding", "gamma", "dither", "range")
+OUTPUT_KEYS = ("encoding", "gamma", "dither", "range", "exposure", "tone", "bits", "dither_seed")
 CAMERA_KEYS = ("projection", "position", "look_at", "up", "fov", "height", "near", "far")
 AMBIENT_KEYS = ("color",)
 LIGHT_KEYS = (
@@ -432,7 +432,8 @@ class _Validator:
         if "range" in t:
             kw["range"] = self.enum(t["range"], path + ("range",), RANGES)
         if "dither" in t:
-            kw["dither"] = self.boolean(t["dither"], path + ("dither",))
+            kw["dither"] = self.dither(t["dither"], path + ("dither",))
+        self.output_image_pipeline(t, path, kw)
         if "gamma" in t:
             kw["gamma"] = self.number(t["gamma"], path + ("gamma",), lo=0, lo_open=True)
             encoding = kw.get("encoding", OutputSettings().encoding)
@@ -443,6 +444,46 @@ class _Validator:
                     f"only used with encoding = 'gamma'; expected no gamma, got encoding = {encoding!r}",
                 )
         return OutputSettings(**{k: x for k, x in kw.items() if x is not INVALID})
+
+    def dither(self, v: object, path: tuple) -> Any:
+        """`dither`: true (= 'ordered'), false, or a method name."""
+        from rasterizer.scene.schema import DITHERS
+
+        if isinstance(v, (bool, np.bool_)):
+            return bool(v)
+        if isinstance(v, str):
+            if v in DITHERS:
+                return str(v)
+            guess = _did_you_mean(v, DITHERS)
+            hint = f"; did you mean {guess!r}?" if guess is not None else ""
+            self.err.add(path, f"expected true, false or {_one_of(DITHERS)}, got {v!r}{hint}")
+            return INVALID
+        self.err.add(path, f"expected true or false, got {describe(v)}; or a method, {_one_of(DITHERS)}")
+        return INVALID
+
+    def output_image_pipeline(self, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
+        """`exposure`, `tone`, `bits`, `dither_seed` of [render].output (seed 000's image pipeline)."""
+        from rasterizer.scene.schema import BITS, TONES
+
+        if "exposure" in t:
+            kw["exposure"] = self.number(t["exposure"], path + ("exposure",), lo=-64, hi=64)
+        if "tone" in t:
+            kw["tone"] = self.enum(t["tone"], path + ("tone",), TONES)
+        if "bits" in t:
+            bits = self.number(t["bits"], path + ("bits",), integer=True, what="8 or 16")
+            if bits is not INVALID and bits not in BITS:
+                bits = self.fail(path + ("bits",), "8 or 16", t["bits"])
+            kw["bits"] = bits
+        if "dither_seed" in t:
+            kw["dither_seed"] = self.number(t["dither_seed"], path + ("dither_seed",), integer=True, lo=0)
+            dither = kw.get("dither", OutputSettings().dither)
+            if dither is not INVALID and dither != "noise":
+                # Like gamma: a seed that silently does nothing is worse than an error.
+                shown = _fmt_num(dither) if isinstance(dither, bool) else repr(dither)
+                self.err.add(
+                    path + ("dither_seed",),
+                    f"only used with dither = 'noise'; expected no dither_seed, got dither = {shown}",
+                )
 
     def camera(self, v: object) -> Camera:
         if v is _MISSING:

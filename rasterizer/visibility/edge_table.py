@@ -78,9 +78,8 @@ def build_edge_table(x: np.ndarray, y: np.ndarray, offsets: np.ndarray, height: 
     offsets = np.asarray(offsets, dtype=np.int64)
     counts = np.diff(offsets)
     polygon = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
-    start = np.arange(len(x), dtype=np.int64)
     # The next vertex of each vertex, wrapping within its polygon.
-    nxt = start + 1
+    nxt = np.arange(1, len(x) + 1, dtype=np.int64)
     last = offsets[1:] - 1
     nxt[last[counts > 0]] = offsets[:-1][counts > 0]
     xa, ya, xb, yb = x, y, x[nxt], y[nxt]
@@ -103,7 +102,9 @@ def build_edge_table(x: np.ndarray, y: np.ndarray, offsets: np.ndarray, height: 
     py0 = j0 * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
     num = (x_top - PIXEL_CENTER_FIXED) * dy + (py0 - y_top) * dx
     c0 = -((-num) // den)
-    order = np.lexsort((np.arange(len(j0)), c0, j0))
+    # One int64 key (row, then column) and a stable sort: ties keep edge order.
+    # Columns are bounded by the guard band (|c| < 2**30), rows by the image.
+    order = np.argsort((j0 << 31) + (c0 + (1 << 30)), kind="stable")
     j0, j1, num, den, step, polygon, x_top, y_top, y_bot = (
         a[order] for a in (j0, j1, num, den, step, polygon, x_top, y_top, y_bot)
     )
@@ -133,10 +134,22 @@ class PolygonTable:
     area: np.ndarray  # (P,) int64 doubled area of that triple, > 0
     z_min: np.ndarray  # (P,) float64 over all the polygon's vertices
     z_max: np.ndarray  # (P,)
-    plane: np.ndarray  # (P, 4) float64 a, b, c, d of a x + b y + c z + d = 0, x and y in pixels
+    plane: np.ndarray | None = None  # (P, 4) a, b, c, d of a x + b y + c z + d = 0 (x, y in pixels)
 
     def __len__(self) -> int:
         return len(self.area)
+
+    def planes(self) -> np.ndarray:
+        """Plane coefficients for display: given ones, or those of the vertex triples."""
+        if self.plane is not None:
+            return self.plane
+        px, py = self.x / SUBPIXEL_SCALE, self.y / SUBPIXEL_SCALE
+        z = self.z
+        e1 = np.stack([px[:, 1] - px[:, 0], py[:, 1] - py[:, 0], z[:, 1] - z[:, 0]], axis=1)
+        e2 = np.stack([px[:, 2] - px[:, 0], py[:, 2] - py[:, 0], z[:, 2] - z[:, 0]], axis=1)
+        n = np.cross(e1, e2)
+        d = -np.einsum("ij,ij->i", n, np.stack([px[:, 0], py[:, 0], z[:, 0]], axis=1))
+        return np.c_[n, d]
 
 
 def newell_plane(xs, ys, zs) -> np.ndarray:
@@ -152,20 +165,13 @@ def newell_plane(xs, ys, zs) -> np.ndarray:
 
 
 def polygon_tables_from_triangles(x, y, z, area) -> PolygonTable:
-    """The PT of oriented screen triangles (the pipeline's case), vectorized."""
-    x, y = np.asarray(x, np.int64), np.asarray(y, np.int64)
+    """The PT of oriented screen triangles (the pipeline's case)."""
     z = np.asarray(z, np.float64)
-    px, py = x / SUBPIXEL_SCALE, y / SUBPIXEL_SCALE
-    e1 = np.stack([px[:, 1] - px[:, 0], py[:, 1] - py[:, 0], z[:, 1] - z[:, 0]], axis=1)
-    e2 = np.stack([px[:, 2] - px[:, 0], py[:, 2] - py[:, 0], z[:, 2] - z[:, 0]], axis=1)
-    n = np.cross(e1, e2)
-    d = -np.einsum("ij,ij->i", n, np.stack([px[:, 0], py[:, 0], z[:, 0]], axis=1))
     return PolygonTable(
-        x=np.ascontiguousarray(x),
-        y=np.ascontiguousarray(y),
+        x=np.ascontiguousarray(x, dtype=np.int64),
+        y=np.ascontiguousarray(y, dtype=np.int64),
         z=np.ascontiguousarray(z),
-        area=np.ascontiguousarray(np.asarray(area, np.int64)),
-        z_min=z.min(axis=1),
-        z_max=z.max(axis=1),
-        plane=np.c_[n, d],
+        area=np.ascontiguousarray(area, dtype=np.int64),
+        z_min=np.minimum(np.minimum(z[:, 0], z[:, 1]), z[:, 2]),
+        z_max=np.maximum(np.maximum(z[:, 0], z[:, 1]), z[:, 2]),
     )

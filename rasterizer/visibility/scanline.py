@@ -157,8 +157,9 @@ def scanline_trace(scene_or_polygons, rows, *, width=None, height=None, max_span
             for s in tr_span[slot, : min(tr_span_n[slot], max_spans)]
         ]
         traced[r] = {"aet": aet, "spans": spans, "truncated": bool(tr_span_n[slot] > max_spans)}
+    planes = pt.planes()
     polygons = [
-        {"polygon": p, "plane": [float(v) for v in pt.plane[p]], "z_min": float(pt.z_min[p]), "z_max": float(pt.z_max[p])}
+        {"polygon": p, "plane": [float(v) for v in planes[p]], "z_min": float(pt.z_min[p]), "z_max": float(pt.z_max[p])}
         for p in range(len(pt))
     ]
     return {
