@@ -178,6 +178,42 @@ def _positive_int(text: str) -> int:
 SHADING_CHOICES = ("flat", "gouraud", "phong")
 VISIBILITY_CHOICES = ("auto", "scanline", "zbuffer", "abuffer", "raycast")
 BACKEND_CHOICES = ("numba", "numpy")
+TONE_CHOICES = ("none", "reinhard")  # schema.TONES
+AOV_CHOICES = ("depth", "normal", "face")  # shading.aov.AOV_NAMES
+
+
+def _aov_list(text: str) -> tuple[str, ...]:
+    """`--aov depth,normal` -> ("depth", "normal"); unknown names are usage errors."""
+    import difflib
+
+    names: list[str] = []
+    for raw in text.split(","):
+        name = raw.strip()
+        if not name:
+            continue
+        if name not in AOV_CHOICES:
+            close = difflib.get_close_matches(name.lower(), AOV_CHOICES, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise argparse.ArgumentTypeError(
+                f"unknown AOV '{name}'{hint}; expected a comma-separated list of {', '.join(AOV_CHOICES)}"
+            )
+        if name not in names:
+            names.append(name)
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(AOV_CHOICES)}, got '{text}'")
+    return tuple(names)
+
+
+def _finite_float(text: str) -> float:
+    import math
+
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got '{text}'")
+    return x
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -206,15 +242,24 @@ def build_parser() -> argparse.ArgumentParser:
         "render",
         parents=[overrides],
         help="render a scene to an image",
-        description="Render SCENE to an image (.png, or .npy for float32 linear radiance).",
+        description="Render SCENE to an image (.png; .npy or .pfm for float32 linear radiance).",
     )
-    r.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML)")
+    r.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML), or an OBJ file to render on its own")
     r.add_argument("-o", "--output", metavar="OUT", type=Path, help="output file (default: SCENE's name with .png, here)")
     r.add_argument("--size", metavar="WxH", type=_size_arg, help="image size, e.g. 320x240")
     r.add_argument("--shading", choices=SHADING_CHOICES)
     r.add_argument("--visibility", choices=VISIBILITY_CHOICES)
     r.add_argument("--backend", choices=BACKEND_CHOICES)
     r.add_argument("--samples", metavar="N", type=_positive_int, help="supersampling per axis")
+    r.add_argument(
+        "--aov",
+        metavar="LIST",
+        type=_aov_list,
+        help=f"also write AOVs beside OUT, comma-separated from {','.join(AOV_CHOICES)} "
+        "(OUT.depth.png, ...; .npy/.pfm raw values when OUT is .npy/.pfm)",
+    )
+    r.add_argument("--exposure", metavar="STOPS", type=_finite_float, help="scale radiance by 2**STOPS before the tone curve")
+    r.add_argument("--tone", choices=TONE_CHOICES, help="tone curve (reinhard: x / (1 + x))")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     r.set_defaults(func=cmd_render)
 
@@ -224,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="validate a scene without rendering it",
         description="Validate SCENE and report what it contains; renders nothing.",
     )
-    c.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML)")
+    c.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML), or an OBJ file")
     c.set_defaults(func=cmd_check)
     return parser
 
@@ -284,16 +329,20 @@ def _apply_all(d: dict, settings: list[tuple[str, Any]], overrides: list[tuple[s
             raise _Exit(EX_DATAERR) from None
 
 
-def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]]):
+def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]], quiet: bool = False):
     from rasterizer.scene import SceneError, scene_from_dict
 
     try:
         d = _read_dict(path)
         _apply_all(d, settings, overrides)
-        return scene_from_dict(d, source=str(path), base_dir=path.parent)
+        scene = scene_from_dict(d, source=str(path), base_dir=path.parent)
     except SceneError as exc:
         _print_scene_error(exc)
         raise _Exit(EX_DATAERR) from None
+    if not quiet:
+        for warning in scene.warnings:
+            print(f"warning: {warning}", file=sys.stderr)
+    return scene
 
 
 def cmd_check(args) -> int:
@@ -347,10 +396,9 @@ class _Progress:
 
 def _check_output_path(out: Path) -> None:
     # Fail before a long render, not after, for the mistakes visible up front.
-    from rasterizer.image.write import SUPPORTED_EXTENSIONS, OutputError
+    from rasterizer.image.write import check_extension
 
-    if out.suffix.lower() not in SUPPORTED_EXTENSIONS:
-        raise OutputError(f"unsupported output format '{out.suffix or '(no extension)'}'; use .png or .npy")
+    check_extension(out)
     parent = out.parent
     if not parent.is_dir():
         raise OutputError(f"cannot write '{out}': directory '{parent}' does not exist")
@@ -371,8 +419,13 @@ def cmd_render(args) -> int:
         value = getattr(args, name)
         if value is not None:
             settings.append((f"render.{name}", value))
+    for name in ("exposure", "tone"):
+        value = getattr(args, name)
+        if value is not None:
+            settings.append((f"render.output.{name}", value))
+    aovs = args.aov or ()
 
-    scene = _load(args.scene, settings, args.overrides)
+    scene = _load(args.scene, settings, args.overrides, quiet=args.quiet)
     try:
         _check_output_path(out)
     except OutputError as exc:
@@ -384,7 +437,7 @@ def cmd_render(args) -> int:
     progress = _Progress(args.quiet)
     t0 = time.perf_counter()
     try:
-        result = render(scene, progress=progress)
+        result = render(scene, progress=progress, aovs=aovs) if aovs else render(scene, progress=progress)
     except SceneError as exc:
         # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
         _print_scene_error(exc)
@@ -395,6 +448,7 @@ def cmd_render(args) -> int:
 
     try:
         result.save(out, metadata={"Software": f"{PROG} {__version__}"})
+        aov_paths = result.save_aovs(out, aovs, metadata={"Software": f"{PROG} {__version__}"}) if aovs else []
     except OutputError as exc:
         _error(str(exc))
         return EX_CANTCREAT
@@ -406,6 +460,8 @@ def cmd_render(args) -> int:
         if "compile" in times:
             msg += f" (compile {float(times['compile']):.2f} s)"
         print(msg, file=sys.stderr)
+        if aov_paths:
+            print("wrote " + ", ".join(str(p) for p in aov_paths), file=sys.stderr)
     return EX_OK
 
 

@@ -20,7 +20,9 @@ from rasterizer.geometry.transforms import apply_directions, apply_homogeneous, 
 from rasterizer.pack import pack_scene
 from rasterizer.result import Result
 from rasterizer.scene.errors import SceneError
+from rasterizer.scene.digest import scene_hash
 from rasterizer.scene.schema import Scene
+from rasterizer.shading.aov import aov_names, fragment_normals
 from rasterizer.shading.shade import ShadingInputs, shade
 from rasterizer.shading.tables import light_table, material_table
 from rasterizer.visibility.fragments import Fragments
@@ -29,15 +31,18 @@ from rasterizer.visibility.setup import setup_triangles
 Progress = Callable[[str, int, int], None]
 STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
 
-_RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background"}
+_RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage"}
 
 
-def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Result:
+def render(scene: Scene, *, progress: Progress | None = None, aovs=(), **overrides) -> Result:
     """Render a validated scene. Keyword overrides replace `[render]` settings
-    (visibility, shading, width, height, samples, backend, background)."""
+    (visibility, shading, width, height, samples, backend, background).
+    `aovs` names extra outputs to compute (shading/aov.py): "normal" fills
+    `Result.normal`; "depth" and "face" are always there."""
+    aovs = aov_names(aovs)
     scene = _with_overrides(scene, overrides)
     settings = scene.render
-    stats: dict = {"time": {}, "settings": dataclasses.asdict(settings)}
+    stats: dict = {"time": {}, "settings": dataclasses.asdict(settings), "scene_hash": scene_hash(scene)}
     clock = _StageClock(stats["time"], progress)
 
     if settings.backend == "numba":
@@ -58,8 +63,13 @@ def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Re
         screen = setup_triangles(clipped, width, height, packed.triangle_cull)
 
     with clock("visibility"):
-        method = _visibility_method(settings.visibility)
-        frags = _visible(screen, method, settings.backend)
+        method = _visibility_method(settings.visibility, packed)
+        if method == "abuffer":
+            lists = _fragment_lists(screen, packed, settings)
+            frags = Fragments.empty(0, 0)
+            frags.stats.update(lists.stats)
+        else:
+            frags = _visible(screen, method, settings.backend)
 
     with clock("shade"):
         nm = view[:3, :3]  # rigid: its own inverse transpose
@@ -78,13 +88,23 @@ def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Re
             global_ambient=np.asarray(scene.ambient, dtype=np.float64),
             background=np.asarray(settings.background, dtype=np.float64),
         )
-        rgb, shade_stats = shade(frags, inputs, settings.shading, settings.backend)
+        if method == "abuffer":
+            from rasterizer.shading.transparency import shade_lists
+
+            rgb, depth, nearest, shade_stats = shade_lists(
+                lists, screen, inputs, packed.materials, settings.shading, settings.backend
+            )
+            frags = Fragments(nearest, depth, np.zeros(depth.shape + (3,)), frags.stats)
+        else:
+            rgb, shade_stats = shade(frags, inputs, settings.shading, settings.backend)
 
     with clock("resolve"):
         face = np.where(frags.covered, packed.triangle_face[np.maximum(frags.triangle, 0)], -1)
         depth = frags.depth
+        normal = fragment_normals(frags, inputs) if "normal" in aovs else None
         if s > 1:
             rgb, depth, face = _box_filter(rgb, depth, face, s)
+            normal = None if normal is None else normal[s // 2 :: s, s // 2 :: s]  # the sample `face` keeps
 
     stats.update(frags.stats)
     stats.update(shade_stats)
@@ -98,7 +118,7 @@ def render(scene: Scene, *, progress: Progress | None = None, **overrides) -> Re
         }
     )
     stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)
-    return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output)
+    return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output, normal=normal)
 
 
 def _clip(scene: Scene, packed, view: np.ndarray):
@@ -129,20 +149,32 @@ def _with_overrides(scene: Scene, overrides: dict) -> Scene:
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **fields))
 
 
-AVAILABLE_VISIBILITY = ("zbuffer", "scanline")
+AVAILABLE_VISIBILITY = ("zbuffer", "scanline", "abuffer")
 
 
-def _visibility_method(requested: str) -> str:
-    # "auto" chooses among the paths this build has; the A-buffer and the ray
-    # cast will join the choice (issues 5, 6, 8).
+def _visibility_method(requested: str, packed) -> str:
+    # "auto": the A-buffer only when some drawn surface is translucent (an
+    # opaque scene never allocates one); otherwise the z-buffer.
     if requested == "auto":
-        return "zbuffer"
+        from rasterizer.shading.transparency import is_opaque
+
+        used = np.unique(packed.triangle_material)
+        return "zbuffer" if all(is_opaque(packed.materials[m]) for m in used) else "abuffer"
     if requested not in AVAILABLE_VISIBILITY:
         raise SceneError(
             [f"render.visibility: '{requested}' is not available in this version; use one of "
              + ", ".join(("auto",) + AVAILABLE_VISIBILITY)]
         )
     return requested
+
+
+def _fragment_lists(screen, packed, settings):
+    from rasterizer.shading.transparency import is_opaque
+    from rasterizer.visibility.abuffer import abuffer
+
+    opaque_material = np.array([is_opaque(m) for m in packed.materials])
+    opaque = opaque_material[packed.triangle_material[screen.source]]
+    return abuffer(screen, opaque, settings.layers, settings.coverage, settings.backend)
 
 
 def _visible(screen, method: str, backend: str) -> Fragments:

@@ -1,12 +1,21 @@
-"""What `render` returns: the linear image, its depth and face-id maps, and stats.
+"""What `render` returns: the linear image, its depth, face-id and normal maps, and stats.
 
-The float radiance is kept as is; encoding for display happens only when the
-result is shown or saved (DESIGN section 3: colours are linear until output),
-so the same Result can be saved as PNG and as .npy without loss.
+The float radiance is kept as is; encoding for display (the image pipeline
+of seed 000_6513f72eb49251f1.txt: exposure, tone, clamp or normalize per
+seed 003_86b2427b9f1716a8.txt, sRGB/gamma, dither) happens only when the
+result is shown or saved (DESIGN section 3: colours are linear until
+output), so the same Result can be saved as PNG, .npy and .pfm without loss.
+
+A saved PNG carries text chunks saying what made it (`metadata()`):
+`rasterizer-scene-hash` (sha256 of the scene's canonical JSON,
+`rasterizer.scene.digest`), `rasterizer-options` (JSON of the render
+settings), `rasterizer-timings` (JSON of `stats["time"]`, seconds) and
+`Software`.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from io import BytesIO
 from pathlib import Path
@@ -14,7 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from rasterizer.image.write import display_uint8, write_image
+from rasterizer.image.write import display_uint8, display_uint16, write_image
 from rasterizer.scene.schema import OutputSettings
 
 
@@ -25,6 +34,9 @@ class Result:
     face: np.ndarray  # (H, W) int face id, -1 where empty
     stats: dict[str, Any] = field(default_factory=dict)
     output: OutputSettings = field(default_factory=OutputSettings)
+    # (H, W, 3) float view-space unit normal of the visible surface, zeros
+    # where empty; None unless rendered with aovs=("normal",).
+    normal: np.ndarray | None = None
 
     @property
     def width(self) -> int:
@@ -38,9 +50,48 @@ class Result:
         """(H, W, 3) uint8: range-mapped, encoded and quantized per `output`."""
         return display_uint8(self.rgb, self.output)
 
+    def to_uint16(self) -> np.ndarray:
+        """(H, W, 3) uint16: what a 16-bit PNG (`output.bits = 16`) holds."""
+        return display_uint16(self.rgb, self.output)
+
+    def metadata(self) -> dict[str, str]:
+        """The text chunks a saved PNG gets: scene hash, options, timings, Software.
+
+        Keys whose source is missing from `stats` (a Result built by hand) are
+        left out; `Software` is always there.
+        """
+        from rasterizer import __version__
+
+        meta: dict[str, str] = {}
+        stats = self.stats or {}
+        if stats.get("scene_hash"):
+            meta["rasterizer-scene-hash"] = str(stats["scene_hash"])
+        if "settings" in stats:
+            meta["rasterizer-options"] = json.dumps(stats["settings"], sort_keys=True, default=str)
+        if "time" in stats:
+            meta["rasterizer-timings"] = json.dumps(stats["time"], sort_keys=True, default=str)
+        meta["Software"] = f"rasterizer {__version__}"
+        return meta
+
     def save(self, path, metadata: Mapping[str, str] | None = None) -> Path:
-        """Write the image; the format follows the extension (.png or .npy)."""
-        return write_image(path, self.rgb, self.output, metadata)
+        """Write the image; the format follows the extension (.png, .npy or .pfm).
+
+        A PNG gets `metadata()` as text chunks, updated with `metadata`.
+        """
+        return write_image(path, self.rgb, self.output, {**self.metadata(), **(metadata or {})})
+
+    def save_aovs(self, base_path, names, metadata: Mapping[str, str] | None = None) -> list[Path]:
+        """Write AOVs beside `base_path`: `out.png` -> `out.depth.png`, `out.normal.png`, ...
+
+        `names`: some of "depth", "normal", "face" (a list or "depth,face").
+        The format follows `base_path`'s extension; the mappings are in
+        `rasterizer.image.aovs`. "normal" needs a Result rendered with
+        aovs=("normal",). Returns the paths written.
+        """
+        from rasterizer.image.aovs import write_aovs
+
+        meta = {**self.metadata(), **(metadata or {})}
+        return write_aovs(base_path, names, self.depth, self.normal, self.face, meta)
 
     def _repr_png_(self) -> bytes:
         from PIL import Image

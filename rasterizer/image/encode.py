@@ -1,16 +1,25 @@
-"""Linear radiance to display values in [0, 1]: range mapping, then a transfer curve.
+"""Linear radiance to display values in [0, 1]: tone, range mapping, transfer curve.
 
 The shader works in linear RGB and may produce values above 1 (several
-bright lights) or, through a bug elsewhere, NaN. Seed 003 offers two ways to
-bring intensities into [0, 1]: clip them, or normalize the whole image by its
-maximum. After that the values are encoded for display: the sRGB curve of
-IEC 61966-2-1, a plain power-law gamma, or left linear.
+bright lights) or, through a bug elsewhere, NaN. The image pipeline of seed
+000_6513f72eb49251f1.txt is "tone reproduction -> dither -> gamma"; here,
+in order: exposure and the tone curve (`rasterizer.image.tone`), then one of
+the two ways seed 003_86b2427b9f1716a8.txt offers to bring intensities into
+[0, 1]: clip them, or normalize the whole image by its maximum. After that
+the values are encoded for display: the sRGB curve of IEC 61966-2-1, a plain
+power-law gamma, or left linear. Dither and quantization follow in
+`rasterizer.image.quantize`.
+
+Note that with range = "normalize" and tone = "none", exposure cancels out
+(the image is divided by its own maximum); with tone = "reinhard" it does
+not, since the curve is not linear.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from rasterizer.image.tone import tone_reproduce
 from rasterizer.scene.schema import OutputSettings
 
 #: IEC 61966-2-1 constants. The linear-side knee is 0.0031308 and the encoded
@@ -92,10 +101,15 @@ def apply_encoding(x, encoding: str, gamma: float = 2.2) -> np.ndarray:
 
 
 def to_display(rgb_linear, output: OutputSettings | None = None) -> np.ndarray:
-    """(H, W, 3) linear radiance -> (H, W, 3) float64 display values in [0, 1]."""
+    """(H, W, 3) linear radiance -> (H, W, 3) float64 display values in [0, 1].
+
+    exposure -> tone curve -> range (clamp | normalize) -> encoding; the
+    input is never modified.
+    """
     if output is None:
         output = OutputSettings()
-    mapped = map_range(rgb_linear, output.range)
+    toned = tone_reproduce(rgb_linear, output.exposure, output.tone)
+    mapped = map_range(toned, output.range)
     return apply_encoding(mapped, output.encoding, output.gamma)
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-TONES = ("none", "reinhard")
+from rasterizer.scene.schema import TONES
 
 
 def apply_exposure(rgb, stops: float) -> np.ndarray:
@@ -64,8 +64,19 @@ def apply_tone(rgb, tone: str) -> np.ndarray:
 
 
 def tone_reproduce(rgb, exposure: float = 0.0, tone: str = "none") -> np.ndarray:
-    """Exposure, then the tone curve: steps 1 and 2 of the module docstring."""
-    return apply_tone(apply_exposure(rgb, exposure), tone)
+    """Exposure, then the tone curve: steps 1 and 2 of the module docstring.
+
+    Never modifies `rgb`; when both steps are the identity (the defaults) it
+    returns `rgb` itself as float64, without a copy.
+    """
+    if tone not in TONES:
+        raise ValueError(f"unknown tone curve {tone!r}; expected one of {', '.join(map(repr, TONES))}")
+    x = np.asarray(rgb, dtype=np.float64)
+    if float(exposure) != 0.0:
+        x = apply_exposure(x, exposure)
+    if tone == "reinhard":
+        x = reinhard(x)
+    return x
 
 
 __all__ = ["TONES", "apply_exposure", "reinhard", "apply_tone", "tone_reproduce"]

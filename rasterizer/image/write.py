@@ -1,8 +1,13 @@
 """Write a rendered image to disk, atomically, in a format chosen by extension.
 
-`.png` is the display image (encoded and quantized to 8 bits per channel as
-the scene's output settings say); `.npy` is the linear radiance itself as
-float32, for tests, notebooks and anything that wants to post-process.
+`.png` is the display image, run through the image pipeline of seed
+000_6513f72eb49251f1.txt as the scene's output settings say (exposure, tone
+curve, clamp or normalize per seed 003_86b2427b9f1716a8.txt, sRGB or gamma,
+dither) and quantized to 8 bits per channel, or 16 with `bits = 16`. `.npy`
+is the linear radiance itself as float32, and `.pfm` the same as a portable
+float map (`rasterizer.image.pfm`), for tests, notebooks and HDR tools.
+Text metadata (`metadata=`) goes into PNG tEXt/iTXt chunks; the float
+formats have nowhere to put it and ignore it.
 
 Every write goes to a temporary file in the target's own directory and is
 then renamed over the target with `os.replace`, which is atomic on POSIX and
@@ -16,24 +21,43 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import Mapping
+from typing import BinaryIO, Callable, Mapping
 
 import numpy as np
 
 from rasterizer.image.encode import to_display
-from rasterizer.image.quantize import to_uint8
+from rasterizer.image.quantize import to_uint8, to_uint16
 from rasterizer.scene.schema import OutputSettings
 
-SUPPORTED_EXTENSIONS = (".png", ".npy")
+SUPPORTED_EXTENSIONS = (".png", ".npy", ".pfm")
 
 
 class OutputError(Exception):
     """The output file cannot be written: bad format, missing directory, permissions."""
 
 
+def unsupported_format_message(path) -> str:
+    shown = Path(path).suffix or "(no extension)"
+    listed = ", ".join(SUPPORTED_EXTENSIONS[:-1]) + " or " + SUPPORTED_EXTENSIONS[-1]
+    return f"unsupported output format '{shown}'; use {listed}"
+
+
+def check_extension(path) -> str:
+    """The lower-case extension of `path`; OutputError if it is not supported."""
+    ext = Path(path).suffix.lower()
+    if ext not in SUPPORTED_EXTENSIONS:
+        raise OutputError(unsupported_format_message(path))
+    return ext
+
+
 def display_uint8(rgb_linear, output: OutputSettings) -> np.ndarray:
-    """The (H, W, 3) uint8 pixels a PNG of this radiance would hold."""
-    return to_uint8(to_display(rgb_linear, output), dither=output.dither)
+    """The (H, W, 3) uint8 pixels an 8-bit PNG of this radiance would hold."""
+    return to_uint8(to_display(rgb_linear, output), dither=output.dither, seed=output.dither_seed)
+
+
+def display_uint16(rgb_linear, output: OutputSettings) -> np.ndarray:
+    """The (H, W, 3) uint16 pixels a 16-bit PNG (`bits = 16`) of this radiance would hold."""
+    return to_uint16(to_display(rgb_linear, output), dither=output.dither, seed=output.dither_seed)
 
 
 def _check_image(rgb_linear) -> np.ndarray:
@@ -44,6 +68,12 @@ def _check_image(rgb_linear) -> np.ndarray:
 
 
 def _write_png(fileobj, rgb, output: OutputSettings, metadata: Mapping[str, str] | None) -> None:
+    if output.bits == 16:
+        # Pillow cannot write 16-bit RGB; our own encoder can.
+        from rasterizer.image.png import encode_png
+
+        fileobj.write(encode_png(display_uint16(rgb, output), {str(k): str(v) for k, v in (metadata or {}).items()}))
+        return
     from PIL import Image, PngImagePlugin
 
     info = PngImagePlugin.PngInfo()
@@ -60,7 +90,14 @@ def _write_npy(fileobj, rgb, output: OutputSettings, metadata) -> None:
     np.save(fileobj, np.ascontiguousarray(rgb, dtype=np.float32), allow_pickle=False)
 
 
-_WRITERS = {".png": _write_png, ".npy": _write_npy}
+def _write_pfm(fileobj, rgb, output: OutputSettings, metadata) -> None:
+    # Like .npy: the raw linear radiance, as float32, bottom row first.
+    from rasterizer.image.pfm import pfm_bytes
+
+    fileobj.write(pfm_bytes(rgb))
+
+
+_WRITERS = {".png": _write_png, ".npy": _write_npy, ".pfm": _write_pfm}
 
 
 def _new_file_mode(target: Path) -> int:
@@ -101,12 +138,19 @@ def write_image(
     if output is None:
         output = OutputSettings()
     path = Path(path)
-    ext = path.suffix.lower()
-    writer = _WRITERS.get(ext)
-    if writer is None:
-        shown = path.suffix or "(no extension)"
-        raise OutputError(f"unsupported output format '{shown}'; use .png or .npy")
+    writer = _WRITERS[check_extension(path)]
     rgb = _check_image(rgb_linear)
+    return atomic_write(path, lambda f: writer(f, rgb, output, metadata))
+
+
+def atomic_write(path, write: Callable[[BinaryIO], object]) -> Path:
+    """Call `write(fileobj)` on a temporary file beside `path`, then rename it over `path`.
+
+    The target is either the complete new file or untouched (and no
+    temporary file is left behind), whatever happens in `write`. OSErrors
+    become OutputError with a readable message.
+    """
+    path = Path(path)
     if path.is_dir():
         raise OutputError(f"cannot write '{path}': it is a directory")
 
@@ -120,7 +164,7 @@ def write_image(
     # temporary file behind.
     try:
         with os.fdopen(fd, "wb") as f:
-            writer(f, rgb, output, metadata)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp_name, _new_file_mode(path))
@@ -136,4 +180,12 @@ def write_image(
     return path
 
 
-__all__ = ["OutputError", "SUPPORTED_EXTENSIONS", "write_image", "display_uint8"]
+__all__ = [
+    "OutputError",
+    "SUPPORTED_EXTENSIONS",
+    "write_image",
+    "atomic_write",
+    "check_extension",
+    "display_uint8",
+    "display_uint16",
+]

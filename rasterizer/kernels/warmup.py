@@ -30,6 +30,12 @@ def warm_up() -> float:
     screen = setup_snapped([[0, 512, 0]], [[0, 0, 512]], np.zeros((1, 3)), None, None, None, 2, 2)
     zbuffer(screen, "numba")
     frags = scanline(screen, "numba")
+    from rasterizer.kernels.abuffer import composite
+    from rasterizer.visibility.abuffer import abuffer
+
+    lists = abuffer(screen, np.array([False]), 2, 2, "numba")
+    composite(lists.count, lists.mask, np.zeros((2, 2, 2, 3)), np.zeros((2, 2, 2)), lists.cut_tri,
+              np.zeros((2, 2, 3)), np.zeros(3), 4, np.empty((2, 2, 3)))
     tri_out, bary = frags.triangle, frags.bary
 
     p = np.zeros((3, 3))

@@ -45,8 +45,16 @@ def _syntax_error(path: Path, err: tomllib.TOMLDecodeError, text: str) -> SceneE
 
 
 def read_scene_dict(path: str | Path) -> dict:
-    """The TOML file at `path` as a plain dict, not yet validated."""
+    """The TOML file at `path` as a plain dict, not yet validated.
+
+    An OBJ file (`.obj`) reads as a scene of its own: the model with a
+    default camera and lights (`obj_scene.scene_dict_from_obj`).
+    """
     path = Path(path)
+    if path.suffix.lower() == ".obj":
+        from rasterizer.scene.obj_scene import scene_dict_from_obj
+
+        return scene_dict_from_obj(path)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
@@ -70,7 +78,8 @@ def read_scene_dict(path: str | Path) -> dict:
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Read and validate a scene file; relative paths in it resolve against its directory."""
+    """Read and validate a scene file (or an OBJ, see read_scene_dict); relative paths
+    in it resolve against its directory."""
     path = Path(path)
     d = read_scene_dict(path)
     return scene_from_dict(d, source=str(path), base_dir=path.parent)

@@ -66,6 +66,8 @@ class RenderSettings:
     shading: str = "phong"  # one of SHADING_MODES
     samples: int = 1  # supersampling per axis, >= 1
     backend: str = "numba"  # one of BACKENDS
+    layers: int = 8  # A-buffer: fragments kept per pixel in front of the nearest opaque one
+    coverage: int = 1  # A-buffer: coverage samples per axis (1, 2, 4 or 8), 1 = pixel centre
     output: OutputSettings = field(default_factory=OutputSettings)
 
 
@@ -112,7 +114,12 @@ class Material:
     specular: Vec3 = (0.0, 0.0, 0.0)
     shininess: float = 0.0  # >= 0
     emission: Vec3 = (0.0, 0.0, 0.0)
-    opacity: float = 1.0  # [0, 1]
+    opacity: float = 1.0  # [0, 1]; scene key `kt` sets 1 - kt (seed 000's transmission coefficient)
+    # Seed 000's non-linear transparency factor (min, max, power): the
+    # transparency is min + (max - min) (1 - (1 - |Nz|)^power), so a surface
+    # seen face-on is `max` transparent and thickens toward `min` at its
+    # silhouette; it replaces `opacity` when given.
+    transparency: tuple[float, float, float] | None = None
 
 
 #: The material an object gets when it names none.
@@ -180,6 +187,7 @@ class Scene:
     objects: tuple[SceneObject, ...] = ()
     source: str = "<dict>"  # file name used in error messages
     base_dir: Path | None = None  # relative paths resolve against this
+    warnings: tuple[str, ...] = ()  # things the scene asks for that render differently (e.g. OBJ/MTL import)
 
     def material_of(self, obj: SceneObject) -> Material:
         return self.materials.get(obj.material, DEFAULT_MATERIAL)

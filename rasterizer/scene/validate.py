@@ -63,7 +63,7 @@ __all__ = [
 ]
 
 TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects")
-RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output")
+RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output", "layers", "coverage")
 OUTPUT_KEYS = ("encoding", "gamma", "dither", "range", "exposure", "tone", "bits", "dither_seed")
 CAMERA_KEYS = ("projection", "position", "look_at", "up", "fov", "height", "near", "far")
 AMBIENT_KEYS = ("color",)
@@ -88,6 +88,8 @@ MATERIAL_KEYS = (
     "shininess",
     "emission",
     "opacity",
+    "kt",
+    "transparency",
     "color",
     "ka",
     "kd",
@@ -260,6 +262,7 @@ class _Validator:
     def __init__(self, source: str, base_dir: Path | None):
         self.err = ErrorCollector(source)
         self.base_dir = base_dir
+        self.obj_import = None  # obj_scene.ObjImport, made by the first `file` object
 
     # -- leaf checkers -----------------------------------------------------
 
@@ -384,7 +387,33 @@ class _Validator:
         materials, names = self.materials(d.get("materials", _MISSING))
         kw["materials"] = MappingProxyType(materials)
         kw["objects"] = self.objects(d.get("objects", _MISSING), names)
-        return Scene(**kw, source=self.err.source, base_dir=self.base_dir)
+        scene = Scene(**kw, source=self.err.source, base_dir=self.base_dir)
+        # OBJ/MTL import: add the materials and warnings `file` objects brought.
+        return scene if self.obj_import is None else self.obj_import.finish(scene)
+
+    def material_transparency(self, t: dict, path: tuple, kw: dict) -> None:
+        """Seed 000's transmission coefficient kt (opacity = 1 - kt) and its
+        non-linear transparency factor {min, max, power}."""
+        if "kt" in t:
+            kt = self.number(t["kt"], path + ("kt",), lo=0, hi=1)
+            if "opacity" in t:
+                self.err.add(path + ("kt",), "expected either kt or opacity, got both")
+            elif kt is not INVALID:
+                kw["opacity"] = 1.0 - kt
+        if "transparency" in t:
+            tp = path + ("transparency",)
+            table = self.table(t["transparency"], tp, ("min", "max", "power"))
+            if table is None:
+                return
+            lo = self.number(table.get("min", 0.0), tp + ("min",), lo=0, hi=1)
+            hi = self.number(table.get("max", 1.0), tp + ("max",), lo=0, hi=1)
+            power = self.number(table.get("power", 1.0), tp + ("power",), lo=0)
+            if INVALID in (lo, hi, power):
+                return
+            if lo > hi:
+                self.err.add(tp, f"expected min <= max, got min {lo} > max {hi}")
+                return
+            kw["transparency"] = (float(lo), float(hi), float(power))
 
     def render(self, v: object) -> RenderSettings:
         if v is _MISSING:
@@ -420,6 +449,13 @@ class _Validator:
             kw["samples"] = samples
         if "output" in t:
             kw["output"] = self.output(t["output"], path + ("output",))
+        if "layers" in t:
+            kw["layers"] = self.number(t["layers"], path + ("layers",), integer=True, lo=1, hi=256)
+        if "coverage" in t:
+            n = self.number(t["coverage"], path + ("coverage",), integer=True, lo=1, hi=8)
+            if n is not INVALID and n not in (1, 2, 4, 8):
+                n = self.fail(path + ("coverage",), "1, 2, 4 or 8 samples per axis", n)
+            kw["coverage"] = n
         return RenderSettings(**{k: x for k, x in kw.items() if x is not INVALID})
 
     def output(self, v: object, path: tuple) -> Any:
@@ -682,6 +718,7 @@ class _Validator:
             kw["shininess"] = self.number(t["shininess"], path + ("shininess",), lo=0)
         if "opacity" in t:
             kw["opacity"] = self.number(t["opacity"], path + ("opacity",), lo=0, hi=1)
+        self.material_transparency(t, path, kw)
         for key in ("ka", "kd", "ks"):
             if key in t:
                 kw[key] = self.number(t[key], path + (key,), lo=0, hi=1)
@@ -725,7 +762,9 @@ class _Validator:
         out = []
         for i, item in enumerate(self.array_of_tables(v, ("objects",), "[[objects]]")):
             obj = self.object(item, ("objects", i), material_names)
-            if obj is not INVALID:
+            if isinstance(obj, tuple):  # a `file` object, expanded by its OBJ's materials
+                out.extend(obj)
+            elif obj is not INVALID:
                 out.append(obj)
         return tuple(out)
 
@@ -784,6 +823,14 @@ class _Validator:
             kw["name"] = f"objects[{path[-1]}]"
         if mesh is INVALID or any(x is INVALID for x in kw.values()):
             return INVALID
+        if mesh.kind == "file":
+            # OBJ/MTL import (obj_scene.py): parse the OBJ; without a `material`
+            # it becomes one object per `usemtl` group with the file's materials.
+            from rasterizer.scene.obj_scene import ObjImport
+
+            if self.obj_import is None:
+                self.obj_import = ObjImport(self.err)
+            return self.obj_import.expand(SceneObject(mesh=mesh, **kw), path, named_material="material" in t)
         return SceneObject(mesh=mesh, **kw)
 
     def mesh(self, v: object, path: tuple, obj: Mapping, params: Mapping[str, _Param]) -> Any:

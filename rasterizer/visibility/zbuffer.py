@@ -127,13 +127,20 @@ def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba") ->
         return frags
     row, col = np.nonzero(tri >= 0)
     t = tri[row, col]
+    frags.depth[row, col], frags.bary[row, col], frags.triangle[row, col] = resolve_points(screen, t, col, row)
+    return frags
+
+
+def resolve_points(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row: np.ndarray):
+    """Depth, source barycentrics (N, 3) and source triangle of screen
+    triangles `t` at pixel centres (col, row): the resolve, vectorized."""
     e0, e1, e2 = pixel_edges(screen, t, col, row)
     z = screen.z[t]
-    frags.depth[row, col] = _depth(e0, e1, e2, z[:, 0], z[:, 1], z[:, 2], screen.area[t])
+    depth = _depth(e0, e1, e2, z[:, 0], z[:, 1], z[:, 2], screen.area[t])
     iw = screen.inv_w[t]
     w0, w1, w2 = _weights(e0, e1, e2, iw[:, 0], iw[:, 1], iw[:, 2])
     corner = screen.bary[t]
+    bary = np.empty((len(t), 3))
     for k in range(3):
-        frags.bary[row, col, k] = w0 * corner[:, 0, k] + w1 * corner[:, 1, k] + w2 * corner[:, 2, k]
-    frags.triangle[row, col] = screen.source[t]
-    return frags
+        bary[:, k] = w0 * corner[:, 0, k] + w1 * corner[:, 1, k] + w2 * corner[:, 2, k]
+    return depth, bary, screen.source[t]

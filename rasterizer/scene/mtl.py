@@ -1,0 +1,322 @@
+"""Wavefront MTL material libraries: each `newmtl` becomes a schema `Material`.
+
+The mapping is OpenGL-style (as glMaterial): ambient = Ka, diffuse = Kd,
+specular = Ks, emission = Ke, shininess = Ns (clamped to >= 0, the range the
+scene validator allows), opacity = d, or 1 - Tr when only Tr is given. A
+statement a material does not give keeps the schema's default (OpenGL's).
+
+`illum` chooses the reflection model from the terms it turns on:
+
+  ====  =========================================  ==============  ==========================
+  illum  terms (MTL spec)                           model           dropped (with a warning)
+  ====  =========================================  ==============  ==========================
+  0      colour, no lighting                        unlit (Kd)      -
+  1      ambient + diffuse                          lambert         -
+  2      + specular highlight                       blinn-phong     -
+  3      + ray-traced reflection                    blinn-phong     reflection
+  4      glass + ray-traced reflection              blinn-phong     glass, reflection
+  5      Fresnel + ray-traced reflection            blinn-phong     Fresnel reflection
+  6      refraction + ray-traced reflection         blinn-phong     refraction, reflection
+  7      Fresnel refraction + reflection            blinn-phong     Fresnel refraction, ...
+  8      reflection map (no ray trace)              blinn-phong     reflection (map)
+  9      glass, no ray trace                        blinn-phong     glass
+  10     shadows cast onto invisible surfaces       blinn-phong     shadows on invisible surfaces
+  ====  =========================================  ==============  ==========================
+
+Models 3-10 keep the local terms illum 2 has (and the transparency d gives);
+what they ask beyond that is named in a warning. Without `illum` a material
+is illum 2 (with Ks absent that is plain Lambert anyway).
+
+Texture maps, `Tf`, `sharpness`, `bump`, `refl`, the PBR extension (`Pr`,
+`Pm`, ...) are tolerated and ignored, one note per statement kind collected
+into the warnings. Anything else is an error: `file:LINE: message`, up to
+MAX_ERRORS bad lines collected before one SceneError is raised.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+from rasterizer.scene.errors import SceneError
+from rasterizer.scene.schema import Material
+
+__all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "SHININESS_MIN", "SHININESS_MAX"]
+
+MAX_ERRORS = 20
+
+#: Ns is clamped to the range the scene validator accepts for `shininess`.
+SHININESS_MIN = 0.0
+SHININESS_MAX = math.inf
+
+
+@dataclass(frozen=True)
+class _Illum:
+    model: str
+    dropped: str | None = None  # what the model asks for that is not rendered
+    needs: str | None = None  # what that would need
+
+
+#: illum 0-10: the reflection model rendered and what is dropped (module docstring).
+ILLUM_MODELS: Mapping[int, _Illum] = {
+    0: _Illum("unlit"),
+    1: _Illum("lambert"),
+    2: _Illum("blinn-phong"),
+    3: _Illum("blinn-phong", "reflection", "ray tracing"),
+    4: _Illum("blinn-phong", "glass with reflection", "ray tracing"),
+    5: _Illum("blinn-phong", "Fresnel reflection", "ray tracing"),
+    6: _Illum("blinn-phong", "refraction", "ray tracing"),
+    7: _Illum("blinn-phong", "Fresnel refraction", "ray tracing"),
+    8: _Illum("blinn-phong", "reflection", "a reflection map"),
+    9: _Illum("blinn-phong", "glass (highlights unattenuated by transparency)", "a glass model"),
+    10: _Illum("blinn-phong", "shadows cast onto invisible surfaces", "shadow casting"),
+}
+
+_COLOURS = {"Ka": "ambient", "Kd": "diffuse", "Ks": "specular", "Ke": "emission"}
+
+# Statements read and dropped, with the reason given in the note.
+_IGNORED = {
+    "Tf": "transmission filter colour needs ray tracing",
+    "sharpness": "reflection-map sharpness needs reflection maps",
+    "bump": "texture maps are not supported",
+    "disp": "texture maps are not supported",
+    "decal": "texture maps are not supported",
+    "refl": "reflection maps are not supported",
+    "norm": "texture maps are not supported",
+    "Pr": "the PBR extension is not supported",
+    "Pm": "the PBR extension is not supported",
+    "Ps": "the PBR extension is not supported",
+    "Pc": "the PBR extension is not supported",
+    "Pcr": "the PBR extension is not supported",
+    "aniso": "the PBR extension is not supported",
+    "anisor": "the PBR extension is not supported",
+}
+
+# CIE XYZ to linear sRGB (D65), for `Ka xyz X Y Z`.
+_XYZ_TO_RGB = (
+    (3.2404542, -1.5371385, -0.4985314),
+    (-0.9692660, 1.8760108, 0.0415560),
+    (0.0556434, -0.2040259, 1.0572252),
+)
+
+
+@dataclass(frozen=True)
+class MtlData:
+    materials: Mapping[str, Material]  # by `newmtl` name, in file order
+    warnings: tuple[str, ...] = ()
+
+
+class _MtlError(Exception):
+    pass
+
+
+def _number(tok: str, what: str) -> float:
+    try:
+        x = float(tok)
+    except ValueError:
+        raise _MtlError(f"{what}: expected a number, got {tok!r}") from None
+    if not math.isfinite(x):
+        raise _MtlError(f"{what}: expected a finite number, got {tok!r}")
+    return x
+
+
+def _fraction(args: list[str], what: str) -> float:
+    if len(args) != 1:
+        raise _MtlError(f"{what}: expected 1 number in [0, 1], got {len(args)}")
+    x = _number(args[0], what)
+    if not 0.0 <= x <= 1.0:
+        raise _MtlError(f"{what}: expected a number in [0, 1], got {args[0]}")
+    return x
+
+
+def _colour(args: list[str], what: str) -> tuple[tuple[float, float, float] | None, str | None]:
+    """`r [g b]`, `xyz x [y z]` or `spectral file [factor]` -> (rgb or None, note)."""
+    if args and args[0] == "spectral":
+        return None, "spectral curves are not supported"
+    xyz = bool(args) and args[0] == "xyz"
+    if xyz:
+        args = args[1:]
+    if len(args) not in (1, 3):
+        raise _MtlError(f"{what}: expected r g b (or one number for all three), got {len(args)} numbers")
+    values = [_number(tok, what) for tok in args]
+    if len(values) == 1:
+        values *= 3
+    if xyz:
+        values = [max(0.0, sum(m * v for m, v in zip(row, values))) for row in _XYZ_TO_RGB]
+    elif any(v < 0 for v in values):
+        raise _MtlError(f"{what}: expected numbers >= 0, got {' '.join(args)}")
+    return (values[0], values[1], values[2]), None
+
+
+class _Pending:
+    """One material being read: its statements and where they were."""
+
+    def __init__(self, name: str, line: int):
+        self.name = name
+        self.line = line
+        self.values: dict[str, object] = {}
+
+    def set(self, key: str, value: object) -> None:
+        self.values[key] = value
+
+
+def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
+    v = p.values
+    illum = v.get("illum", 2)
+    spec = ILLUM_MODELS[illum]
+    kw: dict[str, object] = {"model": spec.model}
+    for key, field in _COLOURS.items():
+        if key in v:
+            kw[field] = v[key]
+    if "Ns" in v:
+        ns = v["Ns"]
+        clamped = min(max(ns, SHININESS_MIN), SHININESS_MAX)
+        if clamped != ns:
+            warnings.append(f"{source}: material {p.name!r}: Ns {ns:g} clamped to {clamped:g}")
+        kw["shininess"] = clamped
+    if "d" in v:
+        kw["opacity"] = v["d"]
+        if "Tr" in v and not math.isclose(v["d"] + v["Tr"], 1.0, abs_tol=1e-6):
+            warnings.append(
+                f"{source}: material {p.name!r}: d {v['d']:g} and Tr {v['Tr']:g} disagree; using d"
+            )
+    elif "Tr" in v:
+        kw["opacity"] = 1.0 - v["Tr"]
+    if spec.model == "unlit":
+        # The pixel is Kd (+ Ke): no ambient, no specular.
+        kw["ambient"] = (0.0, 0.0, 0.0)
+        kw["specular"] = (0.0, 0.0, 0.0)
+        kw.pop("shininess", None)
+    elif spec.model == "lambert":
+        kw["specular"] = (0.0, 0.0, 0.0)
+        kw.pop("shininess", None)
+    if spec.dropped is not None:
+        warnings.append(
+            f"{source}: material {p.name!r}: illum {illum} asks for {spec.dropped}, "
+            f"which needs {spec.needs}; rendered without it"
+        )
+    return Material(name=p.name, **kw)  # type: ignore[arg-type]
+
+
+def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
+    """Parse MTL text; `source` names it in error and warning messages."""
+    errors: list[str] = []
+    dropped = 0
+    warnings: list[str] = []
+    ignored: dict[str, list[int]] = {}  # statement -> lines, for one note each
+    ignored_reason: dict[str, str] = {}
+    pending: list[_Pending] = []
+    first_line: dict[str, int] = {}
+    current: _Pending | None = None
+
+    def bad(lineno: int, message: str) -> None:
+        nonlocal dropped
+        if len(errors) < MAX_ERRORS:
+            errors.append(f"{source}:{lineno}: {message}")
+        else:
+            dropped += 1
+
+    def ignore(keyword: str, lineno: int, reason: str) -> None:
+        ignored.setdefault(keyword, []).append(lineno)
+        ignored_reason.setdefault(keyword, reason)
+
+    lines = text.splitlines()
+    lineno = 0
+    while lineno < len(lines):
+        start = lineno + 1
+        line = lines[lineno]
+        lineno += 1
+        while line.endswith("\\") and lineno < len(lines):
+            line = line[:-1] + " " + lines[lineno]
+            lineno += 1
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        tokens = line.split()
+        keyword, args = tokens[0], tokens[1:]
+        try:
+            if keyword == "newmtl":
+                name = " ".join(args)
+                if not name:
+                    raise _MtlError("newmtl: expected a material name")
+                if name in first_line:
+                    raise _MtlError(f"material {name!r} defined twice (first on line {first_line[name]})")
+                first_line[name] = start
+                current = _Pending(name, start)
+                pending.append(current)
+                continue
+            known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum")
+            ignorable = keyword in _IGNORED or keyword.startswith("map_")
+            if not known and not ignorable:
+                raise _MtlError(f"unknown statement {keyword!r}")
+            if current is None:
+                raise _MtlError(f"{keyword} before any newmtl: expected newmtl NAME first")
+            if ignorable:
+                ignore(keyword, start, _IGNORED.get(keyword, "texture maps are not supported"))
+            elif keyword in _COLOURS:
+                rgb, note = _colour(args, keyword)
+                if rgb is None:
+                    ignore(f"{keyword} spectral", start, note or "")
+                else:
+                    current.set(keyword, rgb)
+            elif keyword == "Ns":
+                if len(args) != 1:
+                    raise _MtlError(f"Ns: expected 1 number, got {len(args)}")
+                current.set("Ns", _number(args[0], "Ns"))
+            elif keyword == "d":
+                if args and args[0] == "-halo":
+                    args = args[1:]
+                    ignore("d -halo", start, "halo transparency is not supported; plain d used")
+                current.set("d", _fraction(args, "d"))
+            elif keyword == "Tr":
+                current.set("Tr", _fraction(args, "Tr"))
+            elif keyword == "Ni":
+                # Optical density only matters for refraction (illum 6, 7),
+                # which already warns; it is checked and not kept.
+                if len(args) != 1:
+                    raise _MtlError(f"Ni: expected 1 number, got {len(args)}")
+                if _number(args[0], "Ni") <= 0:
+                    raise _MtlError(f"Ni: expected a number > 0, got {args[0]}")
+            elif keyword == "illum":
+                if len(args) != 1:
+                    raise _MtlError(f"illum: expected 1 integer in 0..10, got {len(args)}")
+                try:
+                    illum = int(args[0])
+                except ValueError:
+                    raise _MtlError(f"illum: expected an integer in 0..10, got {args[0]!r}") from None
+                if illum not in ILLUM_MODELS:
+                    raise _MtlError(f"illum: expected an integer in 0..10, got {illum}")
+                current.set("illum", illum)
+        except _MtlError as e:
+            bad(start, str(e))
+
+    if errors:
+        if dropped:
+            errors.append(f"{source}: ... and {dropped} more bad lines")
+        raise SceneError(errors)
+
+    for keyword, where in ignored.items():
+        more = f" (and {len(where) - 1} more line{'s' if len(where) > 2 else ''})" if len(where) > 1 else ""
+        warnings.append(f"{source}:{where[0]}: {keyword} ignored: {ignored_reason[keyword]}{more}")
+    materials = {p.name: _material(p, source, warnings) for p in pending}
+    return MtlData(materials=materials, warnings=tuple(warnings))
+
+
+def read_mtl(path: str | Path) -> MtlData:
+    """Read an MTL file. Missing file: FileNotFoundError; bad content: SceneError."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a directory, not an MTL file") from None
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+    return parse_mtl(text, str(path))

@@ -1,0 +1,331 @@
+"""OBJ files in scenes: `file` objects with their MTL materials, and an OBJ as a whole scene.
+
+An `[[objects]]` entry with `file = "models/x.obj"` and no `material`
+renders with the OBJ's own materials. The validator hands such objects to
+`ObjImport.expand`, which reads the OBJ and its `mtllib` files and returns
+one scene object per (group, `usemtl`) pair: inline meshes sharing the
+entry's transform and culling, named `x.obj:GROUP:MATERIAL` (GROUP is the
+`g` name, else the `o` name, else "default"). The MTL materials join the
+scene's materials as `x.obj/MATERIAL`; the user's own materials are kept as
+they are, and a name clash with them is an error. With `material = "..."`
+the object stays one mesh with that material on every face.
+
+Vertex normals are computed (or taken from the file) once for the whole OBJ
+before it is split, so material boundaries do not become creases: the
+expanded objects shade exactly as the single mesh would.
+
+Nothing here renders. Missing material libraries and unknown `usemtl` names
+are warnings (their faces use the default material); the warnings end up in
+`Scene.warnings`.
+
+`scene_dict_from_obj(path)` is what `load_scene("x.obj")` reads: a scene
+dict with the OBJ as its one object, a perspective camera framing the
+model's bounding sphere and OpenGL-like default lighting.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from collections import OrderedDict
+from itertools import chain
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Sequence
+
+import numpy as np
+
+from rasterizer.scene.errors import ErrorCollector, SceneError
+from rasterizer.scene.mtl import read_mtl
+from rasterizer.scene.obj import ObjData, parse_obj, read_obj
+from rasterizer.scene.schema import Material, MeshSpec, Scene, SceneObject
+
+__all__ = [
+    "ObjImport",
+    "scene_dict_from_obj",
+    "bounding_sphere",
+    "object_name",
+    "material_name",
+    "DEFAULT_GROUP",
+    "CAMERA_FOV",
+    "CAMERA_ELEVATION",
+]
+
+#: The group name of faces before any `g` or `o` (the OBJ spec's default group).
+DEFAULT_GROUP = "default"
+
+#: Default camera of an OBJ rendered directly: vertical fov and how far above
+#: the horizontal it looks down at the model (degrees).
+CAMERA_FOV = 35.0
+CAMERA_ELEVATION = 20.0
+#: The bounding sphere fills this fraction of the view's height.
+FRAME_FILL = 0.85
+
+
+def object_name(obj_file: str, group: str, material: str) -> str:
+    """The scene object name of one (group, usemtl) part of an OBJ: `x.obj:group:material`."""
+    return f"{obj_file}:{group}:{material}"
+
+
+def material_name(obj_file: str, material: str) -> str:
+    """The scene material name of an OBJ's MTL material: `x.obj/material`."""
+    return f"{obj_file}/{material}"
+
+
+# ---------------------------------------------------------------------------
+# Reading, with a small cache: validation, the direct-OBJ scene builder and
+# the expansion would otherwise parse the same file two or three times.
+
+_CACHE: OrderedDict[bytes, ObjData] = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def _read_obj_cached(path: Path) -> ObjData:
+    # Keyed by content, not modification time: a file rewritten within the
+    # file system's timestamp resolution must not hit a stale entry.
+    try:
+        raw = path.read_bytes()
+    except OSError:
+        return read_obj(path)  # let read_obj report it
+    key = hashlib.blake2b(raw, digest_size=20).digest()
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:  # as read_obj: OBJ has no declared encoding
+        text = raw.decode("latin-1")
+    data = parse_obj(text, str(path))
+    _CACHE[key] = data
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return data
+
+
+# ---------------------------------------------------------------------------
+# Expanding `file` objects (called by the validator)
+
+
+class ObjImport:
+    """Expands the `file` objects of one scene and collects what they bring.
+
+    The validator creates one per scene, calls `expand` for each `file`
+    object, and `finish` on the finished Scene, which adds the imported
+    materials and the warnings.
+    """
+
+    def __init__(self, err: ErrorCollector):
+        self.err = err
+        self.materials: dict[str, Material] = {}
+        self.material_origin: dict[str, tuple[tuple, str]] = {}  # name -> (object path, mtl file)
+        self.warnings: list[str] = []
+
+    def warn(self, message: str) -> None:
+        if message not in self.warnings:
+            self.warnings.append(message)
+
+    def expand(self, obj: SceneObject, path: tuple, named_material: bool) -> tuple[SceneObject, ...]:
+        """`obj` (mesh kind "file") as the objects it renders as; () after recording errors.
+
+        The OBJ is always parsed, so a broken file is reported by validation
+        (and `rasterizer check`), not only when rendering.
+        """
+        assert obj.mesh.kind == "file" and obj.mesh.path is not None
+        obj_path = obj.mesh.path
+        try:
+            data = _read_obj_cached(obj_path)
+        except SceneError as e:
+            for line in e.errors:
+                self.err.add_line(line)
+            return ()
+        except FileNotFoundError:  # removed since the validator looked
+            self.err.add(path + ("file",), f"mesh file {str(obj_path)!r} does not exist")
+            return ()
+        if named_material or not data.faces or not (data.mtllibs or any(data.face_material)):
+            return (obj,)
+
+        library, origin = self._read_libraries(data, obj_path, path)
+        if library is None:
+            return ()
+        used = [m for m in dict.fromkeys(data.face_material) if m is not None]
+        missing = [m for m in used if m not in library]
+        if missing:
+            names = ", ".join(repr(m) for m in missing)
+            if data.mtllibs:
+                libs = ", ".join(repr(name) for name in data.mtllibs)
+                where = f"not defined in {libs}"
+            else:
+                where = "no mtllib"
+            self.warn(f"{obj_path}: usemtl {names}: {where}; those faces use the default material")
+        if not any(m in library for m in used):
+            return (obj,)  # every face uses the default material anyway
+
+        file_name = obj_path.name
+        for name, material in library.items():
+            scene_name = material_name(file_name, name)
+            known = self.materials.get(scene_name)
+            if known is None:
+                self.materials[scene_name] = dataclasses.replace(material, name=scene_name)
+                self.material_origin[scene_name] = (path, origin[name])
+            elif known != dataclasses.replace(material, name=scene_name):
+                first_path, first_mtl = self.material_origin[scene_name]
+                self.err.add(
+                    path + ("file",),
+                    f"material {scene_name!r} from {origin[name]} differs from the one of the same name "
+                    f"from {first_mtl} ({_show_path(first_path)}); rename one of the OBJ files",
+                )
+                return ()
+        return self._split(obj, data, library)
+
+    def _read_libraries(self, data: ObjData, obj_path: Path, path: tuple):
+        """The materials of every mtllib (first definition wins), and the file each came from."""
+        library: dict[str, Material] = {}
+        origin: dict[str, str] = {}
+        ok = True
+        for lib in dict.fromkeys(data.mtllibs):
+            p = Path(lib)
+            full = p if p.is_absolute() else obj_path.parent / p
+            try:
+                mtl = read_mtl(full)
+            except FileNotFoundError:
+                self.warn(
+                    f"{obj_path}: mtllib {lib!r}: file not found (looked for {str(full)!r}); "
+                    "faces using its materials get the default material"
+                )
+                continue
+            except SceneError as e:
+                for line in e.errors:
+                    self.err.add_line(line)
+                ok = False
+                continue
+            for w in mtl.warnings:
+                self.warn(w)
+            for name, material in mtl.materials.items():
+                if name in library:
+                    self.warn(f"{full}: material {name!r} is also defined in {origin[name]}; using the first")
+                    continue
+                library[name] = material
+                origin[name] = str(full)
+        return (library if ok else None), origin
+
+    def _split(self, obj: SceneObject, data: ObjData, library: dict[str, Material]) -> tuple[SceneObject, ...]:
+        from rasterizer.geometry.build import mesh_from_polygons
+
+        # Normals of the whole mesh, so the parts shade as the whole would.
+        normals = mesh_from_polygons(data.positions, data.faces, data.normals).normals
+        parts: dict[tuple[str, str | None], list[int]] = {}
+        for i, (group, o, mat) in enumerate(zip(data.face_group, data.face_object, data.face_material)):
+            parts.setdefault((group or o or DEFAULT_GROUP, mat), []).append(i)
+
+        file_name = obj.mesh.path.name
+        out = []
+        remap = np.full(len(data.positions), -1, dtype=np.int64)
+        for (group, mat), face_ids in parts.items():
+            faces = [data.faces[i] for i in face_ids]
+            flat = np.fromiter(chain.from_iterable(faces), dtype=np.int64)
+            used = np.unique(flat)
+            remap[used] = np.arange(len(used))
+            local = remap[flat].tolist()
+            sizes = [len(f) for f in faces]
+            offsets = np.cumsum([0] + sizes).tolist()
+            local_faces = tuple(tuple(local[a:b]) for a, b in zip(offsets[:-1], offsets[1:]))
+            remap[used] = -1
+            positions = np.ascontiguousarray(data.positions[used])
+            part_normals = np.ascontiguousarray(normals[used])
+            positions.flags.writeable = False
+            part_normals.flags.writeable = False
+            mesh = MeshSpec(kind="inline", positions=positions, faces=local_faces, normals=part_normals)
+            in_library = mat is not None and mat in library
+            out.append(
+                dataclasses.replace(
+                    obj,
+                    mesh=mesh,
+                    material=material_name(file_name, mat) if in_library else "default",
+                    name=object_name(file_name, group, mat if mat is not None else "default"),
+                )
+            )
+        return tuple(out)
+
+    def finish(self, scene: Scene) -> Scene:
+        """`scene` with the imported materials (name clashes are errors) and the warnings."""
+        materials = dict(scene.materials)
+        for name, material in self.materials.items():
+            if name in materials:
+                path, mtl = self.material_origin[name]
+                self.err.add(
+                    ("materials", name),
+                    f"the name is also that of a material imported from {mtl} ({_show_path(path)}); "
+                    "rename this material",
+                )
+                continue
+            materials[name] = material
+        return dataclasses.replace(
+            scene,
+            materials=MappingProxyType(materials),
+            warnings=tuple(scene.warnings) + tuple(w for w in self.warnings if w not in scene.warnings),
+        )
+
+
+def _show_path(path: Sequence) -> str:
+    from rasterizer.scene.errors import format_path
+
+    return format_path(path)
+
+
+# ---------------------------------------------------------------------------
+# An OBJ file as a whole scene
+
+
+def bounding_sphere(data: ObjData) -> tuple[np.ndarray, float]:
+    """Centre and radius of a sphere around the vertices the faces use (all of them if
+    there are no faces): the bounding box centre and the farthest vertex from it."""
+    pts = data.positions
+    if data.faces:
+        used = np.unique(np.fromiter(chain.from_iterable(data.faces), dtype=np.int64))
+        pts = pts[used]
+    if len(pts) == 0:
+        return np.zeros(3), 1.0
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    radius = float(np.sqrt(((pts - centre) ** 2).sum(axis=1)).max())
+    if not math.isfinite(radius) or radius <= 0.0:
+        radius = 1.0
+    return centre, radius
+
+
+def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
+    """The scene dict that renders the OBJ at `path` on its own.
+
+    The OBJ is the one object (expanded by its materials like any `file`
+    object); the camera looks from +z, CAMERA_ELEVATION degrees above the
+    horizontal, at the centre of the bounding sphere, with fov CAMERA_FOV
+    and near/far just outside the sphere; one white point light above-left
+    of the camera and a global ambient of 0.2, as OpenGL's defaults; 640x480.
+    Missing file: FileNotFoundError; bad content: SceneError.
+    """
+    path = Path(path)
+    data = _read_obj_cached(path)
+    centre, radius = bounding_sphere(data)
+    half = math.radians(CAMERA_FOV / 2)
+    distance = radius / (math.sin(half) * FRAME_FILL)
+    elev = math.radians(CAMERA_ELEVATION)
+    direction = np.array([0.0, math.sin(elev), math.cos(elev)])
+    position = centre + distance * direction
+    # Above-left of the camera: its left is -x, its up about +y.
+    light = position + distance * np.array([-0.6, 0.6, 0.0])
+    return {
+        "render": {"width": 640, "height": 480, "background": [0.05, 0.05, 0.08]},
+        "camera": {
+            "projection": "perspective",
+            "position": position.tolist(),
+            "look_at": centre.tolist(),
+            "up": [0.0, 1.0, 0.0],
+            "fov": CAMERA_FOV,
+            "near": 0.5 * (distance - radius),
+            "far": 1.5 * (distance + radius),
+        },
+        "ambient": {"color": [0.2, 0.2, 0.2]},
+        "lights": [{"type": "point", "position": light.tolist(), "color": [1.0, 1.0, 1.0]}],
+        "objects": [{"file": path.name, "name": path.name}],
+    }
