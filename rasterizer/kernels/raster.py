@@ -65,8 +65,9 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
 
 
 @jit(parallel=True)
-def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_out, depth_out, bary_out):
-    """Deferred resolve: depth and barycentrics only for the triangle each pixel kept.
+def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_out, depth_out, bary_out, front, front_out):
+    """Deferred resolve: depth and barycentrics only for the triangle each pixel kept
+    (and its facing, `front_out`, from the per-triangle `front`).
 
     `tri` holds screen-triangle ids; the outputs speak of packed (source)
     triangles and barycentrics with respect to their unclipped vertices."""
@@ -88,3 +89,4 @@ def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_o
                     w0 * corner_bary[t, 0, k] + w1 * corner_bary[t, 1, k] + w2 * corner_bary[t, 2, k]
                 )
             triangle_out[row, col] = source[t]
+            front_out[row, col] = front[t]

@@ -37,6 +37,12 @@ BITS = (8, 16)
 BACKENDS = ("numba", "numpy")
 PROJECTIONS = ("perspective", "orthographic")
 PRIMITIVES = ("sphere", "uv-sphere", "cube", "plane", "teapot")
+# Lighting options (docs/scene-format.md, "Lighting options").
+VIEWERS = ("local", "infinite")  # OpenGL's GL_LIGHT_MODEL_LOCAL_VIEWER true / false
+FOG_MODES = ("linear", "exp", "exp2")  # OpenGL's GL_FOG_MODE
+FOG_APPLY = ("blend", "cue")  # OpenGL fog / seed 000 and 003 depth cueing
+DISTRIBUTIONS = ("ggx", "beckmann")  # Cook-Torrance microfacet distribution D
+SPECULAR_WEIGHTS = ("constant", "fresnel")  # seed 003's W(theta): ks, or Schlick with F0 = ks
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,8 @@ class RenderSettings:
     layers: int = 8  # A-buffer: fragments kept per pixel in front of the nearest opaque one
     coverage: int = 1  # A-buffer: coverage samples per axis (1, 2, 4 or 8), 1 = pixel centre
     output: OutputSettings = field(default_factory=OutputSettings)
+    two_sided: bool = False  # OpenGL's GL_LIGHT_MODEL_TWO_SIDE: back faces lit with -N
+    viewer: str = "local"  # one of VIEWERS; infinite: V = (0, 0, 1) in view space
 
 
 @dataclass(frozen=True)
@@ -120,6 +128,12 @@ class Material:
     # seen face-on is `max` transparent and thickens toward `min` at its
     # silhouette; it replaces `opacity` when given.
     transparency: tuple[float, float, float] | None = None
+    # Lighting options (docs/scene-format.md, "Lighting options"; shading/models.py).
+    two_sided: bool = False  # back faces of objects with this material are lit with -N
+    specular_weight: str = "constant"  # Phong family: one of SPECULAR_WEIGHTS (seed 003's W(theta))
+    distribution: str = "ggx"  # cook-torrance: one of DISTRIBUTIONS
+    roughness: float | None = None  # cook-torrance: alpha in (0, 1]; None: sqrt(2 / (shininess + 2))
+    fresnel_f0: Vec3 | None = None  # cook-torrance: Schlick's F0, each in [0, 1]; None: `specular`
 
 
 #: The material an object gets when it names none.
@@ -175,6 +189,32 @@ class SceneObject:
     transform: Transform = field(default_factory=Transform)
     cull_backfaces: bool = False  # scene key: `cull = true`
     name: str = ""  # scene key `name`; defaults to "objects[i]"
+    # Two-sided lighting: the material of back faces (a key of Scene.materials
+    # or "default"); naming one makes the object two-sided.
+    back_material: str | None = None
+
+
+@dataclass(frozen=True)
+class Fog:
+    """Fog or depth cueing (seed 000 "Depth Cueing", seed 003; OpenGL's GL_FOG_*).
+
+    The factor f in [0, 1] of the eye distance d = |p_view| (the radial
+    distance from the eye, as OpenGL's specification defines it):
+      linear  f = (back - d) / (back - front), clamped: 1 at or before
+              `front`, 0 at or beyond `back` (GL_FOG_START, GL_FOG_END)
+      exp     f = exp(-density d)
+      exp2    f = exp(-(density d)^2)
+    apply = "blend": c' = f c + (1 - f) color (OpenGL fog);
+    apply = "cue": f multiplies the diffuse and specular terms only.
+    Defaults are OpenGL's (GL_EXP, density 1, start 0, end 1, black).
+    """
+
+    mode: str = "exp"  # one of FOG_MODES
+    front: float = 0.0  # linear: finite, < back
+    back: float = 1.0  # linear: finite, > front
+    density: float = 1.0  # exp, exp2: finite, >= 0
+    color: Vec3 = (0.0, 0.0, 0.0)  # blend only
+    apply: str = "blend"  # one of FOG_APPLY
 
 
 @dataclass(frozen=True)
@@ -188,6 +228,7 @@ class Scene:
     source: str = "<dict>"  # file name used in error messages
     base_dir: Path | None = None  # relative paths resolve against this
     warnings: tuple[str, ...] = ()  # things the scene asks for that render differently (e.g. OBJ/MTL import)
+    fog: Fog | None = None  # the [fog] table; None: no fog (OpenGL's GL_FOG disabled)
 
     def material_of(self, obj: SceneObject) -> Material:
         return self.materials.get(obj.material, DEFAULT_MATERIAL)

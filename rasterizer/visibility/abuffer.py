@@ -74,16 +74,17 @@ def abuffer(screen: ScreenTriangles, opaque: np.ndarray, layers: int = 8, sample
     lists = empty_lists(height, width, layers, samples)
     opaque = np.ascontiguousarray(opaque, dtype=np.bool_)
     full = (1 << (samples * samples)) - 1
+    bbox = coverage_bbox(screen, samples)
     if backend == "numba":
         from rasterizer.kernels import abuffer as k
 
         k.abuffer_fill(
-            screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, opaque, samples,
+            screen.x, screen.y, screen.z, screen.area, screen.bias, bbox, opaque, samples,
             np.uint64(full), ROWS_PER_BAND, lists.cut_depth, lists.cut_tri, lists.depth, lists.tri,
             lists.mask, lists.count, lists.dropped,
         )
     else:
-        _fill_oracle(screen, opaque, lists)
+        _fill_oracle(screen, opaque, lists, bbox)
     lists.stats.update(
         {
             "abuffer_layers": layers,
@@ -97,11 +98,24 @@ def abuffer(screen: ScreenTriangles, opaque: np.ndarray, layers: int = 8, sample
     return lists
 
 
-def fragments_of(screen: ScreenTriangles, samples: int, ids=None):
+def coverage_bbox(screen: ScreenTriangles, samples: int) -> np.ndarray:
+    """Pixels a triangle may cover some sample of. With one sample this is
+    setup's box of covered pixel centres; with more, every pixel the
+    triangle's bounding box touches."""
+    if samples == 1:
+        return screen.bbox
+    bbox = np.empty_like(screen.bbox)
+    bbox[:, 0] = np.maximum(screen.x.min(axis=1) >> SUBPIXEL_BITS, 0)
+    bbox[:, 1] = np.minimum(screen.x.max(axis=1) >> SUBPIXEL_BITS, screen.width - 1)
+    bbox[:, 2] = np.maximum(screen.y.min(axis=1) >> SUBPIXEL_BITS, 0)
+    bbox[:, 3] = np.minimum(screen.y.max(axis=1) >> SUBPIXEL_BITS, screen.height - 1)
+    return np.ascontiguousarray(bbox)
+
+
+def fragments_of(screen: ScreenTriangles, samples: int, bbox: np.ndarray):
     """Every (triangle, pixel) fragment with a non-empty coverage mask:
     (t, col, row, mask, centre depth), in triangle order."""
-    bbox = screen.bbox if ids is None else screen.bbox[ids]
-    ids = np.arange(len(screen)) if ids is None else np.asarray(ids)
+    ids = np.arange(len(screen))
     box_w = bbox[:, 1] - bbox[:, 0] + 1
     box_n = box_w * (bbox[:, 3] - bbox[:, 2] + 1)
     t = np.repeat(ids, box_n)
@@ -138,10 +152,10 @@ def fragments_of(screen: ScreenTriangles, samples: int, ids=None):
     return t, col, row, mask, d
 
 
-def _fill_oracle(screen: ScreenTriangles, opaque: np.ndarray, lists: FragmentLists) -> None:
+def _fill_oracle(screen: ScreenTriangles, opaque: np.ndarray, lists: FragmentLists, bbox) -> None:
     """Collect every fragment, sort per pixel, cut at the nearest full opaque one, keep K."""
     height, width, layers = lists.tri.shape
-    t, col, row, mask, d = fragments_of(screen, lists.samples)
+    t, col, row, mask, d = fragments_of(screen, lists.samples, bbox)
     pix = row * width + col
     order = np.lexsort((t, d, pix))
     t, pix, mask, d = t[order], pix[order], mask[order], d[order]

@@ -22,6 +22,14 @@ class Fragments:
     depth: np.ndarray  # (H, W) float64 window depth in [0, 1], DEPTH_EMPTY where empty
     bary: np.ndarray  # (H, W, 3) float64, perspective-correct, zero where empty
     stats: dict = field(default_factory=dict)
+    # (H, W) bool: the seen triangle is a front face (counter-clockwise in
+    # NDC, `ScreenTriangles.front`); True where empty. Two-sided lighting
+    # reads it. None (a producer that does not know) means all front.
+    front: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.front is None:
+            self.front = np.ones(self.triangle.shape, dtype=bool)
 
     @classmethod
     def empty(cls, height: int, width: int) -> "Fragments":

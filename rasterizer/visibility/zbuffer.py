@@ -122,7 +122,7 @@ def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba") ->
 
         raster.resolve_fragments(
             screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source,
-            tri, frags.triangle, frags.depth, frags.bary,
+            tri, frags.triangle, frags.depth, frags.bary, screen.front, frags.front,
         )
         return frags
     row, col = np.nonzero(tri >= 0)
