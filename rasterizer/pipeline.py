@@ -18,6 +18,7 @@ import numpy as np
 from rasterizer.geometry.clipping import clip_triangles
 from rasterizer.geometry.transforms import apply_directions, apply_homogeneous, apply_points, clip_from_view, view_from_world
 from rasterizer.pack import pack_scene
+from rasterizer.plan import plan
 from rasterizer.result import Result
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.digest import scene_hash
@@ -34,7 +35,7 @@ STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
 _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage"}
 
 
-def render(scene: Scene, *, progress: Progress | None = None, aovs=(), **overrides) -> Result:
+def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, **overrides) -> Result:
     """Render a validated scene. Keyword overrides replace `[render]` settings
     (visibility, shading, width, height, samples, backend, background).
     `aovs` names extra outputs to compute (shading/aov.py): "normal" fills
@@ -63,7 +64,9 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), **overrid
         screen = setup_triangles(clipped, width, height, packed.triangle_cull)
 
     with clock("visibility"):
-        method = _visibility_method(settings.visibility, packed)
+        _check_visibility(settings.visibility)
+        render_plan = plan(scene, prune=prune, screen=screen)
+        method = render_plan.visibility
         if method == "abuffer":
             lists = _fragment_lists(screen, packed, settings)
             frags = Fragments.empty(0, 0)
@@ -83,8 +86,8 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), **overrid
             face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids)),
             face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals)),
             face_material=packed.face_material,
-            materials=material_table(list(packed.materials)),
-            lights=light_table(scene.lights, view),
+            materials=material_table(_planned_materials(packed.materials, render_plan)),
+            lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),
             global_ambient=np.asarray(scene.ambient, dtype=np.float64),
             background=np.asarray(settings.background, dtype=np.float64),
         )
@@ -108,6 +111,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), **overrid
 
     stats.update(frags.stats)
     stats.update(shade_stats)
+    stats["plan"] = render_plan.as_dict()
     stats.update(
         {
             "visibility": method,
@@ -152,20 +156,25 @@ def _with_overrides(scene: Scene, overrides: dict) -> Scene:
 AVAILABLE_VISIBILITY = ("zbuffer", "scanline", "abuffer")
 
 
-def _visibility_method(requested: str, packed) -> str:
-    # "auto": the A-buffer only when some drawn surface is translucent (an
-    # opaque scene never allocates one); otherwise the z-buffer.
-    if requested == "auto":
-        from rasterizer.shading.transparency import is_opaque
-
-        used = np.unique(packed.triangle_material)
-        return "zbuffer" if all(is_opaque(packed.materials[m]) for m in used) else "abuffer"
-    if requested not in AVAILABLE_VISIBILITY:
+def _check_visibility(requested: str) -> None:
+    if requested != "auto" and requested not in AVAILABLE_VISIBILITY:
         raise SceneError(
             [f"render.visibility: '{requested}' is not available in this version; use one of "
              + ", ".join(("auto",) + AVAILABLE_VISIBILITY)]
         )
-    return requested
+
+
+def _planned_materials(materials, render_plan):
+    """Materials as the kernels should see them: a specular term the plan
+    dropped is compiled out by running the Lambert variant, which adds the
+    same exact zero the dropped term would have."""
+    out = []
+    for m in materials:
+        terms = render_plan.material_terms(m.name)
+        if m.model in ("phong", "blinn-phong") and "specular" not in terms:
+            m = dataclasses.replace(m, model="lambert")
+        out.append(m)
+    return out
 
 
 def _fragment_lists(screen, packed, settings):

@@ -288,7 +288,7 @@ def test_expanded_materials_render_in_their_colours(tmp_path):
     left, middle, right = row[15], row[45], row[75]
     # Lit head-on: ambient 0.2 * 0.2 on every channel, plus the diffuse colour.
     np.testing.assert_allclose(left, [1.04, 0.04, 0.04])  # red
-    assert middle[2] > 1.0 and middle[0] == pytest.approx(0.04 + 1.0 * 0) or middle[0] < 0.1  # blue
+    assert middle[2] > middle[0] + 0.9 and middle[0] == middle[1]  # blue, with a white highlight
     np.testing.assert_allclose(right, [1.04, 0.04, 0.04])  # red again
 
 

@@ -265,3 +265,77 @@ def test_junk_lines_give_data_or_scene_error(lines):
         return
     n = len(data.positions)
     assert all(len(f) >= 3 and all(0 <= i < n for i in f) for f in data.faces)
+
+
+# --- n-gons, negative indices, materials and libraries (OBJ/MTL import) ------
+
+
+def test_ngons_triangulate_to_n_minus_2_triangles():
+    from rasterizer.geometry.build import mesh_from_polygons
+
+    # A pentagon, a hexagon (negative indices) and a concave L-shaped hexagon.
+    text = """
+v 0 0 0
+v 2 0 0
+v 3 1 0
+v 1 2 0
+v -1 1 0
+f 1 2 3 4 5
+v 10 0 0
+v 11 0 0
+v 12 1 0
+v 11 2 0
+v 10 2 0
+v 9 1 0
+f -6 -5 -4 -3 -2 -1
+v 20 0 0
+v 22 0 0
+v 22 1 0
+v 21 1 0
+v 21 2 0
+v 20 2 0
+f -6 -5 -4 -3 -2 -1
+"""
+    data = parse_obj(text)
+    assert data.faces == ((0, 1, 2, 3, 4), (5, 6, 7, 8, 9, 10), (11, 12, 13, 14, 15, 16))
+    mesh = mesh_from_polygons(data.positions, data.faces, data.normals)
+    assert mesh.n_faces == 3 and len(mesh.triangles) == 3 + 4 + 4
+    np.testing.assert_array_equal(np.bincount(mesh.triangle_face), [3, 4, 4])
+    # The triangles tile each polygon: their areas add up (the L has area 3).
+    p = data.positions
+    a, b, c = (p[mesh.triangles[:, i]] for i in range(3))
+    area = 0.5 * np.cross(b - a, c - a)[:, 2]
+    assert np.all(area > 0)
+    np.testing.assert_allclose(np.bincount(mesh.triangle_face, weights=area)[2], 3.0)
+
+
+def test_negative_indices_count_back_from_each_statement():
+    text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 1 1 0\nf -3 -1 -2\nvn 0 0 1\nf -4//-1 -3//-1 -2//-1\n"
+    data = parse_obj(text)
+    assert data.faces == ((0, 1, 2), (1, 3, 2), (0, 1, 2))
+
+
+def test_mtllib_names_and_per_face_materials_are_recorded():
+    text = """
+mtllib a.mtl b.mtl
+v 0 0 0
+v 1 0 0
+v 0 1 0
+f 1 2 3
+usemtl red
+f 1 2 3
+mtllib c.mtl
+usemtl glass  pane
+f 1 2 3
+usemtl
+f 1 2 3
+"""
+    data = parse_obj(text)
+    assert data.mtllibs == ("a.mtl", "b.mtl", "c.mtl")
+    # Before any usemtl (and after an empty one) a face has no material.
+    assert data.face_material == (None, "red", "glass pane", None)
+
+
+def test_crlf_line_endings():
+    data = parse_obj("v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\ng side\r\nusemtl m\r\nf 1 2 3\r\n")
+    assert data.faces == ((0, 1, 2),) and data.face_group == ("side",) and data.face_material == ("m",)

@@ -1,0 +1,270 @@
+"""Simulate only the effects a scene calls for: the render plan (DESIGN section 6).
+
+`plan(scene)` decides, from the scene, which visibility path runs and, per
+material and light, which lighting terms can contribute anything at all.
+A term is dropped only when its contribution is exactly zero for every
+pixel (a zero factor multiplies it), so pruning changes nothing but time:
+
+  emission   dropped where the emission colour is black
+  ambient    dropped where the material's ambient colour is black, or where
+             no ambient light reaches it (global ambient and every kept
+             light's ambient colour black)
+  diffuse    dropped for unlit materials, black diffuse colours, or when no
+             kept light has a diffuse colour
+  specular   dropped for unlit and Lambert materials, black specular
+             colours (ks = 0), or when no kept light has a specular colour
+  lights     dropped when all three colours are black, or for a spotlight
+             whose cone misses every object's bounding sphere
+  attenuation  dropped for a light with coefficients (1, 0, 0)
+  spot factor  only for spot lights with a cutoff below 180 degrees
+
+Visibility ("auto"): the A-buffer only when some drawn material is
+translucent (opaque scenes never allocate one); otherwise the scanline
+engine when the scene's triangles are large on screen (mean projected area
+>= SCANLINE_MIN_AREA pixels: span coherence pays, as measured in
+docs/scanline.md), else the z-buffer (many small triangles: one depth test
+per fragment is cheaper than per-row edge bookkeeping).
+
+The plan is plain data: `str(plan)` is the `--explain` text, and
+`result.stats["plan"]` holds `plan.as_dict()`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from rasterizer.scene.schema import DEFAULT_MATERIAL, Light, Material, Scene
+
+#: Mean projected triangle area (pixels) from which "auto" picks the scanline engine.
+SCANLINE_MIN_AREA = 64.0
+TERMS = ("emission", "ambient", "diffuse", "specular")
+
+
+@dataclass(frozen=True)
+class MaterialPlan:
+    name: str
+    model: str
+    terms: tuple[str, ...]  # the terms that run, in TERMS order
+    skipped: tuple[tuple[str, str], ...]  # (term, why)
+    translucent: bool
+
+
+@dataclass(frozen=True)
+class LightPlan:
+    index: int
+    type: str
+    kept: bool
+    why: str  # why dropped, or "" when kept
+    attenuation: bool
+    spot: bool
+
+
+@dataclass(frozen=True)
+class RenderPlan:
+    visibility: str
+    visibility_reason: str
+    shading: str
+    supersampling: int
+    coverage_samples: int
+    materials: tuple[MaterialPlan, ...]
+    lights: tuple[LightPlan, ...]
+    warnings: tuple[str, ...] = ()
+    pruned: bool = True
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def kept_lights(self) -> tuple[int, ...]:
+        return tuple(lp.index for lp in self.lights if lp.kept)
+
+    def material_terms(self, name: str) -> tuple[str, ...]:
+        for mp in self.materials:
+            if mp.name == name:
+                return mp.terms
+        return TERMS
+
+    @property
+    def kernel_variant(self) -> str:
+        """The shading kernel the plan selects, named by the terms it compiles in."""
+        terms = sorted({t for mp in self.materials for t in mp.terms})
+        parts = [self.shading] + terms
+        if any(lp.kept and lp.attenuation for lp in self.lights):
+            parts.append("attenuation")
+        if any(lp.kept and lp.spot for lp in self.lights):
+            parts.append("spot")
+        return "+".join(parts)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["kernel_variant"] = self.kernel_variant
+        return d
+
+    def __str__(self) -> str:
+        lines = [f"visibility: {self.visibility} ({self.visibility_reason})"]
+        lines.append(f"shading: {self.shading}, kernel {self.kernel_variant}")
+        if self.supersampling > 1:
+            lines.append(f"supersampling: {self.supersampling}x{self.supersampling} samples per pixel")
+        if self.visibility == "abuffer" and self.coverage_samples > 1:
+            lines.append(f"coverage masks: {self.coverage_samples}x{self.coverage_samples} samples per fragment")
+        for mp in self.materials:
+            runs = ", ".join(mp.terms) if mp.terms else "nothing (black)"
+            lines.append(f"material {mp.name} ({mp.model}{', translucent' if mp.translucent else ''}): {runs}")
+            for term, why in mp.skipped:
+                lines.append(f"  skipped {term}: {why}")
+        for lp in self.lights:
+            if lp.kept:
+                extras = [x for x, on in (("attenuation", lp.attenuation), ("spot factor", lp.spot)) if on]
+                lines.append(f"light {lp.index} ({lp.type}): kept" + (f", with {' and '.join(extras)}" if extras else ""))
+            else:
+                lines.append(f"light {lp.index} ({lp.type}): dropped, {lp.why}")
+        if not self.pruned:
+            lines.append("pruning off (--no-prune): every term and light runs")
+        for w in self.warnings:
+            lines.append(f"warning: {w}")
+        return "\n".join(lines)
+
+
+def _black(c) -> bool:
+    return all(float(v) == 0.0 for v in c)
+
+
+def _spot_reaches(light: Light, spheres) -> bool:
+    """Does the spotlight's cone meet any bounding sphere (center, radius)?
+    Conservative: True whenever it cannot rule the sphere out."""
+    if light.cutoff >= 180.0:
+        return True
+    apex = np.asarray(light.position, dtype=np.float64)
+    axis = np.asarray(light.direction, dtype=np.float64)
+    half = math.radians(light.cutoff)
+    for center, radius in spheres:
+        v = center - apex
+        dist = float(np.linalg.norm(v))
+        if dist <= radius * (1 + 1e-9) + 1e-12:
+            return True
+        angle = math.acos(max(-1.0, min(1.0, float(v @ axis) / dist)))
+        if angle <= half + math.asin(min(1.0, radius / dist)) + 1e-9:
+            return True
+    return False
+
+
+def object_spheres(scene: Scene, packed=None):
+    """World-space bounding spheres of the scene's objects."""
+    from rasterizer.geometry.build import mesh_from_spec
+    from rasterizer.geometry.transforms import apply_points, world_from_object
+
+    spheres = []
+    for obj in scene.objects:
+        mesh = mesh_from_spec(obj.mesh)
+        if mesh.n_vertices == 0:
+            continue
+        p = apply_points(world_from_object(obj.transform), mesh.positions)
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        center = (lo + hi) / 2
+        spheres.append((center, float(np.linalg.norm(p - center, axis=1).max())))
+    return spheres
+
+
+def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> RenderPlan:
+    """The render plan of a validated scene (with any overrides already applied).
+
+    `screen` (the setup stage's ScreenTriangles) lets "auto" measure the
+    projected triangle sizes; without it they are computed here (NumPy only)."""
+    settings = scene.render
+    used = {obj.material for obj in scene.objects}
+    materials = [scene.materials.get(n, DEFAULT_MATERIAL) for n in sorted(used)]
+    warnings = list(scene.warnings)
+
+    light_plans = []
+    if spheres is None and any(l.type == "spot" for l in scene.lights):
+        spheres = object_spheres(scene)
+    for i, light in enumerate(scene.lights):
+        why = ""
+        if _black(light.ambient) and _black(light.diffuse) and _black(light.specular):
+            why = "all its colours are black"
+        elif light.type == "spot" and not _spot_reaches(light, spheres or []):
+            why = "its cone misses every object's bounding sphere"
+        kept = (not prune) or why == ""
+        light_plans.append(
+            LightPlan(
+                index=i,
+                type=light.type,
+                kept=kept,
+                why="" if kept else why,
+                attenuation=light.type != "directional" and (not prune or tuple(light.attenuation) != (1.0, 0.0, 0.0)),
+                spot=light.type == "spot" and (not prune or light.cutoff < 180.0),
+            )
+        )
+    kept_lights = [scene.lights[lp.index] for lp in light_plans if lp.kept]
+
+    from rasterizer.shading.transparency import is_opaque
+
+    mat_plans = [_material_plan(m, scene, kept_lights, prune) for m in materials]
+    translucent = any(not is_opaque(m) for m in materials)
+
+    if settings.visibility != "auto":
+        visibility, reason = settings.visibility, "requested"
+    elif translucent:
+        names = ", ".join(m.name for m in materials if not is_opaque(m))
+        visibility, reason = "abuffer", f"translucent material(s): {names}"
+    else:
+        if screen is None:
+            from rasterizer.pipeline import screen_triangles
+
+            screen = screen_triangles(scene)
+        n = max(len(screen), 1)
+        mean_area = float(screen.area.sum()) / 2.0 / (256.0 * 256.0) / n
+        if len(screen) and mean_area >= SCANLINE_MIN_AREA:
+            visibility = "scanline"
+            reason = f"opaque; mean projected triangle area {mean_area:.0f} px >= {SCANLINE_MIN_AREA:.0f}: span coherence pays"
+        else:
+            visibility = "zbuffer"
+            reason = f"opaque; mean projected triangle area {mean_area:.1f} px < {SCANLINE_MIN_AREA:.0f}: many small triangles"
+    return RenderPlan(
+        visibility=visibility,
+        visibility_reason=reason,
+        shading=settings.shading,
+        supersampling=settings.samples,
+        coverage_samples=settings.coverage,
+        materials=tuple(mat_plans),
+        lights=tuple(light_plans),
+        warnings=tuple(warnings),
+        pruned=prune,
+    )
+
+
+def _material_plan(m: Material, scene: Scene, lights: list[Light], prune: bool) -> MaterialPlan:
+    from rasterizer.shading.transparency import is_opaque
+
+    skipped = []
+    terms = []
+    if m.model == "unlit":
+        # Unlit: the diffuse colour plus emission, no lights at all.
+        candidates = {"emission": "" if not _black(m.emission) else "emission colour is black",
+                      "diffuse": "" if not _black(m.diffuse) else "diffuse colour is black"}
+        for t in ("ambient", "specular"):
+            skipped.append((t, "unlit material"))
+        for t, why in candidates.items():
+            (skipped.append((t, why)) if why and prune else terms.append(t))
+    else:
+        ambient_light = not _black(scene.ambient) or any(not _black(l.ambient) for l in lights)
+        checks = {
+            "emission": "emission colour is black" if _black(m.emission) else "",
+            "ambient": ("ambient colour is black" if _black(m.ambient)
+                        else "" if ambient_light else "no ambient light reaches it"),
+            "diffuse": ("diffuse colour is black" if _black(m.diffuse)
+                        else "" if any(not _black(l.diffuse) for l in lights) else "no light has a diffuse colour"),
+            "specular": ("Lambert material has no specular term" if m.model == "lambert"
+                         else "specular colour is black (ks = 0)" if _black(m.specular)
+                         else "" if any(not _black(l.specular) for l in lights) else "no light has a specular colour"),
+        }
+        for t in TERMS:
+            why = checks[t]
+            if why and (prune or m.model == "lambert" and t == "specular"):
+                skipped.append((t, why))
+            else:
+                terms.append(t)
+    order = {t: i for i, t in enumerate(TERMS)}
+    terms.sort(key=order.__getitem__)
+    return MaterialPlan(m.name, m.model, tuple(terms), tuple(skipped), not is_opaque(m))
