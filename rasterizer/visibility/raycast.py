@@ -1,0 +1,191 @@
+"""Ray casting (seed 003, "Raycasting method"): the analytic ground truth.
+
+For each pixel sample a ray leaves the eye (perspective) or the view plane
+(orthographic) through the sample, in view space, and the nearest surface
+it meets between the near and far planes is visible. Surfaces are exact
+where the scene allows it -- the analytic shapes the primitives
+approximate, in their object space, so any affine transform is handled by
+moving the ray instead of the surface:
+
+  sphere, uv-sphere   the exact sphere of that radius (normal: the radius)
+  cube                the exact box (slab test), face normals
+  plane               the exact square in y = 0, normal +y
+  anything else       its triangles (Moller-Trumbore), normals interpolated
+                      from the vertex normals like Phong shading
+
+Everything is float64 NumPy; the cost is O(objects x pixels) for analytic
+shapes and O(triangles x pixels) for meshes, fine for reference images.
+Nearest hit ties go to the earlier object (and triangle), as in the
+rasterizer paths.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rasterizer.geometry.transforms import normal_matrix, world_from_object
+from rasterizer.scene.schema import Scene
+
+ANALYTIC = ("sphere", "uv-sphere", "cube", "plane")
+
+
+@dataclass
+class RayHits:
+    t: np.ndarray  # (N,) ray parameter of the nearest hit, inf where none
+    p_view: np.ndarray  # (N, 3) hit points in view space
+    n_view: np.ndarray  # (N, 3) unit normals in view space
+    obj: np.ndarray  # (N,) int64 object index, -1 where none
+    z_view: np.ndarray  # (N,) view-space z of the hit
+
+
+def camera_rays(scene: Scene, width: int, height: int, samples: int = 1):
+    """View-space ray origins and unit directions through the sample points,
+    (H*s, W*s) samples in row-major order, with their pixel-centre layout."""
+    cam = scene.camera
+    aspect = scene.render.width / scene.render.height
+    w, h = width * samples, height * samples
+    xs = (np.arange(w) + 0.5) / w * 2.0 - 1.0
+    ys = 1.0 - (np.arange(h) + 0.5) / h * 2.0
+    x, y = np.meshgrid(xs, ys)
+    if cam.projection == "perspective":
+        half = math.tan(math.radians(cam.fov) / 2.0)
+        d = np.stack([x * half * aspect, y * half, -np.ones_like(x)], axis=-1).reshape(-1, 3)
+        o = np.zeros_like(d)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+    else:
+        half_h = cam.height / 2.0
+        o = np.stack([x * half_h * aspect, y * half_h, np.zeros_like(x)], axis=-1).reshape(-1, 3)
+        d = np.tile([0.0, 0.0, -1.0], (len(o), 1))
+    return o, d
+
+
+def _to_object(m: np.ndarray, o: np.ndarray, d: np.ndarray):
+    inv = np.linalg.inv(m)
+    return o @ inv[:3, :3].T + inv[:3, 3], d @ inv[:3, :3].T
+
+
+def _sphere(o, d, radius):
+    # |o + t d|^2 = r^2; d is not unit in object space.
+    a = np.einsum("ij,ij->i", d, d)
+    b = np.einsum("ij,ij->i", o, d)
+    c = np.einsum("ij,ij->i", o, o) - radius * radius
+    disc = b * b - a * c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    t0 = (-b - root) / a
+    t1 = (-b + root) / a
+    t = np.where(t0 > 0, t0, t1)
+    t = np.where((disc >= 0) & (t > 0), t, np.inf)
+    n = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    return t, n
+
+
+def _box(o, d, half):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        t_lo = (-half - o) * inv
+        t_hi = (half - o) * inv
+    t_min = np.minimum(t_lo, t_hi)
+    t_max = np.maximum(t_lo, t_hi)
+    t_min = np.where(np.isnan(t_min), -np.inf, t_min)
+    t_max = np.where(np.isnan(t_max), np.inf, t_max)
+    enter = t_min.max(axis=1)
+    leave = t_max.min(axis=1)
+    t = np.where(enter > 0, enter, leave)
+    hit = (enter <= leave) & (t > 0)
+    t = np.where(hit, t, np.inf)
+    axis = np.where(enter > 0, t_min.argmax(axis=1), t_max.argmin(axis=1))
+    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    n = np.zeros_like(o)
+    rows = np.arange(len(o))
+    n[rows, axis] = np.sign(p[rows, axis])
+    return t, n
+
+
+def _plane(o, d, half):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -o[:, 1] / d[:, 1]
+    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    inside = (np.abs(p[:, 0]) <= half) & (np.abs(p[:, 2]) <= half) & (t > 0) & np.isfinite(t)
+    t = np.where(inside, t, np.inf)
+    n = np.tile([0.0, 1.0, 0.0], (len(o), 1))
+    return t, n
+
+
+def _mesh(o, d, mesh):
+    """Moller-Trumbore over every triangle; the nearest hit per ray."""
+    best_t = np.full(len(o), np.inf)
+    best_n = np.zeros_like(o)
+    p, nrm = mesh.positions, mesh.normals
+    for tri in mesh.triangles:
+        a, b, c = p[tri[0]], p[tri[1]], p[tri[2]]
+        e1, e2 = b - a, c - a
+        pv = np.cross(d, e2)
+        det = pv @ e1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / det
+            tv = o - a
+            u = np.einsum("ij,ij->i", tv, pv) * inv
+            qv = np.cross(tv, e1)
+            v = np.einsum("ij,ij->i", d, qv) * inv
+            t = (qv @ e2) * inv
+        hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < best_t)
+        if hit.any():
+            best_t[hit] = t[hit]
+            w = np.stack([1 - u[hit] - v[hit], u[hit], v[hit]], axis=1)
+            best_n[hit] = w[:, 0:1] * nrm[tri[0]] + w[:, 1:2] * nrm[tri[1]] + w[:, 2:3] * nrm[tri[2]]
+    return best_t, best_n
+
+
+def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, samples: int = 1) -> RayHits:
+    """Nearest analytic hit per sample ray, in view space."""
+    from rasterizer.geometry.build import mesh_from_spec
+
+    o, d = camera_rays(scene, width, height, samples)
+    n_rays = len(o)
+    best_t = np.full(n_rays, np.inf)
+    best_n = np.zeros((n_rays, 3))
+    best_obj = np.full(n_rays, -1, dtype=np.int64)
+    for index, obj in enumerate(scene.objects):
+        m = view_from_world @ world_from_object(obj.transform)
+        oo, dd = _to_object(m, o, d)
+        spec = obj.mesh
+        kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
+        if kind in ("sphere", "uv-sphere"):
+            t, n_obj = _sphere(oo, dd, float(spec.params.get("radius", 1.0)))
+        elif kind == "cube":
+            t, n_obj = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
+        elif kind == "plane":
+            t, n_obj = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
+        else:
+            t, n_obj = _mesh(oo, dd, mesh_from_spec(spec))
+        # t is the same parameter in object and view space (the ray is mapped
+        # linearly), so hits of different objects compare directly.
+        nearer = t < best_t
+        if nearer.any():
+            nm = normal_matrix(m)
+            n_view = n_obj[nearer] @ nm.T
+            length = np.linalg.norm(n_view, axis=1, keepdims=True)
+            best_n[nearer] = np.divide(n_view, length, out=np.zeros_like(n_view), where=length > 0)
+            best_t[nearer] = t[nearer]
+            best_obj[nearer] = index
+    p_view = o + np.where(np.isfinite(best_t), best_t, 0.0)[:, None] * d
+    z = p_view[:, 2]
+    cam = scene.camera
+    # Only what lies between the near and far planes is visible, as when rasterizing.
+    visible = np.isfinite(best_t) & (-z >= cam.near) & (-z <= cam.far)
+    best_obj[~visible] = -1
+    best_t[~visible] = np.inf
+    return RayHits(best_t, p_view, best_n, best_obj, z)
+
+
+def window_depth(z_view: np.ndarray, scene: Scene) -> np.ndarray:
+    """Window depth in [0, 1] of view-space z, through the scene's projection."""
+    n, f = scene.camera.near, scene.camera.far
+    if scene.camera.projection == "perspective":
+        z_ndc = (f + n) / (f - n) + 2.0 * f * n / ((f - n) * z_view)
+    else:
+        z_ndc = (-2.0 * z_view - (f + n)) / (f - n)
+    return (z_ndc + 1.0) * 0.5
