@@ -19,47 +19,93 @@ from rasterizer.visibility.edges import edge_function, perspective_weights, scre
 ROWS_PER_BAND = 16
 
 
+@jit
+def ceil_div(a, b):
+    """Ceiling of a / b for int64 with b > 0."""
+    return -((-a) // b)
+
+
+@jit
+def span_columns(e, step, b, c0, c1):
+    """Columns c in [c0, c1] with e + (c - c0) step + b >= 0 (one edge, one row).
+
+    The coverage inequality solved exactly in integers, so walking only the
+    returned range covers exactly the pixels a per-pixel test would."""
+    v = e + b
+    if step == 0:
+        if v >= 0:
+            return c0, c1
+        return c0, c0 - 1
+    if step > 0:
+        return max(c0, c0 + ceil_div(-v, step)), c1
+    return c0, min(c1, c0 + v // (-step))  # int64 // floors, as Python's
+
+
+@jit
+def bin_triangles(bbox, rows_per_band, n_bands):
+    """Counting sort of triangles into the row bands their boxes touch,
+    submission order kept within each band: (band_start (n_bands + 1,), ids)."""
+    n_tri = bbox.shape[0]
+    counts = np.zeros(n_bands + 1, dtype=np.int64)
+    for t in range(n_tri):
+        for band in range(bbox[t, 2] // rows_per_band, bbox[t, 3] // rows_per_band + 1):
+            counts[band + 1] += 1
+    for band in range(n_bands):
+        counts[band + 1] += counts[band]
+    fill = counts[:n_bands].copy()
+    ids = np.empty(counts[n_bands], dtype=np.int64)
+    for t in range(n_tri):
+        for band in range(bbox[t, 2] // rows_per_band, bbox[t, 3] // rows_per_band + 1):
+            ids[fill[band]] = t
+            fill[band] += 1
+    return counts, ids
+
+
 @jit(parallel=True)
 def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
     """Depth-test every covered pixel centre; `depth` and `tri` are in/out.
 
+    Triangles are binned into bands of rows first; each band walks its own
+    triangles in submission order, row by row over the exact covered span.
     Returns the number of depth tests (covered fragments) per band."""
-    n_tri = x.shape[0]
+    band_start, ids = bin_triangles(bbox, rows_per_band, n_bands)
     tests = np.zeros(n_bands, dtype=np.int64)
     for band in numba.prange(n_bands):
         row_lo = band * rows_per_band
         row_hi = row_lo + rows_per_band - 1
         count = 0
-        for t in range(n_tri):
+        for i in range(band_start[band], band_start[band + 1]):
+            t = ids[i]
             r0 = max(bbox[t, 2], row_lo)
             r1 = min(bbox[t, 3], row_hi)
-            if r0 > r1:
-                continue
             c0 = bbox[t, 0]
             c1 = bbox[t, 1]
             x0, x1, x2 = x[t, 0], x[t, 1], x[t, 2]
             y0, y1, y2 = y[t, 0], y[t, 1], y[t, 2]
+            z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
+            a = area[t]
             # Stepping one pixel right changes E_k by -dy_k * 256: exact in int64.
             step0 = -(y2 - y1) * SUBPIXEL_SCALE
             step1 = -(y0 - y2) * SUBPIXEL_SCALE
             step2 = -(y1 - y0) * SUBPIXEL_SCALE
-            b0, b1, b2 = bias[t, 0], bias[t, 1], bias[t, 2]
             px = c0 * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
             for row in range(r0, r1 + 1):
                 py = row * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
                 e0 = edge_function(x1, y1, x2, y2, px, py)
                 e1 = edge_function(x2, y2, x0, y0, px, py)
                 e2 = edge_function(x0, y0, x1, y1, px, py)
-                for col in range(c0, c1 + 1):
-                    if e0 + b0 >= 0 and e1 + b1 >= 0 and e2 + b2 >= 0:
-                        count += 1
-                        d = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
-                        if d < depth[row, col]:
-                            depth[row, col] = d
-                            tri[row, col] = t
-                    e0 += step0
-                    e1 += step1
-                    e2 += step2
+                lo0, hi0 = span_columns(e0, step0, bias[t, 0], c0, c1)
+                lo1, hi1 = span_columns(e1, step1, bias[t, 1], c0, c1)
+                lo2, hi2 = span_columns(e2, step2, bias[t, 2], c0, c1)
+                lo = max(lo0, max(lo1, lo2))
+                hi = min(hi0, min(hi1, hi2))
+                for col in range(lo, hi + 1):
+                    k = col - c0
+                    d = screen_depth(e0 + k * step0, e1 + k * step1, e2 + k * step2, z0, z1, z2, a)
+                    count += 1
+                    if d < depth[row, col]:
+                        depth[row, col] = d
+                        tri[row, col] = t
         tests[band] = count
     return tests
 
