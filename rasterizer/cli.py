@@ -260,8 +260,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--exposure", metavar="STOPS", type=_finite_float, help="scale radiance by 2**STOPS before the tone curve")
     r.add_argument("--tone", choices=TONE_CHOICES, help="tone curve (reinhard: x / (1 + x))")
+    r.add_argument("--explain", action="store_true", help="print the render plan (what runs, what is skipped and why)")
+    r.add_argument("--no-prune", action="store_true", help="run every lighting term and light (for comparison)")
+    r.add_argument("--reference", metavar="REF", type=Path,
+                   help="compare with a reference image (.png, .npy, .pfm): print RMSE and PSNR")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     r.set_defaults(func=cmd_render)
+
+    pl = sub.add_parser(
+        "plan",
+        parents=[overrides],
+        help="show the render plan without rendering",
+        description="Print what rendering SCENE would run and what it would skip, and why.",
+    )
+    pl.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML), or an OBJ file")
+    pl.add_argument("--no-prune", action="store_true", help="the plan with every term forced on")
+    pl.set_defaults(func=cmd_plan)
 
     c = sub.add_parser(
         "check",
@@ -345,6 +359,14 @@ def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str
     return scene
 
 
+def cmd_plan(args) -> int:
+    scene = _load(args.scene, [], args.overrides)
+    from rasterizer.plan import plan
+
+    print(plan(scene, prune=not args.no_prune))
+    return EX_OK
+
+
 def cmd_check(args) -> int:
     scene = _load(args.scene, [], args.overrides)
     print(
@@ -396,7 +418,7 @@ class _Progress:
 
 def _check_output_path(out: Path) -> None:
     # Fail before a long render, not after, for the mistakes visible up front.
-    from rasterizer.image.write import check_extension
+    from rasterizer.image.write import OutputError, check_extension
 
     check_extension(out)
     parent = out.parent
@@ -434,10 +456,26 @@ def cmd_render(args) -> int:
 
     from rasterizer.pipeline import render
 
+    if args.explain:
+        from rasterizer.plan import plan
+
+        print(plan(scene, prune=not args.no_prune))
+    reference = None
+    if args.reference is not None:
+        from rasterizer.image.compare import load_reference
+
+        try:
+            reference = load_reference(args.reference, scene.render.output)
+        except FileNotFoundError:
+            _error(f"cannot open '{args.reference}': no such file")
+            return EX_NOINPUT
+        except (ValueError, OSError) as exc:
+            _error(f"cannot read reference '{args.reference}': {exc}")
+            return EX_DATAERR
     progress = _Progress(args.quiet)
     t0 = time.perf_counter()
     try:
-        result = render(scene, progress=progress, aovs=aovs) if aovs else render(scene, progress=progress)
+        result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune)
     except SceneError as exc:
         # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
         _print_scene_error(exc)
@@ -462,6 +500,20 @@ def cmd_render(args) -> int:
         print(msg, file=sys.stderr)
         if aov_paths:
             print("wrote " + ", ".join(str(p) for p in aov_paths), file=sys.stderr)
+    if reference is not None:
+        from rasterizer.image.compare import image_errors
+
+        try:
+            err = image_errors(result.rgb, reference, scene.render.output,
+                               display_referred=args.reference.suffix.lower() == ".png")
+        except ValueError as exc:
+            _error(f"cannot compare with '{args.reference}': {exc}")
+            return EX_DATAERR
+        times = (result.stats or {}).get("time", {}) or {}
+        print(
+            f"reference {args.reference}: RMSE {err['rmse']:.6f}, max error {err['max_error']:.6f}, "
+            f"PSNR {err['psnr']:.2f} dB, render {float(times.get('render', wall)):.3f} s"
+        )
     return EX_OK
 
 

@@ -23,16 +23,17 @@ from rasterizer.result import Result
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.digest import scene_hash
 from rasterizer.scene.schema import Scene
-from rasterizer.shading.aov import aov_names, fragment_normals
+from rasterizer.shading.aov import abuffer_normals, aov_names, fragment_normals
 from rasterizer.shading.shade import ShadingInputs, shade
-from rasterizer.shading.tables import light_table, material_table
+from rasterizer.shading.tables import back_material_rows, environment_table, light_table, material_table
 from rasterizer.visibility.fragments import Fragments
 from rasterizer.visibility.setup import setup_triangles
 
 Progress = Callable[[str, int, int], None]
 STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
 
-_RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage"}
+_RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage",
+                     "two_sided", "viewer"}
 
 
 def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, **overrides) -> Result:
@@ -76,6 +77,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
 
     with clock("shade"):
         nm = view[:3, :3]  # rigid: its own inverse transpose
+        face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
         inputs = ShadingInputs(
             triangles=packed.triangles,
             triangle_face=packed.triangle_face,
@@ -90,6 +92,10 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
             lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),
             global_ambient=np.asarray(scene.ambient, dtype=np.float64),
             background=np.asarray(settings.background, dtype=np.float64),
+            environment=environment_table(settings, scene.fog),
+            triangle_back_material=triangle_back,
+            face_back_material=face_back,
+            vertex_back_material=vertex_back,
         )
         if method == "abuffer":
             from rasterizer.shading.transparency import shade_lists
@@ -104,7 +110,9 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     with clock("resolve"):
         face = np.where(frags.covered, packed.triangle_face[np.maximum(frags.triangle, 0)], -1)
         depth = frags.depth
-        normal = fragment_normals(frags, inputs) if "normal" in aovs else None
+        normal = None
+        if "normal" in aovs:
+            normal = abuffer_normals(lists, screen, inputs) if method == "abuffer" else fragment_normals(frags, inputs)
         if s > 1:
             rgb, depth, face = _box_filter(rgb, depth, face, s)
             normal = None if normal is None else normal[s // 2 :: s, s // 2 :: s]  # the sample `face` keeps
@@ -171,7 +179,8 @@ def _planned_materials(materials, render_plan):
     out = []
     for m in materials:
         terms = render_plan.material_terms(m.name)
-        if m.model in ("phong", "blinn-phong") and "specular" not in terms:
+        # (A Fresnel-weighted W(theta) is not zero where ks is: it reaches 1 at grazing.)
+        if m.model in ("phong", "blinn-phong") and "specular" not in terms and m.specular_weight == "constant":
             m = dataclasses.replace(m, model="lambert")
         out.append(m)
     return out

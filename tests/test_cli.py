@@ -367,7 +367,7 @@ def test_unwritable_output_exits_73(tmp_path, fake_render, capsys):
 def test_unsupported_output_extension_exits_73(tmp_path, fake_render, capsys):
     scene = write_scene(tmp_path, CUBE)
     assert main(["render", str(scene), "-o", str(tmp_path / "out.jpg")]) == 73
-    assert "unsupported output format '.jpg'; use .png or .npy" in capsys.readouterr().err
+    assert "unsupported output format '.jpg'; use .png, .npy or .pfm" in capsys.readouterr().err
     assert not fake_render  # refused before rendering
 
 
@@ -464,3 +464,81 @@ def test_render_end_to_end(tmp_path, backend):
     assert not covered[0, 0] and not covered[-1, -1]
     assert 10 < covered.sum() < 16 * 16
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+# --------------------------------------------------------------------------- --aov, --exposure, --tone
+
+
+def test_cli_aov_and_tone_choices_match_the_library():
+    from rasterizer.scene import schema
+    from rasterizer.shading.aov import AOV_NAMES
+
+    assert cli.TONE_CHOICES == schema.TONES
+    assert cli.AOV_CHOICES == AOV_NAMES
+
+
+def test_unknown_aov_is_a_usage_error(tmp_path, fake_render, capsys):
+    scene = write_scene(tmp_path, CUBE)
+    assert main(["render", str(scene), "-o", str(tmp_path / "o.png"), "--aov", "depth,dpeth"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown AOV 'dpeth' (did you mean 'depth'?)" in err
+    assert "depth, normal, face" in err and "Traceback" not in err
+    assert main(["render", str(scene), "-o", str(tmp_path / "o.png"), "--aov", ","]) == 2
+    assert main(["render", str(scene), "-o", str(tmp_path / "o.png"), "--aov", "albedo"]) == 2
+    assert not fake_render
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_exposure_and_tone_reach_the_scene(tmp_path, fake_render, capsys):
+    scene = write_scene(tmp_path, CUBE)
+    out = tmp_path / "e.png"
+    assert main(["render", str(scene), "-q", "-o", str(out), "--exposure", "-1.5", "--tone", "reinhard"]) == 0
+    (s,) = fake_render
+    assert s.render.output.exposure == -1.5 and s.render.output.tone == "reinhard"
+    with Image.open(out) as img:
+        # Flat linear 0.5, exposed by -1.5 stops, Reinhard, then sRGB.
+        x = 0.5 * 2**-1.5
+        from rasterizer.image.encode import srgb_encode
+
+        assert np.all(np.asarray(img) == int(np.floor(srgb_encode(x / (1 + x)) * 255 + 0.5)))
+    assert main(["render", str(scene), "--exposure", "nan"]) == 2
+    assert main(["render", str(scene), "--tone", "filmic"]) == 2
+    # Out of the scene key's range: a data error, reported like any bad scene value.
+    assert main(["render", str(scene), "-o", str(out), "--exposure", "100"]) == 65
+    assert "render.output.exposure" in capsys.readouterr().err
+
+
+def test_render_aovs_end_to_end(tmp_path, capsys):
+    scene = write_scene(tmp_path, LIT.replace("width = 8", "width = 20").replace("height = 8", "height = 16"))
+    out = tmp_path / "cube.png"
+    assert main(["render", str(scene), "-o", str(out), "--backend", "numpy", "--aov", "depth,normal,face"]) == 0
+    err = capsys.readouterr().err
+    assert f"wrote {out} (20x16)" in err and "cube.depth.png" in err
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["cube.depth.png", "cube.face.png", "cube.normal.png", "cube.png", "scene.toml"]
+    with Image.open(tmp_path / "cube.depth.png") as img:
+        assert img.mode == "I;16" and img.size == (20, 16)
+        depth = np.asarray(img)
+    with Image.open(tmp_path / "cube.normal.png") as img:
+        assert img.mode == "RGB" and img.size == (20, 16)
+    with Image.open(tmp_path / "cube.face.png") as img:
+        assert img.mode == "RGB" and img.size == (20, 16)
+        face = np.asarray(img)
+    with Image.open(out) as img:
+        assert {"rasterizer-scene-hash", "rasterizer-options", "rasterizer-timings", "Software"} <= set(img.text)
+    covered = np.any(face != 0, axis=-1)
+    assert covered[8, 10] and not covered[0, 0]
+    assert np.all(depth[~covered] == 65535) and depth[covered].min() == 0
+
+
+def test_render_aovs_as_npy(tmp_path):
+    scene = write_scene(tmp_path, LIT)
+    out = tmp_path / "r.npy"
+    assert main(["render", str(scene), "-q", "-o", str(out), "--backend", "numpy", "--aov", "normal,face"]) == 0
+    normal = np.load(tmp_path / "r.normal.npy")
+    face = np.load(tmp_path / "r.face.npy")
+    assert normal.shape == (8, 8, 3) and normal.dtype == np.float32
+    assert face.shape == (8, 8) and face.dtype == np.int32
+    assert not (tmp_path / "r.depth.npy").exists()
+    covered = face >= 0
+    assert np.allclose(np.linalg.norm(normal[covered], axis=-1), 1.0, atol=1e-6)

@@ -227,7 +227,7 @@ def test_written_file_has_normal_permissions(tmp_path):
 
 
 def test_unsupported_extension(tmp_path):
-    with pytest.raises(OutputError, match=r"unsupported output format '\.jpg'; use \.png or \.npy"):
+    with pytest.raises(OutputError, match=r"unsupported output format '\.jpg'; use \.png, \.npy or \.pfm"):
         write_image(tmp_path / "out.jpg", _ramp(), OutputSettings())
     assert list(tmp_path.iterdir()) == []
 
@@ -273,6 +273,35 @@ def test_interrupted_write_leaves_no_temp(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         write_image(tmp_path / "x.png", _ramp(), OutputSettings())
     assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_16bit_write_leaves_existing_file(tmp_path, monkeypatch):
+    import rasterizer.image.png as png
+
+    path = tmp_path / "keep.png"
+    out16 = OutputSettings(bits=16)
+    write_image(path, _ramp(), out16)
+    good = path.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(png, "encode_png", broken)
+    with pytest.raises(OutputError, match="No space left"):
+        write_image(path, np.zeros((6, 10, 3)), out16)
+    assert path.read_bytes() == good
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.png"]
+
+
+def test_bits_only_change_png_depth(tmp_path):
+    rgb = _ramp()
+    write_image(tmp_path / "a.png", rgb, OutputSettings(bits=8))
+    write_image(tmp_path / "b.png", rgb, OutputSettings(bits=16))
+    with Image.open(tmp_path / "a.png") as a, Image.open(tmp_path / "b.png") as b:
+        assert a.size == b.size == (10, 6)
+        # The 16-bit file's high bytes are the 8-bit codes to within one step.
+        assert np.max(np.abs(np.asarray(a).astype(int) - np.asarray(b).astype(int))) <= 1
+    assert (tmp_path / "b.png").read_bytes()[24] == 16 and (tmp_path / "a.png").read_bytes()[24] == 8
 
 
 def test_bad_shape_rejected(tmp_path):

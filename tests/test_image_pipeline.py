@@ -354,6 +354,24 @@ def test_normal_aov_with_supersampling():
     assert np.array_equal(r.normal[..., 2] != 0, r.face >= 0)
 
 
+def test_normal_aov_with_the_abuffer():
+    # Opaque: the A-buffer's nearest fragment is the z-buffer's, normals too.
+    a = rz.render(scene_from_dict(SPHERE), aovs="normal", visibility="abuffer")
+    z = rz.render(scene_from_dict(SPHERE), aovs="normal", visibility="zbuffer")
+    assert a.stats["visibility"] == "abuffer"
+    assert np.array_equal(a.face, z.face)
+    assert np.allclose(a.normal, z.normal, rtol=0, atol=1e-12)
+    # Transparent: the normal is the nearest surface's, wherever a face is.
+    glass = {**SPHERE, "materials": {"glass": {"opacity": 0.5}}}
+    glass["objects"] = [{"mesh": "sphere", "subdivisions": 3, "material": "glass"}]
+    t = rz.render(scene_from_dict(glass), aovs="normal")
+    assert t.stats["visibility"] == "abuffer"
+    covered = t.face >= 0
+    assert np.array_equal(np.any(t.normal != 0, axis=-1), covered)
+    assert np.allclose(np.linalg.norm(t.normal[covered], axis=-1), 1.0)
+    assert t.normal[15, 16, 2] > 0.95
+
+
 def test_pixel_normals_interpolate_and_renormalize():
     triangles = np.array([[0, 1, 2], [3, 4, 5]])
     normals = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [1.0, 0, 0], [-1.0, 0, 0], [0, 0, 0]])
@@ -441,6 +459,7 @@ SCENE_TOML = """\
 [render]
 width = 16
 height = 12
+backend = "numpy"
 output = { encoding = "srgb", dither = "noise", dither_seed = 3 }
 
 [materials.red]
@@ -507,17 +526,15 @@ def test_scene_hash_follows_mesh_file_content(tmp_path):
     obj = tmp_path / "tri.obj"
     obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     toml = _write(tmp_path / "m.toml", '[[objects]]\nfile = "tri.obj"\n')
-    try:
-        first = scene_hash(rz.load_scene(toml))
-    except SceneError as exc:  # pragma: no cover - the OBJ loader's key may differ
-        pytest.skip(f"mesh files not loadable this way: {exc}")
+    first = scene_hash(rz.load_scene(toml))
+    assert scene_hash(rz.load_scene(toml)) == first
     obj.write_text("v 0 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\n")
     assert scene_hash(rz.load_scene(toml)) != first
 
 
 def test_render_stats_and_png_metadata_chunks(tmp_path):
     scene = rz.load_scene(_write(tmp_path / "s.toml", SCENE_TOML))
-    r = rz.render(scene, backend="numpy")
+    r = rz.render(scene)
     assert r.stats["scene_hash"] == scene_hash(scene)
     out = tmp_path / "s.png"
     r.save(out)
@@ -535,8 +552,8 @@ def test_render_stats_and_png_metadata_chunks(tmp_path):
 
 def test_render_overrides_change_the_stats_hash(tmp_path):
     scene = rz.load_scene(_write(tmp_path / "s.toml", SCENE_TOML))
-    a = rz.render(scene, backend="numpy")
-    b = rz.render(scene, backend="numpy", width=8)
+    a = rz.render(scene)
+    b = rz.render(scene, width=8)
     assert a.stats["scene_hash"] == scene_hash(scene)
     assert b.stats["scene_hash"] != a.stats["scene_hash"]
 

@@ -156,3 +156,52 @@ def test_numpy_body_runs_on_arrays_and_matches_scalars():
     arr = np.stack(py_shade(*p.T, *n.T, mats, 0, lights, 0.1, 0.1, 0.1), axis=1)
     one = np.array([shade_point(*p[i], *n[i], mats, 0, lights, 0.1, 0.1, 0.1) for i in range(50)])
     np.testing.assert_allclose(arr, one, rtol=1e-13, atol=0)
+
+
+def test_shade_point_is_illuminate_with_opengl_defaults():
+    """`shade_point` (local viewer, no fog) is `illuminate` with the default
+    environment row, bit for bit, on both bodies."""
+    from rasterizer.shading.illumination import illuminate
+    from rasterizer.shading.tables import environment_table
+
+    rng = np.random.default_rng(5)
+    mats = material_table([Material(name="m", model="cook-torrance", specular=(1, 0.7, 0.3), shininess=40)])
+    lights = light_table((Light(type="point", position=(1.0, 2.0, 0.5), attenuation=(1.0, 0.1, 0.01)),), EYE)
+    env = environment_table()
+    p = rng.normal(size=(20, 3)) - [0, 0, 4]
+    n = rng.normal(size=(20, 3))
+    for i in range(20):
+        a = shade_point(*p[i], *n[i], mats, 0, lights, 0.1, 0.1, 0.1)
+        b = illuminate(*p[i], *n[i], mats, 0, lights, 0.1, 0.1, 0.1, env)
+        assert a == b
+    arr = np.stack(python_function(illuminate)(*p.T, *n.T, mats, 0, lights, 0.1, 0.1, 0.1, env), axis=1)
+    np.testing.assert_allclose(arr, np.stack(py_shade(*p.T, *n.T, mats, 0, lights, 0.1, 0.1, 0.1), axis=1), rtol=0, atol=0)
+
+
+def test_opengl_lighting_defaults():
+    """glLight (GL_LIGHT0: white diffuse and specular, no ambient, no attenuation,
+    no cone), glMaterial and glLightModel defaults."""
+    from rasterizer.scene.schema import RenderSettings, Scene
+
+    light = Light(type="point", position=(0.0, 0.0, 0.0))
+    assert (light.ambient, light.diffuse, light.specular) == ((0, 0, 0), (1, 1, 1), (1, 1, 1))
+    assert light.attenuation == (1.0, 0.0, 0.0) and light.cutoff == 180.0 and light.exponent == 0.0
+    m = Material(name="m")
+    assert (m.ambient, m.diffuse, m.specular, m.shininess, m.emission) == ((0.2,) * 3, (0.8,) * 3, (0,) * 3, 0.0, (0,) * 3)
+    assert Scene().ambient == (0.2, 0.2, 0.2)  # GL_LIGHT_MODEL_AMBIENT
+    assert RenderSettings().two_sided is False  # GL_LIGHT_MODEL_TWO_SIDE
+    # A spot with cutoff 180 is a point light whatever its direction (GL_SPOT_CUTOFF 180).
+    lam = Material(name="l", model="lambert", ambient=(0, 0, 0), diffuse=(1, 1, 1))
+    spot = Light(type="spot", position=(0.0, 0.0, 0.0), direction=(0.0, 0.0, 1.0), exponent=0.0)
+    np.testing.assert_allclose(shade((0.0, 0.0, -2.0), (0.0, 0.0, 1.0), lam, [spot]), shade((0.0, 0.0, -2.0), (0.0, 0.0, 1.0), lam, [light]), rtol=0)
+
+
+def test_a_spot_without_a_cone_has_no_falloff():
+    """OpenGL: spot factor 1 when GL_SPOT_CUTOFF is 180, whatever GL_SPOT_EXPONENT."""
+    lam = Material(name="l", model="lambert", ambient=(0, 0, 0), diffuse=(1, 1, 1))
+    point = Light(type="point", position=(0.0, 0.0, 0.0))
+    p = (1.5, 0.0, -2.0)
+    n = (-0.6, 0.0, 0.8)
+    for direction in ((0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)):
+        spot = Light(type="spot", position=(0.0, 0.0, 0.0), direction=direction, exponent=8.0)
+        np.testing.assert_array_equal(shade(p, n, lam, [spot]), shade(p, n, lam, [point]))

@@ -2,7 +2,8 @@
 (Gouraud, flat) and the per-pixel interpolation of their colours.
 
 Rows run in parallel; each pixel is written by one thread. The lighting
-arithmetic is `shading.illumination.shade_point`, shared with NumPy.
+arithmetic is `shading.illumination.illuminate` and the two-sided choice
+`illumination.facing`, shared with NumPy.
 """
 
 from __future__ import annotations
@@ -11,22 +12,25 @@ import numba
 import numpy as np
 
 from rasterizer.kernels.jit import jit
-from rasterizer.shading.illumination import shade_point
+from rasterizer.shading.illumination import facing, illuminate
 
 
 @jit(parallel=True)
-def shade_points(p, n, material, mats, lights, ga, out):
+def shade_points(p, n, material, mats, lights, ga, env, out):
     """Radiance at each of N points (vertices for Gouraud, face centroids for flat)."""
     for i in numba.prange(p.shape[0]):
-        r, g, b = shade_point(p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], mats, material[i], lights, ga[0], ga[1], ga[2])
+        r, g, b = illuminate(
+            p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], mats, material[i], lights, ga[0], ga[1], ga[2], env
+        )
         out[i, 0] = r
         out[i, 1] = g
         out[i, 2] = b
 
 
 @jit(parallel=True)
-def shade_pixels_phong(tri, bary, triangles, p, n, tri_material, mats, lights, ga, background, out):
-    """Phong shading: position and normal interpolated, lit per pixel."""
+def shade_pixels_phong(tri, front, bary, triangles, p, n, tri_material, tri_back, mats, lights, ga, env, background, out):
+    """Phong shading: position and normal interpolated, lit per pixel (back
+    faces of two-sided triangles with the negated normal and back material)."""
     height, width = tri.shape
     for row in numba.prange(height):
         for col in range(width):
@@ -44,36 +48,50 @@ def shade_pixels_phong(tri, bary, triangles, p, n, tri_material, mats, lights, g
             nx = w0 * n[i0, 0] + w1 * n[i1, 0] + w2 * n[i2, 0]
             ny = w0 * n[i0, 1] + w1 * n[i1, 1] + w2 * n[i2, 1]
             nz = w0 * n[i0, 2] + w1 * n[i1, 2] + w2 * n[i2, 2]
-            r, g, b = shade_point(px, py, pz, nx, ny, nz, mats, tri_material[t], lights, ga[0], ga[1], ga[2])
+            sign, m = facing(front[row, col], tri_material[t], tri_back[t])
+            r, g, b = illuminate(
+                px, py, pz, nx * sign, ny * sign, nz * sign, mats, m, lights, ga[0], ga[1], ga[2], env
+            )
             out[row, col, 0] = r
             out[row, col, 1] = g
             out[row, col, 2] = b
 
 
 @jit(parallel=True)
-def interpolate_vertex_colors(tri, bary, triangles, vertex_rgb, background, out):
-    """Gouraud shading: vertex colours interpolated (perspective-correct)."""
+def interpolate_vertex_colors(tri, front, bary, triangles, tri_back, vertex_rgb, vertex_rgb_back, background, out):
+    """Gouraud shading: vertex colours interpolated (perspective-correct),
+    the back colours where a two-sided triangle shows its back."""
     height, width = tri.shape
     for row in numba.prange(height):
         for col in range(width):
             t = tri[row, col]
-            for c in range(3):
-                if t < 0:
+            if t < 0:
+                for c in range(3):
                     out[row, col, c] = background[c]
-                else:
-                    out[row, col, c] = (
-                        bary[row, col, 0] * vertex_rgb[triangles[t, 0], c]
-                        + bary[row, col, 1] * vertex_rgb[triangles[t, 1], c]
-                        + bary[row, col, 2] * vertex_rgb[triangles[t, 2], c]
-                    )
+                continue
+            sign, _ = facing(front[row, col], 0, tri_back[t])
+            rgb = vertex_rgb_back if sign < 0 else vertex_rgb
+            for c in range(3):
+                out[row, col, c] = (
+                    bary[row, col, 0] * rgb[triangles[t, 0], c]
+                    + bary[row, col, 1] * rgb[triangles[t, 1], c]
+                    + bary[row, col, 2] * rgb[triangles[t, 2], c]
+                )
 
 
 @jit(parallel=True)
-def lookup_face_colors(tri, triangle_face, face_rgb, background, out):
-    """Flat shading: one colour per polygon."""
+def lookup_face_colors(tri, front, triangle_face, tri_back, face_rgb, face_rgb_back, background, out):
+    """Flat shading: one colour per polygon (its back colour where a
+    two-sided triangle shows its back)."""
     height, width = tri.shape
     for row in numba.prange(height):
         for col in range(width):
             t = tri[row, col]
+            if t < 0:
+                for c in range(3):
+                    out[row, col, c] = background[c]
+                continue
+            sign, _ = facing(front[row, col], 0, tri_back[t])
+            f = triangle_face[t]
             for c in range(3):
-                out[row, col, c] = background[c] if t < 0 else face_rgb[triangle_face[t], c]
+                out[row, col, c] = face_rgb_back[f, c] if sign < 0 else face_rgb[f, c]

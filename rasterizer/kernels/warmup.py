@@ -22,7 +22,7 @@ def warm_up() -> float:
         return 0.0
     start = time.perf_counter()
     from rasterizer.kernels import shade
-    from rasterizer.shading.tables import LIGHT_COLUMNS, MATERIAL_COLUMNS
+    from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
     from rasterizer.visibility.scanline import scanline
     from rasterizer.visibility.setup import setup_snapped
     from rasterizer.visibility.zbuffer import zbuffer
@@ -45,12 +45,15 @@ def warm_up() -> float:
     lights = np.zeros((1, LIGHT_COLUMNS))
     ga = np.zeros(3)
     out_pts = np.empty((3, 3))
-    shade.shade_points(p, n, mat, mats, lights, ga, out_pts)
+    env = np.zeros(ENV_COLUMNS)
+    front = frags.front  # (H, W) bool, C-contiguous
+    shade.shade_points(p, n, mat, mats, lights, ga, env, out_pts)
     triangles = np.array([[0, 1, 2]], dtype=np.int64)
     img = np.empty((2, 2, 3))
     tmat = np.zeros(1, dtype=np.int64)
-    shade.shade_pixels_phong(tri_out, bary, triangles, p, n, tmat, mats, lights, ga, ga, img)
-    shade.interpolate_vertex_colors(tri_out, bary, triangles, out_pts, ga, img)
-    shade.lookup_face_colors(tri_out, tmat, out_pts, ga, img)
+    tback = np.full(1, -1, dtype=np.int64)
+    shade.shade_pixels_phong(tri_out, front, bary, triangles, p, n, tmat, tback, mats, lights, ga, env, ga, img)
+    shade.interpolate_vertex_colors(tri_out, front, bary, triangles, tback, out_pts, out_pts, ga, img)
+    shade.lookup_face_colors(tri_out, front, tmat, tback, out_pts, out_pts, ga, img)
     _warm = True
     return time.perf_counter() - start

@@ -60,10 +60,14 @@ __all__ = [
     "OBJECT_KEYS",
     "INLINE_MESH_KEYS",
     "TRANSFORM_KEYS",
+    "FOG_KEYS",
 ]
 
-TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects")
-RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output", "layers", "coverage")
+TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects", "fog")
+RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output", "layers", "coverage",
+               "two_sided", "viewer")
+#: [fog] (seed 000 depth cueing, OpenGL fog); docs/scene-format.md "Lighting options".
+FOG_KEYS = ("mode", "front", "back", "density", "color", "apply")
 OUTPUT_KEYS = ("encoding", "gamma", "dither", "range", "exposure", "tone", "bits", "dither_seed")
 CAMERA_KEYS = ("projection", "position", "look_at", "up", "fov", "height", "near", "far")
 AMBIENT_KEYS = ("color",)
@@ -94,8 +98,13 @@ MATERIAL_KEYS = (
     "ka",
     "kd",
     "ks",
+    "two_sided",
+    "specular_weight",
+    "distribution",
+    "roughness",
+    "fresnel_f0",
 )
-OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name")
+OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_material")
 INLINE_MESH_KEYS = ("positions", "faces", "normals")
 TRANSFORM_KEYS = ("translate", "rotate", "scale", "matrix")
 
@@ -387,6 +396,7 @@ class _Validator:
         materials, names = self.materials(d.get("materials", _MISSING))
         kw["materials"] = MappingProxyType(materials)
         kw["objects"] = self.objects(d.get("objects", _MISSING), names)
+        kw["fog"] = self.fog(d.get("fog", _MISSING))
         scene = Scene(**kw, source=self.err.source, base_dir=self.base_dir)
         # OBJ/MTL import: add the materials and warnings `file` objects brought.
         return scene if self.obj_import is None else self.obj_import.finish(scene)
@@ -414,6 +424,149 @@ class _Validator:
                 self.err.add(tp, f"expected min <= max, got min {lo} > max {hi}")
                 return
             kw["transparency"] = (float(lo), float(hi), float(power))
+
+    # -- lighting options (docs/scene-format.md, "Lighting options") -------
+
+    def render_lighting(self, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
+        """`two_sided` and `viewer` of [render] (OpenGL's GL_LIGHT_MODEL_*)."""
+        from rasterizer.scene.schema import VIEWERS
+
+        if "two_sided" in t:
+            kw["two_sided"] = self.boolean(t["two_sided"], path + ("two_sided",))
+        if "viewer" in t:
+            kw["viewer"] = self.enum(t["viewer"], path + ("viewer",), VIEWERS)
+
+    def material_lighting(self, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
+        """`two_sided`, `specular_weight` (Phong family) and `distribution`,
+        `roughness`, `fresnel_f0` (Cook-Torrance) of a material. A key its
+        model does not use is an error, not silence."""
+        from rasterizer.scene.schema import DISTRIBUTIONS, SPECULAR_WEIGHTS
+
+        if "two_sided" in t:
+            kw["two_sided"] = self.boolean(t["two_sided"], path + ("two_sided",))
+        if "specular_weight" in t:
+            kw["specular_weight"] = self.enum(t["specular_weight"], path + ("specular_weight",), SPECULAR_WEIGHTS)
+        if "distribution" in t:
+            kw["distribution"] = self.enum(t["distribution"], path + ("distribution",), DISTRIBUTIONS)
+        if "roughness" in t:
+            kw["roughness"] = self.number(t["roughness"], path + ("roughness",), lo=0, hi=1, lo_open=True)
+        if "fresnel_f0" in t:
+            kw["fresnel_f0"] = self.fresnel_f0(t["fresnel_f0"], path + ("fresnel_f0",))
+        model = kw.get("model", Material(name="").model)
+        if model is INVALID:
+            return
+        phong_family = ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized")
+        for key, models in (
+            ("specular_weight", phong_family),
+            ("distribution", ("cook-torrance",)),
+            ("roughness", ("cook-torrance",)),
+            ("fresnel_f0", ("cook-torrance",)),
+        ):
+            if key in t and model not in models:
+                wanted = " or ".join(repr(m) for m in models)
+                self.err.add(path + (key,), f"only used with model = {wanted}; expected no {key}, got model = {model!r}")
+                kw[key] = INVALID
+        if model != "cook-torrance":
+            return
+        if "roughness" in t and "shininess" in t:
+            self.err.add(
+                path + ("roughness",),
+                "expected either roughness or shininess (which sets the roughness when it is not given), got both",
+            )
+            kw["roughness"] = INVALID
+        for key in ("specular", "ks"):
+            if "fresnel_f0" in t and key in t:
+                self.err.add(
+                    path + ("fresnel_f0",),
+                    f"expected either fresnel_f0 or {key} (which sets F0 when fresnel_f0 is not given), got both",
+                )
+                kw["fresnel_f0"] = INVALID
+
+    def fresnel_f0(self, v: object, path: tuple) -> Any:
+        """Schlick's F0: one number (grey) or a colour, each in [0, 1]."""
+        what = "a number in [0, 1] or 3 numbers in [0, 1]"
+        if _is_number(v):
+            x = self.number(v, path, lo=0, hi=1, what=what)
+            return x if x is INVALID else (x, x, x)
+        row = _as_row(v)
+        if row is None or len(row) != 3 or not all(_is_number(x) for x in row):
+            return self.fail(path, what, v)
+        out = tuple(_to_float(x) for x in row)
+        if not all(0.0 <= x <= 1.0 for x in out):  # also false for nan
+            return self.fail(path, what, v, got_text=_fmt_vec(row))
+        return out
+
+    def material_name(self, v: object, path: tuple, material_names: set[str]) -> Any:
+        """A name defined under [materials], or 'default' (e.g. `back_material`)."""
+        name = self.string(v, path, "a material name")
+        if name is not INVALID and name != "default" and name not in material_names:
+            guess = _did_you_mean(name, sorted(material_names))
+            hint = f"; did you mean {guess!r}?" if guess is not None else ""
+            defined = ", ".join(repr(n) for n in sorted(material_names)) or "none"
+            self.err.add(
+                path,
+                f"expected a material defined under [materials] (defined: {defined}) or 'default', got {name!r}{hint}",
+            )
+            return INVALID
+        return name
+
+    def fog(self, v: object) -> Any:
+        """[fog]: seed 000's depth cueing and OpenGL's fog (schema.Fog). None when absent."""
+        from rasterizer.scene.schema import FOG_APPLY, FOG_MODES, Fog
+
+        if v is _MISSING:
+            return None
+        path = ("fog",)
+        if not isinstance(v, Mapping):
+            self.fail(path, "a table such as {mode = 'linear', front = 5, back = 20, color = [0.5, 0.5, 0.5]}", v)
+            return None
+        opengl_names = {"start": "front", "end": "back"}  # GL_FOG_START, GL_FOG_END
+        for key in v:
+            if key in FOG_KEYS:
+                continue
+            if key in opengl_names:
+                self.err.add(path + (key,), f"unknown key; did you mean {opengl_names[key]!r}? (OpenGL's GL_FOG_{key.upper()})")
+            else:
+                self.unknown_key(path + (key,), FOG_KEYS)
+        t = v
+        defaults = Fog()
+        kw: dict[str, Any] = {}
+        if "mode" in t:
+            kw["mode"] = self.enum(t["mode"], path + ("mode",), FOG_MODES)
+        for key in ("front", "back"):
+            if key in t:
+                kw[key] = self.number(t[key], path + (key,))
+        if "density" in t:
+            kw["density"] = self.number(t["density"], path + ("density",), lo=0)
+        if "color" in t:
+            kw["color"] = self.vec3(t["color"], path + ("color",), nonneg=True)
+        if "apply" in t:
+            kw["apply"] = self.enum(t["apply"], path + ("apply",), FOG_APPLY)
+        mode = kw.get("mode", defaults.mode)
+        apply = kw.get("apply", defaults.apply)
+        if mode is not INVALID:
+            if mode == "linear":
+                front, back = kw.get("front", defaults.front), kw.get("back", defaults.back)
+                if front is not INVALID and back is not INVALID and not front < back:
+                    if "back" in t or "front" not in t:
+                        kw["back"] = self.fail(path + ("back",), f"a number > front ({_fmt_num(front)})", t.get("back", back))
+                    else:
+                        kw["front"] = self.fail(path + ("front",), f"a number < back ({_fmt_num(back)})", t["front"])
+                if "density" in t:
+                    self.err.add(path + ("density",), "only used with mode = 'exp' or 'exp2'; expected no density, got mode = 'linear'")
+                    kw["density"] = INVALID
+            else:
+                for key in ("front", "back"):
+                    if key in t:
+                        self.err.add(path + (key,), f"only used with mode = 'linear'; expected no {key}, got mode = {mode!r}")
+                        kw[key] = INVALID
+        if apply == "cue" and "color" in t:
+            # Depth cueing scales the lit terms; a fog colour it never uses is a mistake.
+            self.err.add(path + ("color",), "only used with apply = 'blend'; expected no color, got apply = 'cue'")
+            kw["color"] = INVALID
+        if any(x is INVALID for x in kw.values()):
+            return None
+        return Fog(**kw)
 
     def render(self, v: object) -> RenderSettings:
         if v is _MISSING:
@@ -456,6 +609,7 @@ class _Validator:
             if n is not INVALID and n not in (1, 2, 4, 8):
                 n = self.fail(path + ("coverage",), "1, 2, 4 or 8 samples per axis", n)
             kw["coverage"] = n
+        self.render_lighting(t, path, kw)
         return RenderSettings(**{k: x for k, x in kw.items() if x is not INVALID})
 
     def output(self, v: object, path: tuple) -> Any:
@@ -719,6 +873,7 @@ class _Validator:
         if "opacity" in t:
             kw["opacity"] = self.number(t["opacity"], path + ("opacity",), lo=0, hi=1)
         self.material_transparency(t, path, kw)
+        self.material_lighting(t, path, kw)
         for key in ("ka", "kd", "ks"):
             if key in t:
                 kw[key] = self.number(t[key], path + (key,), lo=0, hi=1)
@@ -817,6 +972,8 @@ class _Validator:
             kw["transform"] = self.transform(t["transform"], path + ("transform",))
         if "cull" in t:
             kw["cull_backfaces"] = self.boolean(t["cull"], path + ("cull",))
+        if "back_material" in t:
+            kw["back_material"] = self.material_name(t["back_material"], path + ("back_material",), material_names)
         if "name" in t:
             kw["name"] = self.string(t["name"], path + ("name",))
         else:

@@ -79,4 +79,27 @@ def fragment_normals(frags, inputs) -> np.ndarray:
     return pixel_normals(frags.triangle, frags.bary, inputs.triangles, inputs.normals)
 
 
-__all__ = ["AOV_NAMES", "aov_names", "pixel_normals", "fragment_normals"]
+def abuffer_normals(lists, screen, inputs) -> np.ndarray:
+    """`pixel_normals` of each pixel's nearest A-buffer fragment.
+
+    That is the fragment `Result.face` and `Result.depth` describe for the
+    A-buffer (stored layer 0, else the opaque cut; `shading.transparency`),
+    whether opaque or not. Its barycentrics at the pixel centre come from
+    the same deferred resolve every visibility path uses
+    (`visibility.zbuffer.resolve_points`).
+    """
+    from rasterizer.visibility.zbuffer import resolve_points
+
+    nearest = np.where(lists.count > 0, lists.tri[:, :, 0], lists.cut_tri)
+    height, width = nearest.shape
+    triangle = np.full((height, width), -1, dtype=np.int64)
+    bary = np.zeros((height, width, 3), dtype=np.float64)
+    row, col = np.nonzero(nearest >= 0)
+    if len(row):
+        _depth, b, source = resolve_points(screen, nearest[row, col], col, row)
+        triangle[row, col] = source
+        bary[row, col] = b
+    return pixel_normals(triangle, bary, inputs.triangles, inputs.normals)
+
+
+__all__ = ["AOV_NAMES", "aov_names", "pixel_normals", "fragment_normals", "abuffer_normals"]

@@ -5,21 +5,39 @@ model with its 3x3 illumination matrix (separate ambient, diffuse and
 specular colours per light) and seed 003's attenuation and spot factor:
 
   I = emission + ka Ia_global
-      + sum_i att_i spot_i (ka Ia_i + kd Id_i max(N.L, 0) + ks Is_i spec_i)
+      + sum_i att_i spot_i (ka Ia_i + cue (kd Id_i max(N.L, 0) + W Is_i spec_i))
 
   att_i  = 1 / (a0 + a1 d + a2 d^2)  for point and spot lights, 1 for
            directional ones (seed 003 "f_radatten"); the denominator is
            floored at ATTENUATION_FLOOR so a light exactly at the surface
            (d = 0, a0 = 0) stays finite.
   spot_i = max(-L.D, 0)^exponent inside the cone (cos >= cos cutoff), 0
-           outside (seed 003, Warn's model; OpenGL's GL_SPOT_*).
+           outside (seed 003, Warn's model; OpenGL's GL_SPOT_*); 1 for a
+           cutoff of 180 degrees, as OpenGL (no cone, no falloff).
   spec_i = the model's lobe (`shading.models`), 0 where N.L <= 0.
+  W      = ks (OpenGL; `specular_weight = "constant"`) or seed 003's W(theta)
+           by Schlick with F0 = ks (`"fresnel"`, theta the angle of N and L).
+  cue    = the fog factor f(d) with `[fog] apply = "cue"` (seed 000's depth
+           cueing: diffuse and specular only), else 1.
+
+With `[fog] apply = "blend"`, OpenGL's fog then blends the whole colour:
+I' = f I + (1 - f) fog_color (`shading.fog`; d = |p_view|).
 
 The normalized models and Cook-Torrance replace kd max(N.L, 0) and the lobe
-by pi f cos(theta) (see `shading.models`). "unlit" is diffuse + emission.
+by pi f cos(theta) (see `shading.models`). "unlit" is diffuse + emission
+(fogged by "blend", untouched by "cue", which has no lit terms to scale).
 
-Written once for scalars and arrays: `m` (the material row) and the light
-loop are scalars; the point and normal may be arrays (NumPy path) or
+V is the unit vector toward the eye at the origin (local viewer, OpenGL's
+GL_LIGHT_MODEL_LOCAL_VIEWER true), or (0, 0, 1) with `[render] viewer =
+"infinite"` (OpenGL's default, false). The normal is used as given: a
+fragment of a front face whose interpolated normal faces away from the
+viewer (N.V < 0) is not flipped; terms that divide by N.V (Cook-Torrance)
+treat it as 0 (docs/architecture.md, "Lighting"). Which side is lit is
+decided by the triangle's winding (`facing`), as OpenGL's two-sided
+lighting does.
+
+Written once for scalars and arrays: `m` (the material row), `env` and the
+light loop are scalars; the point and normal may be arrays (NumPy path) or
 scalars (Numba kernels). Zero-length normals give no diffuse or specular
 light (the guarded normalization leaves them zero), never NaN.
 """
@@ -29,15 +47,39 @@ from __future__ import annotations
 import numpy as np
 
 from rasterizer.kernels.jit import jit
+from rasterizer.shading import fog as fg
 from rasterizer.shading import models as md
 from rasterizer.shading import tables as tb
 
 ATTENUATION_FLOOR = 1e-9
+#: Local viewer, no fog: what `shade_point` lights with.
+DEFAULT_ENVIRONMENT = tb.DEFAULT_ENVIRONMENT
+
+
+@jit
+def facing(front, front_row, back_row):
+    """(normal sign, material row) of a fragment from its triangle's facing.
+
+    OpenGL's two-sided lighting: a back face (`front` false) of a two-sided
+    surface (`back_row` >= 0) is lit with the negated normal and its back
+    material; everything else with the normal as given and the front
+    material (GL_LIGHT_MODEL_TWO_SIDE false lights back faces like front
+    ones). Arithmetic only, so `front` and the rows may be arrays."""
+    flip = (1 - front) * (back_row >= 0)
+    return 1.0 - 2.0 * flip, front_row + (back_row - front_row) * flip
 
 
 @jit
 def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
-    """Linear RGB radiance leaving view-space point p with normal n toward the eye."""
+    """Linear RGB radiance leaving view-space point p with normal n toward the
+    eye: `illuminate` with a local viewer and no fog."""
+    return illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, DEFAULT_ENVIRONMENT)
+
+
+@jit
+def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env):
+    """Linear RGB radiance leaving view-space point p with normal n toward the
+    eye, with the scene-wide options of `env` (`tables.environment_table`)."""
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
@@ -46,8 +88,26 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
     r = mats[m, tb.M_EMISSION] + px * 0.0
     g = mats[m, tb.M_EMISSION + 1] + px * 0.0
     b = mats[m, tb.M_EMISSION + 2] + px * 0.0
+
+    # Fog factor of the eye distance (seed 000, 003; OpenGL fog).
+    dist = fg.eye_distance(px, py, pz)
+    fog_mode = env[tb.E_FOG_MODE]
+    blend = fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_BLEND
+    if fog_mode != fg.FOG_NONE:
+        f = fg.fog_factor(dist, fog_mode, env[tb.E_FOG_FRONT], env[tb.E_FOG_BACK], env[tb.E_FOG_DENSITY])
+    else:
+        f = dist * 0.0 + 1.0
+    if fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_CUE:
+        cue = f
+    else:
+        cue = dist * 0.0 + 1.0
+    fog_r, fog_g, fog_b = env[tb.E_FOG_COLOR], env[tb.E_FOG_COLOR + 1], env[tb.E_FOG_COLOR + 2]
+
     if model == md.UNLIT:
-        return r + kd_r, g + kd_g, b + kd_b
+        r, g, b = r + kd_r, g + kd_g, b + kd_b
+        if blend:
+            r, g, b = fg.fog_blend(r, f, fog_r), fg.fog_blend(g, f, fog_g), fg.fog_blend(b, f, fog_b)
+        return r, g, b
     r = r + ka_r * ga_r
     g = g + ka_g * ga_g
     b = b + ka_b * ga_b
@@ -55,11 +115,18 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
     # Unit normal; zero stays zero.
     inv_n = 1.0 / np.maximum(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-300)
     nx, ny, nz = nx * inv_n, ny * inv_n, nz * inv_n
-    # Local viewer: V points from the surface to the eye at the origin.
-    inv_v = 1.0 / np.maximum(np.sqrt(px * px + py * py + pz * pz), 1e-300)
-    vx, vy, vz = -px * inv_v, -py * inv_v, -pz * inv_v
+    if env[tb.E_VIEWER] == tb.VIEWER_INFINITE:
+        # Infinite viewer: V is the view direction reversed, the same everywhere.
+        vx, vy, vz = px * 0.0, px * 0.0, px * 0.0 + 1.0
+    else:
+        # Local viewer: V points from the surface to the eye at the origin.
+        inv_v = 1.0 / np.maximum(dist, 1e-300)
+        vx, vy, vz = -px * inv_v, -py * inv_v, -pz * inv_v
     n_dot_v = nx * vx + ny * vy + nz * vz
-    alpha = md.roughness_from_shininess(shininess)
+    alpha = mats[m, tb.M_ROUGHNESS]
+    beckmann = mats[m, tb.M_DISTRIBUTION] == md.BECKMANN
+    fresnel_weight = mats[m, tb.M_SPECULAR_WEIGHT] == md.WEIGHT_FRESNEL
+    f0_r, f0_g, f0_b = mats[m, tb.M_F0], mats[m, tb.M_F0 + 1], mats[m, tb.M_F0 + 2]
 
     for i in range(lights.shape[0]):
         kind = lights[i, tb.L_TYPE]
@@ -72,14 +139,16 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
             lx = lights[i, tb.L_POSITION] - px
             ly = lights[i, tb.L_POSITION + 1] - py
             lz = lights[i, tb.L_POSITION + 2] - pz
-            dist = np.sqrt(lx * lx + ly * ly + lz * lz)
-            inv_d = 1.0 / np.maximum(dist, 1e-300)
+            d_light = np.sqrt(lx * lx + ly * ly + lz * lz)
+            inv_d = 1.0 / np.maximum(d_light, 1e-300)
             lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
             a0 = lights[i, tb.L_ATTENUATION]
             a1 = lights[i, tb.L_ATTENUATION + 1]
             a2 = lights[i, tb.L_ATTENUATION + 2]
-            att = 1.0 / np.maximum(a0 + a1 * dist + a2 * dist * dist, ATTENUATION_FLOOR)
-            if kind == tb.SPOT:
+            att = 1.0 / np.maximum(a0 + a1 * d_light + a2 * d_light * d_light, ATTENUATION_FLOOR)
+            # OpenGL: a cutoff of 180 degrees (packed as cos = -1) means no
+            # spot factor at all, whatever the exponent.
+            if kind == tb.SPOT and lights[i, tb.L_COS_CUTOFF] > -1.0:
                 cos_s = -(
                     lx * lights[i, tb.L_DIRECTION]
                     + ly * lights[i, tb.L_DIRECTION + 1]
@@ -106,19 +175,30 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
             inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
             n_dot_h = (nx * hx + ny * hy + nz * hz) * inv_h
             v_dot_h = (vx * hx + vy * hy + vz * hz) * inv_h
-            lobe = md.ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
+            if beckmann:
+                lobe = md.beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
+            else:
+                lobe = md.ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
             w = md.schlick_weight(v_dot_h)
-            sr = (ks_r + (1.0 - ks_r) * w) * lobe
-            sg = (ks_g + (1.0 - ks_g) * w) * lobe
-            sb = (ks_b + (1.0 - ks_b) * w) * lobe
+            sr = (f0_r + (1.0 - f0_r) * w) * lobe
+            sg = (f0_g + (1.0 - f0_g) * w) * lobe
+            sb = (f0_b + (1.0 - f0_b) * w) * lobe
+        elif fresnel_weight:
+            sr = md.specular_weight_fresnel(ks_r, n_dot_l) * spec
+            sg = md.specular_weight_fresnel(ks_g, n_dot_l) * spec
+            sb = md.specular_weight_fresnel(ks_b, n_dot_l) * spec
         else:
             sr, sg, sb = ks_r * spec, ks_g * spec, ks_b * spec
 
-        r = r + att * (ka_r * lights[i, tb.L_AMBIENT] + kd_r * diff * lights[i, tb.L_DIFFUSE] + sr * lights[i, tb.L_SPECULAR])
+        r = r + att * (
+            ka_r * lights[i, tb.L_AMBIENT] + cue * (kd_r * diff * lights[i, tb.L_DIFFUSE]) + cue * (sr * lights[i, tb.L_SPECULAR])
+        )
         g = g + att * (
-            ka_g * lights[i, tb.L_AMBIENT + 1] + kd_g * diff * lights[i, tb.L_DIFFUSE + 1] + sg * lights[i, tb.L_SPECULAR + 1]
+            ka_g * lights[i, tb.L_AMBIENT + 1] + cue * (kd_g * diff * lights[i, tb.L_DIFFUSE + 1]) + cue * (sg * lights[i, tb.L_SPECULAR + 1])
         )
         b = b + att * (
-            ka_b * lights[i, tb.L_AMBIENT + 2] + kd_b * diff * lights[i, tb.L_DIFFUSE + 2] + sb * lights[i, tb.L_SPECULAR + 2]
+            ka_b * lights[i, tb.L_AMBIENT + 2] + cue * (kd_b * diff * lights[i, tb.L_DIFFUSE + 2]) + cue * (sb * lights[i, tb.L_SPECULAR + 2])
         )
+    if blend:
+        r, g, b = fg.fog_blend(r, f, fog_r), fg.fog_blend(g, f, fog_g), fg.fog_blend(b, f, fog_b)
     return r, g, b

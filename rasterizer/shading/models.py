@@ -5,6 +5,34 @@ Each function works on scalars (inside Numba kernels) and on NumPy arrays
 arithmetic and ufuncs only, never a data-dependent `if`. Every input is
 guarded: dot products are clamped before `pow` so a base a hair above 1 or
 below 0 (rounding) can neither overflow nor give NaN, whatever the shininess.
+
+Conventions. N, L, V are unit vectors (L toward the light, V toward the
+eye), H = (L + V) / |L + V|, R = 2 (N.L) N - L. A BRDF f relates reflected
+radiance to incident irradiance, L_o = f L_i cos(theta_i) (seed 002,
+rendering equation). The shading code works with radiance scaled by pi,
+`pi f L_i cos(theta_i)`, so a white Lambertian surface (f = kd / pi) keeps
+OpenGL's kd L_i (N.L). The `*_brdf` functions return f itself, for tests
+(Helmholtz reciprocity, albedo) and notebooks; the lobes used by the
+shading are checked against them.
+
+Energy conservation (seed 002, "Lighting Models and BRDFs"). The
+directional albedo R(w_i) = integral of f(w_i, w_o) cos(theta_o) over the
+hemisphere is <= 1 for every w_i when
+  lambert                 kd <= 1 (R = kd exactly);
+  phong-normalized        kd + ks <= 1: the lobe's albedo is at most ks,
+                          reached at normal incidence (seed 002's
+                          R_Phong(0) = ks), so the sum is at most kd + ks;
+  blinn-phong-normalized  kd + ks <= 1 up to the approximation of its
+                          (n + 8) / (8 pi) factor, which overshoots ks by
+                          up to ~7.5% (DESIGN section 8);
+  cook-torrance           the specular lobe alone: D is normalized
+                          (integral of D(h) cos(theta_h) dw_h = 1), G <= 1
+                          and F <= 1, so its albedo is <= max F <= 1;
+                          Lambert added on top can exceed 1 where F -> 1
+                          (grazing), as in seed 002's Ir = Ii (N.L)(ks Rs + kd).
+The non-normalized OpenGL models (phong, blinn-phong) are not BRDFs:
+their lobe does not narrow its peak as it sharpens, so they do not
+conserve energy for any fixed ks (seed 002: they "glow" without the cos).
 """
 
 from __future__ import annotations
@@ -24,6 +52,16 @@ MODEL_TAGS = {
     "blinn-phong-normalized": BLINN_PHONG_NORMALIZED,
     "cook-torrance": COOK_TORRANCE,
 }
+#: Cook-Torrance microfacet distributions.
+GGX, BECKMANN = 0, 1
+DISTRIBUTION_TAGS = {"ggx": GGX, "beckmann": BECKMANN}
+#: Phong-family specular fraction W(theta) (seed 003).
+WEIGHT_CONSTANT, WEIGHT_FRESNEL = 0, 1
+SPECULAR_WEIGHT_TAGS = {"constant": WEIGHT_CONSTANT, "fresnel": WEIGHT_FRESNEL}
+
+#: Microfacet roughness is floored here: alpha -> 0 is a mirror (D a Dirac
+#: delta), whose peak 1 / (pi alpha^2) would overflow with the light scale.
+ALPHA_MIN = 1e-3
 
 
 @jit
@@ -34,15 +72,17 @@ def clamp01(x):
 @jit
 def lambert(n_dot_l):
     """Lambert's cosine law, I = Ip kd (L . N) (seed 003, "Lambert's cosine law";
-    seed 004, "Diffuse Reflection"): the clamped cosine max(N . L, 0)."""
+    seed 004, "Diffuse Reflection"): the clamped cosine max(N . L, 0).
+    As a BRDF, f = kd / pi (`lambert_brdf`), whose albedo is kd."""
     return np.maximum(n_dot_l, 0.0)
 
 
 @jit
 def phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
     """Phong's specular lobe (R . V)^n, R = 2 (N . L) N - L (seed 003 "The Phong
-    model", seed 004 "Specular Reflection"). Zero where N . L <= 0: a light
-    behind the surface gives no highlight."""
+    model", seed 004 "Specular Reflection", seed 002 "Phong Reflection Model").
+    Zero where N . L <= 0: a light behind the surface gives no highlight
+    (OpenGL)."""
     rx = 2.0 * n_dot_l * nx - lx
     ry = 2.0 * n_dot_l * ny - ly
     rz = 2.0 * n_dot_l * nz - lz
@@ -53,9 +93,10 @@ def phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
 @jit
 def blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
     """Blinn-Phong's lobe (N . H)^n with the halfway vector H = (L + V) / |L + V|
-    (seed 004 "Halfway Vector"; seed 002). L = -V has no halfway vector: H is
-    taken as zero there, so the lobe is 0 (and N . L <= 0 anyway when V sees
-    the lit side). Zero where N . L <= 0."""
+    (seed 004 "Halfway Vector"; seed 002 "Blinn-Phong Reflection": n' ~ 4n
+    gives about Phong's highlight). L = -V has no halfway vector: H is taken
+    as zero there, so the lobe is 0 (and N . L <= 0 anyway when V sees the
+    lit side). Zero where N . L <= 0 (OpenGL)."""
     hx = lx + vx
     hy = ly + vy
     hz = lz + vz
@@ -67,45 +108,129 @@ def blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
 @jit
 def phong_normalization(shininess):
     """(n + 2) / 2: pi times the normalized Phong lobe's factor (n + 2) / (2 pi)
-    (seed 002, "normalized Phong BRDF"). Radiance is pi f L cos(theta), so a
-    white Lambertian (f = kd / pi) keeps OpenGL's kd L cos(theta) scale."""
+    (seed 002, "normalized Phong BRDF"): f = ks (n + 2) / (2 pi) (R.V)^n,
+    reciprocal, with directional albedo at most ks (at normal incidence), so
+    kd + ks <= 1 conserves energy. Radiance is pi f L cos(theta), so a white
+    Lambertian (f = kd / pi) keeps OpenGL's kd L cos(theta) scale."""
     return (shininess + 2.0) * 0.5
 
 
 @jit
 def blinn_phong_normalization(shininess):
     """(n + 8) / 8: pi times the normalized Blinn-Phong factor (n + 8) / (8 pi)
-    (seed 002, approximate; overshoots energy conservation by up to ~7.5%)."""
+    (seed 002, "approximately"): f = ks (n + 8) / (8 pi) (N.H)^n, reciprocal;
+    an approximation that overshoots energy conservation by up to ~7.5%
+    (kd + ks <= 1 keeps the albedo below about 1.075)."""
     return (shininess + 8.0) * 0.125
+
+
+@jit
+def specular_weight_fresnel(ks, n_dot_l):
+    """Seed 003's W(theta), "the fraction of specularly reflected light ... a
+    function on theta, the angle between L and N", as Schlick's
+    approximation with F0 = ks: W = ks + (1 - ks) (1 - cos theta)^5. Equals
+    ks at normal incidence and 1 at grazing; the constant choice W = ks is
+    OpenGL's. (A weight of L alone breaks Helmholtz reciprocity.)"""
+    return ks + (1.0 - ks) * schlick_weight(n_dot_l)
+
+
+# -- microfacet model (Cook-Torrance, seed 002) -------------------------------
+
+
+@jit
+def ggx_d(n_dot_h, alpha):
+    """GGX (Trowbridge-Reitz) distribution D = a^2 / (pi ((N.H)^2 (a^2 - 1) + 1)^2)
+    (seed 002, "D - Microfacet Distribution"). Normalized:
+    integral of D(h) cos(theta_h) dw_h over the hemisphere = 1."""
+    a = np.maximum(alpha, ALPHA_MIN)
+    nh = clamp01(n_dot_h)
+    a2 = a * a
+    denom = nh * nh * (a2 - 1.0) + 1.0
+    return a2 / np.maximum(np.pi * denom * denom, 1e-300)
+
+
+@jit
+def ggx_g1(n_dot_x, alpha):
+    """Smith's masking function for GGX, exact: G1(x) = 2 x / (x + sqrt(a^2 + (1 - a^2) x^2))
+    with x = N.L or N.V (Walter et al. 2007, eq. 34). 0 at grazing, 1 along N."""
+    a = np.maximum(alpha, ALPHA_MIN)
+    x = clamp01(n_dot_x)
+    a2 = a * a
+    return 2.0 * x / np.maximum(x + np.sqrt(a2 + (1.0 - a2) * x * x), 1e-300)
+
+
+@jit
+def beckmann_d(n_dot_h, alpha):
+    """Beckmann distribution D = exp(-tan^2(theta_h) / a^2) / (pi a^2 cos^4(theta_h))
+    (seed 002 names it with Gaussian and GGX). Normalized like `ggx_d`.
+    tan^2 = (1 - c^2) / c^2 with c = N.H; both divisions are floored, so
+    c -> 0 gives exp(-huge) / floor = 0, never NaN."""
+    a = np.maximum(alpha, ALPHA_MIN)
+    c = clamp01(n_dot_h)
+    a2 = a * a
+    c2 = c * c
+    e = np.exp((c2 - 1.0) / np.maximum(a2 * c2, 1e-300))
+    return e / np.maximum(np.pi * a2 * c2 * c2, 1e-300)
+
+
+@jit
+def beckmann_g1(n_dot_x, alpha):
+    """Smith's masking function for Beckmann, Walter et al. 2007's rational
+    approximation (eq. 27, within 0.35% of the erf form): with
+    b = x / (a sqrt(1 - x^2)),
+      G1 = (3.535 b + 2.181 b^2) / (1 + 2.276 b + 2.577 b^2)  for b < 1.6, else 1.
+    Written branch-free: the fraction at min(b, 1.6), capped at 1 (at 1.6 it
+    is 1.00003). 0 at grazing, 1 along N."""
+    a = np.maximum(alpha, ALPHA_MIN)
+    x = clamp01(n_dot_x)
+    s = np.sqrt(np.maximum(1.0 - x * x, 0.0))
+    b = np.minimum(x / np.maximum(a * s, 1e-300), 1.6)
+    g = (3.535 * b + 2.181 * b * b) / (1.0 + 2.276 * b + 2.577 * b * b)
+    return np.minimum(g, 1.0)
 
 
 @jit
 def ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha):
     """Cook-Torrance's D G / (4 (N.L)(N.V)) times pi (N.L), without Fresnel
-    (seed 002, "Cook-Torrance"): GGX distribution
-    D = a^2 / (pi ((N.H)^2 (a^2 - 1) + 1)^2) and Smith's separable
-    geometry with the Schlick-GGX G1(x) = 2 x / (x + sqrt(a^2 + (1 - a^2) x^2)).
-    Zero on the unlit side and where the viewer is below the surface."""
-    nl = clamp01(n_dot_l)
+    (seed 002, "Cook-Torrance Model"): GGX D (`ggx_d`) and Smith's separable
+    geometry G = G1(N.L) G1(N.V) (`ggx_g1`). Zero on the unlit side and where
+    the viewer is below the surface (N.V <= 0: the masking of a facet seen
+    from behind, docs/architecture.md "Lighting")."""
     nv = clamp01(n_dot_v)
-    nh = clamp01(n_dot_h)
-    a2 = alpha * alpha
-    denom = nh * nh * (a2 - 1.0) + 1.0
-    d = a2 / np.maximum(np.pi * denom * denom, 1e-300)
-    g1l = 2.0 * nl / np.maximum(nl + np.sqrt(a2 + (1.0 - a2) * nl * nl), 1e-300)
-    g1v = 2.0 * nv / np.maximum(nv + np.sqrt(a2 + (1.0 - a2) * nv * nv), 1e-300)
+    d = ggx_d(n_dot_h, alpha)
+    g1l = ggx_g1(n_dot_l, alpha)
+    g1v = ggx_g1(n_dot_v, alpha)
     # pi * f * cos(theta_l) with f = D G / (4 nl nv): one nl cancels.
     lobe = np.pi * d * g1l * g1v / np.maximum(4.0 * nv, 1e-300)
     return lobe * (n_dot_l > 0.0) * (n_dot_v > 0.0)
 
 
 @jit
+def beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha):
+    """`ggx_smith_lobe` with Beckmann's D and its Smith G1 (`beckmann_d`, `beckmann_g1`)."""
+    nv = clamp01(n_dot_v)
+    d = beckmann_d(n_dot_h, alpha)
+    g1l = beckmann_g1(n_dot_l, alpha)
+    g1v = beckmann_g1(n_dot_v, alpha)
+    lobe = np.pi * d * g1l * g1v / np.maximum(4.0 * nv, 1e-300)
+    return lobe * (n_dot_l > 0.0) * (n_dot_v > 0.0)
+
+
+@jit
 def schlick_weight(cos_theta):
-    """Schlick's Fresnel weight (1 - cos)^5: F = F0 + (1 - F0) w (seed 002).
-    F = F0 at normal incidence and 1 at grazing."""
+    """Schlick's Fresnel weight (1 - cos)^5: F = F0 + (1 - F0) w (seed 002,
+    "F - Fresnel term"). F = F0 at normal incidence and 1 at grazing."""
     c = 1.0 - clamp01(cos_theta)
     c2 = c * c
     return c2 * c2 * c
+
+
+@jit
+def schlick_fresnel(f0, cos_theta):
+    """Schlick's approximation F = F0 + (1 - F0) (1 - cos)^5 (seed 002). For
+    Cook-Torrance cos = V.H (= L.H); F0 is the specular colour for metals
+    (tinted) and about 0.04 for dielectrics (white highlights)."""
+    return f0 + (1.0 - f0) * schlick_weight(cos_theta)
 
 
 @jit
@@ -113,3 +238,53 @@ def roughness_from_shininess(shininess):
     """The GGX/Beckmann roughness a with the same lobe width as a Blinn-Phong
     exponent n: a = sqrt(2 / (n + 2)) (Walter et al. 2007)."""
     return np.sqrt(2.0 / (np.maximum(shininess, 0.0) + 2.0))
+
+
+# -- BRDF values f(L, V), for reciprocity and albedo checks --------------------
+
+
+@jit
+def lambert_brdf(kd):
+    """f = kd / pi (seed 002, "Lambertian BRDF"): reciprocal, albedo kd."""
+    return kd / np.pi
+
+
+@jit
+def phong_normalized_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, ks, shininess):
+    """Seed 002's normalized Phong BRDF f = ks (n + 2) / (2 pi) max(R.V, 0)^n,
+    zero unless both L and V are above the surface. R.V = 2 (N.L)(N.V) - L.V
+    is symmetric in L and V, so f(L, V) = f(V, L)."""
+    n_dot_l = nx * lx + ny * ly + nz * lz
+    n_dot_v = nx * vx + ny * vy + nz * vz
+    lobe = phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
+    return ks * lobe * phong_normalization(shininess) / np.pi * (n_dot_v > 0.0)
+
+
+@jit
+def blinn_phong_normalized_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, ks, shininess):
+    """Seed 002's normalized Blinn-Phong BRDF f = ks (n + 8) / (8 pi) (N.H)^n,
+    zero unless both L and V are above the surface; H is symmetric in L, V."""
+    n_dot_l = nx * lx + ny * ly + nz * lz
+    n_dot_v = nx * vx + ny * vy + nz * vz
+    lobe = blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
+    return ks * lobe * blinn_phong_normalization(shininess) / np.pi * (n_dot_v > 0.0)
+
+
+@jit
+def cook_torrance_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, f0, alpha, distribution):
+    """Cook-Torrance f = F(V.H) D(N.H) G1(N.L) G1(N.V) / (4 (N.L)(N.V)) (seed 002),
+    computed directly from D and G1 (not from the shading lobe, which is
+    checked against it). Zero unless both L and V are above the surface.
+    Every factor is symmetric in L and V (V.H = L.H), so f is reciprocal."""
+    hx, hy, hz = lx + vx, ly + vy, lz + vz
+    inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
+    n_dot_h = (nx * hx + ny * hy + nz * hz) * inv_h
+    v_dot_h = (vx * hx + vy * hy + vz * hz) * inv_h
+    n_dot_l = nx * lx + ny * ly + nz * lz
+    n_dot_v = nx * vx + ny * vy + nz * vz
+    if distribution == BECKMANN:
+        dg = beckmann_d(n_dot_h, alpha) * beckmann_g1(n_dot_l, alpha) * beckmann_g1(n_dot_v, alpha)
+    else:
+        dg = ggx_d(n_dot_h, alpha) * ggx_g1(n_dot_l, alpha) * ggx_g1(n_dot_v, alpha)
+    f = schlick_fresnel(f0, v_dot_h) * dg / np.maximum(4.0 * clamp01(n_dot_l) * clamp01(n_dot_v), 1e-300)
+    return f * (n_dot_l > 0.0) * (n_dot_v > 0.0)

@@ -9,8 +9,18 @@
 
 Everything is in view space. Interpolation uses the fragments'
 perspective-correct barycentrics. Both backends evaluate the same
-`shade_point`; the NumPy path vectorizes it over the pixels (or vertices)
+`illuminate`; the NumPy path vectorizes it over the pixels (or vertices)
 of one material at a time.
+
+Fog is part of `illuminate`, so it follows the shading mode: per pixel for
+Phong shading, per vertex for Gouraud (the fogged vertex colours are
+interpolated, as OpenGL's per-vertex fog), per face (at the centroid) for
+flat shading. Two-sided lighting (`illumination.facing`) picks, per pixel,
+the front or back lighting of the visible triangle from `Fragments.front`:
+Phong shading lights back faces with the negated normal and the back
+material; Gouraud and flat shading light every vertex or face both ways
+(only when something is two-sided) and pick per pixel, as OpenGL computes
+front and back vertex colours and selects by the primitive's facing.
 """
 
 from __future__ import annotations
@@ -20,10 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from rasterizer.kernels.jit import python_function
-from rasterizer.shading.illumination import shade_point
+from rasterizer.shading.illumination import facing, illuminate
+from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.visibility.fragments import Fragments
 
-_shade_point = python_function(shade_point)
+_illuminate = python_function(illuminate)
+_facing = python_function(facing)
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,6 +55,25 @@ class ShadingInputs:
     lights: np.ndarray  # light table, view space
     global_ambient: np.ndarray  # (3,)
     background: np.ndarray  # (3,)
+    # Lighting options (shading.tables): scene-wide environment row (viewer,
+    # fog) and back-face material rows, -1 where one-sided. None: defaults
+    # (local viewer, no fog, everything one-sided).
+    environment: np.ndarray | None = None  # (ENV_COLUMNS,)
+    triangle_back_material: np.ndarray | None = None  # (T,) int64
+    face_back_material: np.ndarray | None = None  # (F,) int64
+    vertex_back_material: np.ndarray | None = None  # (V,) int64
+
+    def env(self) -> np.ndarray:
+        e = DEFAULT_ENVIRONMENT if self.environment is None else self.environment
+        return np.ascontiguousarray(e, dtype=np.float64)
+
+    def back_rows(self, which: str) -> np.ndarray:
+        """Back material rows of 'triangle', 'face' or 'vertex'; -1 (one-sided) when not given."""
+        rows = getattr(self, f"{which}_back_material")
+        if rows is None:
+            n = {"triangle": len(self.triangles), "face": len(self.face_material), "vertex": len(self.positions)}[which]
+            return np.full(n, -1, dtype=np.int64)
+        return np.ascontiguousarray(rows, dtype=np.int64)
 
 
 def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "numba") -> tuple[np.ndarray, dict]:
@@ -52,67 +83,90 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     s = inputs
     ga = np.ascontiguousarray(s.global_ambient, dtype=np.float64)
     bg = np.ascontiguousarray(s.background, dtype=np.float64)
+    env = s.env()
+    front = np.ascontiguousarray(frags.front, dtype=np.bool_)
+    tri_back = s.back_rows("triangle")
+    two_sided = bool((tri_back >= 0).any())
     if mode == "phong":
         lit = int(frags.covered.sum())
         if backend == "numba":
             from rasterizer.kernels import shade as k
 
             k.shade_pixels_phong(
-                frags.triangle, frags.bary, s.triangles, s.positions, s.normals, s.triangle_material,
-                s.materials, s.lights, ga, bg, out,
+                frags.triangle, front, frags.bary, s.triangles, s.positions, s.normals, s.triangle_material,
+                tri_back, s.materials, s.lights, ga, env, bg, out,
             )
         else:
-            _phong_numpy(frags, s, ga, bg, out)
+            _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
     elif mode == "gouraud":
         vertex_rgb = shade_points(s.positions, s.normals, s.vertex_material, s, backend)
-        lit = len(vertex_rgb)
+        vertex_back = _back_colours(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), vertex_rgb, s, backend, two_sided)
+        lit = len(vertex_rgb) * (2 if two_sided else 1)
         if backend == "numba":
             from rasterizer.kernels import shade as k
 
-            k.interpolate_vertex_colors(frags.triangle, frags.bary, s.triangles, vertex_rgb, bg, out)
+            k.interpolate_vertex_colors(frags.triangle, front, frags.bary, s.triangles, tri_back, vertex_rgb, vertex_back, bg, out)
         else:
             out[...] = bg
             cov = frags.covered
-            corners = s.triangles[frags.triangle[cov]]
+            t = frags.triangle[cov]
+            corners = s.triangles[t]
             w = frags.bary[cov]
-            out[cov] = (
-                w[:, 0:1] * vertex_rgb[corners[:, 0]]
-                + w[:, 1:2] * vertex_rgb[corners[:, 1]]
-                + w[:, 2:3] * vertex_rgb[corners[:, 2]]
-            )
+            sign, _ = _facing(front[cov], 0, tri_back[t])
+            back = (sign < 0)[:, None]
+            for c in range(3):
+                rgb = np.where(back, vertex_back[corners[:, c]], vertex_rgb[corners[:, c]])
+                term = w[:, c : c + 1] * rgb
+                acc = term if c == 0 else acc + term
+            out[cov] = acc
     elif mode == "flat":
         face_rgb = shade_points(s.face_centroids, s.face_normals, s.face_material, s, backend)
-        lit = len(face_rgb)
+        face_back = _back_colours(
+            s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), face_rgb, s, backend, two_sided
+        )
+        lit = len(face_rgb) * (2 if two_sided else 1)
         if backend == "numba":
             from rasterizer.kernels import shade as k
 
-            k.lookup_face_colors(frags.triangle, s.triangle_face, face_rgb, bg, out)
+            k.lookup_face_colors(frags.triangle, front, s.triangle_face, tri_back, face_rgb, face_back, bg, out)
         else:
             out[...] = bg
             cov = frags.covered
-            out[cov] = face_rgb[s.triangle_face[frags.triangle[cov]]]
+            t = frags.triangle[cov]
+            sign, _ = _facing(front[cov], 0, tri_back[t])
+            f = s.triangle_face[t]
+            out[cov] = np.where((sign < 0)[:, None], face_back[f], face_rgb[f])
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
     return out, {"points_lit": lit}
 
 
+def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backend: str, two_sided: bool) -> np.ndarray:
+    """Back-face colours: lit with -n and the back material (front colours when nothing is two-sided)."""
+    if not two_sided:
+        return front_rgb
+    back_material = np.where(back_rows >= 0, back_rows, material).astype(np.int64)
+    return shade_points(p, np.ascontiguousarray(-n), back_material, s, backend)
+
+
 def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingInputs, backend: str) -> np.ndarray:
     out = np.empty((len(p), 3), dtype=np.float64)
     ga = np.ascontiguousarray(s.global_ambient, dtype=np.float64)
+    env = s.env()
     if backend == "numba":
         from rasterizer.kernels import shade as k
 
-        k.shade_points(p, n, material, s.materials, s.lights, ga, out)
+        k.shade_points(p, n, material, s.materials, s.lights, ga, env, out)
         return out
     for m in np.unique(material):
         sel = material == m
         q, v = p[sel], n[sel]
-        rgb = _shade_point(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga)
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env)
         out[sel] = np.stack(rgb, axis=1)
     return out
 
 
-def _phong_numpy(frags: Fragments, s: ShadingInputs, ga: np.ndarray, bg: np.ndarray, out: np.ndarray) -> None:
+def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, bg: np.ndarray, out: np.ndarray) -> None:
     out[...] = bg
     rows, cols = np.nonzero(frags.covered)
     t = frags.triangle[rows, cols]
@@ -123,9 +177,10 @@ def _phong_numpy(frags: Fragments, s: ShadingInputs, ga: np.ndarray, bg: np.ndar
     # Same summation order as the Numba driver: w0 a0 + w1 a1 + w2 a2.
     pos = w[:, 0:1] * p[corners[:, 0]] + w[:, 1:2] * p[corners[:, 1]] + w[:, 2:3] * p[corners[:, 2]]
     nrm = w[:, 0:1] * n[corners[:, 0]] + w[:, 1:2] * n[corners[:, 1]] + w[:, 2:3] * n[corners[:, 2]]
-    mat = s.triangle_material[t]
+    sign, mat = _facing(front[rows, cols], s.triangle_material[t], tri_back[t])
+    nrm = nrm * sign[:, None]
     for m in np.unique(mat):
         sel = mat == m
         q, v = pos[sel], nrm[sel]
-        rgb = _shade_point(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga)
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env)
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)

@@ -9,8 +9,9 @@ After this step every visibility path sees the same integers:
   and identical in NumPy, Numba and the scanline engine.
 * Every triangle oriented so its doubled signed area
   A = (x1 - x0)(y2 - y0) - (x2 - x0)(y1 - y0) is positive (clockwise as seen
-  on the y-down screen). Front faces are counter-clockwise in NDC (y up),
-  which is exactly A > 0 before any swap, so `front` records that.
+  on the y-down screen). Front faces are counter-clockwise in NDC (y up);
+  the viewport's y flip reverses the sign of the area, so they are exactly
+  the triangles with A < 0 before any swap, and `front` records that.
 * Edge k runs from vertex k+1 to vertex k+2 (mod 3); its edge function
   E_k(p) = dx (p.y - a.y) - dy (p.x - a.x) is positive inside, equals A at
   vertex k, so E_k / A is the screen-space barycentric of vertex k.
@@ -100,13 +101,13 @@ def setup_snapped(x, y, z, inv_w, bary, source, width: int, height: int, cull=No
     source = np.arange(n, dtype=np.int64) if source is None else np.asarray(source, dtype=np.int64)
 
     area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
-    front = area > 0
+    front = area < 0  # counter-clockwise in NDC: the y flip made it negative
     keep = area != 0
     if cull is not None:
         keep &= front | ~np.asarray(cull, dtype=bool)
 
-    # Orient clockwise-on-screen by swapping corners 1 and 2 of back faces.
-    order = np.where(front[:, None], np.array([0, 1, 2]), np.array([0, 2, 1]))
+    # Orient clockwise-on-screen (A > 0) by swapping corners 1 and 2 where A < 0.
+    order = np.where((area > 0)[:, None], np.array([0, 1, 2]), np.array([0, 2, 1]))
     rows = np.arange(n)[:, None]
     x, y, z, inv_w = x[rows, order], y[rows, order], z[rows, order], inv_w[rows, order]
     bary = bary[rows, order]

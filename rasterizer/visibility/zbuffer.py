@@ -128,6 +128,7 @@ def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba") ->
     row, col = np.nonzero(tri >= 0)
     t = tri[row, col]
     frags.depth[row, col], frags.bary[row, col], frags.triangle[row, col] = resolve_points(screen, t, col, row)
+    frags.front[row, col] = screen.front[t]
     return frags
 
 

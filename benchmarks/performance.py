@@ -1,0 +1,597 @@
+"""Our renderer against OpenGL on Mesa's llvmpipe, on the benchmark set of `benchmarks.scenes`.
+
+    python -m benchmarks.performance [--quick] [--threads 1,2] [--frames N] [--out docs/performance.md]
+
+For each thread count T, one worker process (`--worker T`, started with
+NUMBA_NUM_THREADS=T and LP_NUM_THREADS=T in its environment, since both are
+read when Numba and Mesa load) renders every case with both renderers, in
+one process, alternating ours and the peer frame by frame after one
+warm-up frame of each, and keeps the medians:
+
+  ours  `rasterizer.render(scene)`'s `stats["time"]["render"]`: the sum of
+        its stages pack, transform, setup, visibility, shade, resolve.
+        Kernel compile (or cache load) is excluded (`stats["time"]
+        ["compile"]`, measured once per process); scene validation
+        (`scene_from_dict`) is done once per case, outside the timing.
+        The wall time of the whole call is kept too, as a check.
+  peer  clear + draw + ctx.finish() + fbo.read() of a float RGB image
+        (`benchmarks.peers.opengl`); vertex and index buffers are uploaded
+        once per case, outside the timing.
+
+Then, in this process: the wall time of a process that renders
+scenes/teapot.toml at 512x512 through the `rasterizer` command with a warm
+and a cold Numba cache, the peak memory (ru_maxrss) of a process that renders
+the 1M-triangle sphere at 1920x1080, log-log scaling plots (docs/img/) with
+fitted slopes, and docs/performance.md. `--quick` (small sizes, 3 frames,
+fewer cases) is a smoke run of the whole thing in under 2 minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks import scenes as S
+
+ROOT = Path(__file__).resolve().parents[1]
+COLORS = {("ours", "phong"): "C0", ("ours", "gouraud"): "C9", ("peer", "phong"): "C3", ("peer", "gouraud"): "C1"}
+CHEAP_CASE_S = 1.0
+STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
+
+QUICK_SIZES = ((256, 256), (480, 270))
+#: Pixel-count sweep: the 10k sphere, Phong shading, 16:9 sizes (the sphere covers the same fraction).
+PIXEL_SWEEP = ((320, 180), (640, 360), (1280, 720), (1920, 1080), (2560, 1440))
+QUICK_PIXEL_SWEEP = ((160, 90), (320, 180), (480, 270))
+PIXEL_SWEEP_TRIANGLES = 10_000
+#: "Where time goes" and the peak-memory case.
+STAGE_CASE = S.sphere(100_000, shading="phong", width=1920, height=1080)
+MEMORY_CASE = S.sphere(1_000_000, shading="phong", width=1920, height=1080)
+
+
+def plan_cases(quick: bool) -> list[S.Case]:
+    sizes = QUICK_SIZES if quick else S.SIZES
+    cases = S.benchmark_set(quick, sizes=sizes)
+    sweep = QUICK_PIXEL_SWEEP if quick else PIXEL_SWEEP
+    names = {c.name for c in cases}
+    for w, h in sweep:
+        c = S.sphere(PIXEL_SWEEP_TRIANGLES, shading="phong", width=w, height=h, tags=("pixel-sweep",))
+        if c.name not in names:
+            cases.append(c)
+    assert any(c.name == stage_case(quick).name for c in cases)
+    return cases
+
+
+def stage_case(quick: bool) -> S.Case:
+    if quick:
+        w, h = QUICK_SIZES[-1]
+        return STAGE_CASE.at(w, h)
+    return STAGE_CASE
+
+
+def memory_case(quick: bool) -> S.Case:
+    if quick:
+        w, h = QUICK_SIZES[-1]
+        return S.sphere(100_000, shading="phong", width=w, height=h)
+    return MEMORY_CASE
+
+
+# --------------------------------------------------------------------------
+# worker: both renderers, one thread count, one process
+
+
+def run_worker(threads: int, quick: bool, frames: int, json_path: Path, only: str | None) -> None:
+    import numba
+
+    import rasterizer as rz
+    from benchmarks.common import machine_line
+    from rasterizer.kernels.warmup import warm_up
+
+    if numba.get_num_threads() != threads:
+        raise SystemExit(f"worker: Numba has {numba.get_num_threads()} threads, expected {threads} "
+                         "(start it with NUMBA_NUM_THREADS set)")
+    out = {"threads": threads, "machine": machine_line(), "frames": frames, "quick": quick,
+           "loadavg_start": os.getloadavg(), "cases": []}
+    out["compile_s"] = warm_up()
+
+    peer = None
+    try:
+        from benchmarks.peers.opengl import OpenGLPeer
+
+        peer = OpenGLPeer(threads=threads)
+        out["peer"] = peer.describe()
+    except Exception as exc:  # report exactly what failed, keep our side
+        out["peer_error"] = f"OpenGLPeer(threads={threads}) with backend='egl': {type(exc).__name__}: {exc}"
+        print(f"[{threads} threads] peer unavailable: {out['peer_error']}", flush=True)
+
+    cases = plan_cases(quick)
+    if only:
+        cases = [c for c in cases if only in c.name]
+    for i, case in enumerate(cases):
+        rec = measure_case(rz, peer, case, frames)
+        out["cases"].append(rec)
+        peer_ms = f"{rec['peer_ms']:8.1f}" if rec.get("peer_ms") is not None else "     n/a"
+        print(f"[{threads} threads {i + 1:2d}/{len(cases)}] {case.name:36s} ours {rec['ours_ms']:8.1f} ms"
+              f"  peer {peer_ms} ms  mad {rec.get('mad', float('nan')):.2g}", flush=True)
+        json_path.write_text(json.dumps(out))  # partial results survive a crash
+        gc.collect()
+    out["loadavg_end"] = os.getloadavg()
+    json_path.write_text(json.dumps(out))
+
+
+def measure_case(rz, peer, case: S.Case, frames: int) -> dict:
+    scene = S.scene(case)
+    rec = {"name": case.name, "geometry": case.geometry, "kind": case.kind, "params": case.p,
+           "width": case.width, "height": case.height, "shading": case.shading, "pixels": case.pixels,
+           "tags": list(case.tags)}
+    result = rz.render(scene)  # warm-up frame (also any per-shape first-call cost)
+    rec.update(triangles=int(result.stats["triangles_in"]), visibility=result.stats["visibility"],
+               triangles_rasterized=int(result.stats["triangles_rasterized"]))
+    frame = None
+    if peer is not None:
+        try:
+            t = time.perf_counter()
+            frame = peer.prepare(scene)
+            rec["peer_prepare_ms"] = (time.perf_counter() - t) * 1e3
+            frame.draw()  # warm-up frame (llvmpipe compiles its shaders here)
+        except Exception as exc:
+            rec["peer_error"] = f"{type(exc).__name__}: {exc}"
+            frame = None
+    ours, ours_wall, peer_t, peer_read = [], [], [], []
+    stages = {k: [] for k in STAGES}
+    case_start = time.perf_counter()
+    n = 0
+    # At least `frames` frame pairs; cheap cases get more (up to 3x, while the
+    # case has taken under CHEAP_CASE_S), so one stray slow frame on the
+    # shared machine does not move the median.
+    while n < frames or (n < 3 * frames and time.perf_counter() - case_start < CHEAP_CASE_S):
+        n += 1
+        t = time.perf_counter()
+        result = rz.render(scene)
+        ours_wall.append(time.perf_counter() - t)
+        ours.append(result.stats["time"]["render"])
+        for k in STAGES:
+            stages[k].append(result.stats["time"][k])
+        if frame is not None:
+            peer_t.append(frame.draw())
+            peer_read.append(frame.read_seconds)
+    med = statistics.median
+    rec["frames"] = n
+    rec["ours_ms"] = med(ours) * 1e3
+    rec["ours_wall_ms"] = med(ours_wall) * 1e3
+    rec["ours_frames_ms"] = [t * 1e3 for t in ours]
+    rec["stages_ms"] = {k: med(v) * 1e3 for k, v in stages.items()}
+    if frame is not None:
+        rec["peer_ms"] = med(peer_t) * 1e3
+        rec["peer_frames_ms"] = [t * 1e3 for t in peer_t]
+        rec["peer_read_ms"] = med(peer_read) * 1e3
+        diff = np.abs(frame.image() - result.rgb)
+        rec["mad"] = float(diff.mean())
+        rec["max_diff"] = float(diff.max())
+        frame.release()
+    return rec
+
+
+# --------------------------------------------------------------------------
+# process-level measurements
+
+
+def _env(threads: int, **extra) -> dict:
+    env = dict(os.environ)
+    env["NUMBA_NUM_THREADS"] = str(threads)
+    env["LP_NUM_THREADS"] = str(threads)
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # NumPy's BLAS too
+        env[var] = str(threads)
+    env.update(extra)
+    return env
+
+
+def teapot_process(threads: int, warm_runs: int, cold_runs: int) -> dict:
+    """Wall time of `rasterizer render scenes/teapot.toml --size 512x512` as a new process."""
+    exe = [sys.executable, "-m", "rasterizer", "render", str(ROOT / "scenes" / "teapot.toml"), "--size", "512x512",
+           "--quiet"]
+    out = {"threads": threads, "warm_s": [], "cold_s": []}
+    with tempfile.TemporaryDirectory(prefix="bench-teapot-") as tmp:
+        png = str(Path(tmp) / "t.png")
+
+        def run(env):
+            t = time.perf_counter()
+            subprocess.run(exe + ["-o", png], env=env, check=True, capture_output=True)
+            return time.perf_counter() - t
+
+        run(_env(threads))  # make sure the default cache is populated
+        for _ in range(warm_runs):
+            out["warm_s"].append(run(_env(threads)))
+        for k in range(cold_runs):
+            cache = Path(tmp) / f"numba-cache-{k}"
+            cache.mkdir()
+            out["cold_s"].append(run(_env(threads, NUMBA_CACHE_DIR=str(cache))))
+    out["command"] = "rasterizer render scenes/teapot.toml --size 512x512 -o /tmp/t.png"
+    return out
+
+
+_MEMORY_SCRIPT = r"""
+import json, resource, sys
+from benchmarks import scenes as S
+d = json.loads(sys.argv[2])
+case = S.Case(d["kind"], tuple(tuple(p) for p in d["params"]), d["shading"], d["width"], d["height"])
+scene = S.scene(case)
+if sys.argv[1] == "ours":
+    import rasterizer as rz
+    from rasterizer.kernels.warmup import warm_up
+    warm_up()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rz.render(scene)
+else:
+    from benchmarks.peers.opengl import OpenGLPeer
+    peer = OpenGLPeer()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    frame = peer.prepare(scene)
+    frame.draw()
+print(json.dumps({"before_kb": before, "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+"""
+
+
+def peak_memory(case: S.Case, threads: int, who: str) -> dict:
+    """ru_maxrss (KiB on Linux) of a new process that renders `case` once, with `who` = ours | peer."""
+    spec = {"kind": case.kind, "params": [list(p) for p in case.params], "shading": case.shading,
+            "width": case.width, "height": case.height}
+    proc = subprocess.run([sys.executable, "-c", _MEMORY_SCRIPT, who, json.dumps(spec)], env=_env(threads),
+                          cwd=ROOT, capture_output=True, text=True)
+    if proc.returncode != 0:
+        lines = proc.stderr.strip().splitlines()
+        return {"error": lines[-1] if lines else f"exit {proc.returncode}"}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+# --------------------------------------------------------------------------
+# report
+
+
+def geomean(xs) -> float:
+    xs = [x for x in xs if x and x > 0]
+    return math.exp(sum(math.log(x) for x in xs) / len(xs)) if xs else float("nan")
+
+
+def fit_slope(x, y) -> float:
+    if len(x) < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)), 1)[0])
+
+
+def _f(x, fmt="{:.1f}") -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else fmt.format(x)
+
+
+def _ratio(c):
+    return c["ours_ms"] / c["peer_ms"] if c.get("peer_ms") else None
+
+
+def plot_scaling(runs: list[dict], quick: bool, img_dir: Path) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    img_dir.mkdir(parents=True, exist_ok=True)
+    big = (QUICK_SIZES if quick else S.SIZES)[-1]
+    slopes = {"triangles": [], "pixels": []}
+    styles = {1: ":", 2: "-"}
+
+    # Triangle count: the spheres at the large size, both shadings.
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for run in runs:
+        t = run["threads"]
+        for shading, marker in (("phong", "o"), ("gouraud", "s")):
+            cs = sorted((c for c in run["cases"] if c["kind"] == "sphere" and c["shading"] == shading
+                         and (c["width"], c["height"]) == big and "pixel-sweep" not in c["tags"]),
+                        key=lambda c: c["triangles"])
+            if not cs:
+                continue
+            x = [c["triangles"] for c in cs]
+            for who in ("ours", "peer"):
+                y = [c.get(f"{who}_ms") for c in cs]
+                if any(v is None for v in y):
+                    continue
+                s_all = fit_slope(x, y)
+                s_top = fit_slope(x[-2:], y[-2:])
+                slopes["triangles"].append({"threads": t, "shading": shading, "who": who, "slope": s_all,
+                                            "slope_top": s_top, "range": (x[0], x[-1]),
+                                            "top": (x[-2], x[-1]) if len(x) > 1 else None})
+                ax.loglog(x, y, styles.get(t, "--"), marker=marker, color=COLORS[who, shading],
+                          label=f"{'ours' if who == 'ours' else 'llvmpipe'} {shading}, {t} thr (slope {s_all:.2f})")
+    ax.set_xlabel("triangles")
+    ax.set_ylabel("ms per frame")
+    ax.set_title(f"Frame time vs triangle count (UV sphere, {big[0]}x{big[1]})")
+    ax.grid(True, which="both", alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    tri_png = img_dir / "performance_triangles.png"
+    fig.savefig(tri_png, dpi=110)
+    plt.close(fig)
+
+    # Pixel count: the 10k sphere, Phong shading, 16:9 sizes.
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    sweep = QUICK_PIXEL_SWEEP if quick else PIXEL_SWEEP
+    for run in runs:
+        t = run["threads"]
+        cs = sorted((c for c in run["cases"] if c["kind"] == "sphere" and c["shading"] == "phong"
+                     and c["params"]["triangles"] == PIXEL_SWEEP_TRIANGLES and (c["width"], c["height"]) in sweep),
+                    key=lambda c: c["pixels"])
+        if not cs:
+            continue
+        x = [c["pixels"] for c in cs]
+        for who in ("ours", "peer"):
+            y = [c.get(f"{who}_ms") for c in cs]
+            if any(v is None for v in y):
+                continue
+            s_all = fit_slope(x, y)
+            s_top = fit_slope(x[-2:], y[-2:])
+            slopes["pixels"].append({"threads": t, "shading": "phong", "who": who, "slope": s_all,
+                                     "slope_top": s_top, "range": (x[0], x[-1]), "top": (x[-2], x[-1])})
+            ax.loglog(x, y, styles.get(t, "--"), marker="o", color=COLORS[who, "phong"],
+                      label=f"{'ours' if who == 'ours' else 'llvmpipe'}, {t} thr (slope {s_all:.2f})")
+    ax.set_xlabel("pixels")
+    ax.set_ylabel("ms per frame")
+    ax.set_title(f"Frame time vs pixel count (UV sphere {PIXEL_SWEEP_TRIANGLES // 1000}k, Phong shading)")
+    ax.grid(True, which="both", alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    px_png = img_dir / "performance_pixels.png"
+    fig.savefig(px_png, dpi=110)
+    plt.close(fig)
+    return {"slopes": slopes, "images": [tri_png, px_png]}
+
+
+def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elapsed) -> None:
+    from benchmarks.common import markdown_table
+
+    sizes = QUICK_SIZES if quick else S.SIZES
+    L = []
+    L.append("# Performance: ours vs OpenGL on llvmpipe\n")
+    L.append(f"Generated by `{command}` in {elapsed / 60:.1f} min. "
+             + ("**This is a `--quick` smoke run (small sizes, fewer cases, 3 frames); the real numbers come from "
+                "the full run.**\n" if quick else "\n"))
+    L.append("Machines and peers, per worker process (one per thread count):\n")
+    for run in runs:
+        peer = run.get("peer") or f"**no peer**: {run.get('peer_error')}"
+        L.append(f"- {run['threads']} thread(s): {run['machine']}; peer: {peer}; kernel compile/cache load "
+                 f"{run['compile_s']:.2f} s (excluded); load average {run['loadavg_start'][0]:.2f} at start, "
+                 f"{run.get('loadavg_end', [float('nan')])[0]:.2f} at end")
+    L.append("")
+    L.append(
+        "The machine is shared with other work (2 cores), so absolute times carry noise; the two renderers are "
+        "measured side by side, frame by frame alternating, in one process, and the ratio is the number to read.\n"
+    )
+    L.append("## Method\n")
+    L.append(
+        "- **Scenes** (`benchmarks/scenes.py`, data only): UV spheres of about 1k, 10k, 100k, 1M triangles filling "
+        "81% of the image height; 1, 4, 16, 64 opaque screen-filling quads (2 triangles each, distinct depths) "
+        "submitted far to near (`f2n`: every layer passes the depth test) and near to far (`n2f`: every later layer "
+        f"fails it); the teapot at level {S.TEAPOT_LEVEL}. Each at " + " and ".join(f"{w}x{h}" for w, h in sizes)
+        + ", Phong shading (per-pixel Blinn-Phong) and Gouraud shading, one point light with attenuation "
+        "1/(1 + 0.01 d^2), a Blinn-Phong material with emission, ambient, diffuse and specular terms, local viewer.")
+    L.append(
+        "- **Ours**: `rasterizer.render(scene)` with `visibility = \"auto\"` (the plan picks scanline or z-buffer; "
+        "column *vis*); frame time = `result.stats[\"time\"][\"render\"]`, the sum of the stages pack, transform, "
+        "setup, visibility, shade and resolve, compile excluded. The scene is validated once per case, outside the "
+        "timing; **pack regenerates the mesh every frame** (the UV sphere or teapot tessellation, normals), which "
+        "the peer does not do, so the table also shows ours without pack.")
+    L.append(
+        "- **Peer** (`benchmarks/peers/opengl.py`): moderngl on Mesa llvmpipe through EGL, GLSL 330 shaders with the "
+        "same lighting formulas, the same packed world-space triangles and normals (float32), the same view and "
+        "projection matrices; depth test on, culling off; an RGBA32F colour target. Frame time = clear + draw + "
+        "`ctx.finish()` + `fbo.read()` (float RGB); buffers uploaded once per case. `LP_NUM_THREADS` = our Numba "
+        "thread count, set before Mesa loads. llvmpipe forward-shades every fragment that passes the depth test "
+        "(far-to-near quads shade K times per pixel); our renderer resolves visibility first and shades each pixel "
+        "once.")
+    L.append(
+        f"- Median of at least {runs[0]['frames'] if runs else '?'} frames after one warm-up frame each (cases "
+        f"cheaper than {CHEAP_CASE_S:.0f} s for all their frames get up to 3x as many); ours and the peer alternate "
+        "frame by frame. Each worker process runs with NUMBA_NUM_THREADS = LP_NUM_THREADS = OMP_NUM_THREADS = "
+        "OPENBLAS_NUM_THREADS = the thread count, so \"1 thread\" also keeps NumPy's BLAS to one thread "
+        "(llvmpipe's LP_NUM_THREADS counts its rasterizer threads; vertex processing and binning run on the "
+        "calling thread). *ratio* = ours / peer (above 1: ours is slower). Mpixel/s = image pixels / frame time; "
+        "Mtriangle/s = input triangles / frame time. *MAD* = mean absolute difference of the two linear RGB "
+        "images (over all pixels and channels, values roughly 0..1), a check that both drew the same scene.\n")
+
+    # Summary
+    L.append("## Summary\n")
+    rows = []
+    for run in runs:
+        rs = [(c, _ratio(c)) for c in run["cases"] if _ratio(c) and "pixel-sweep" not in c["tags"]]
+        if not rs:
+            rows.append([run["threads"]] + ["n/a"] * 5)
+            continue
+        worst = max(rs, key=lambda x: x[1])
+        best = min(rs, key=lambda x: x[1])
+        nopack = [(c["ours_ms"] - c["stages_ms"]["pack"]) / c["peer_ms"] for c, _ in rs]
+        sphere_mad = [c["mad"] for c, _ in rs if c["kind"] == "sphere"]
+        rows.append([run["threads"], f"{geomean([r for _, r in rs]):.2f}", f"{geomean(nopack):.2f}",
+                     f"{worst[1]:.1f} ({worst[0]['name']})", f"{best[1]:.2f} ({best[0]['name']})",
+                     f"{max(sphere_mad):.2g}" if sphere_mad else "n/a"])
+    L.append(markdown_table(["threads", "geomean ratio ours/peer", "geomean ratio, ours without pack",
+                             "worst case (ratio)", "best case (ratio)", "max MAD on spheres"], rows))
+    L.append("")
+    L.append("Geometric mean of the ratio by group:\n")
+    groups = [("spheres", lambda c: c["kind"] == "sphere"), ("quads far to near", lambda c: c["geometry"].endswith("f2n")),
+              ("quads near to far", lambda c: c["geometry"].endswith("n2f")), ("teapot", lambda c: c["kind"] == "teapot")]
+    rows = []
+    for run in runs:
+        for shading in S.SHADINGS:
+            row = [run["threads"], shading]
+            for _, pick in groups:
+                rs = [_ratio(c) for c in run["cases"] if pick(c) and c["shading"] == shading and _ratio(c)
+                      and "pixel-sweep" not in c["tags"]]
+                row.append(f"{geomean(rs):.2f}" if rs else "n/a")
+            rows.append(row)
+    L.append(markdown_table(["threads", "shading"] + [g for g, _ in groups], rows))
+    L.append("")
+    if teapot:
+        w, c = teapot["warm_s"], teapot["cold_s"]
+        L.append(
+            f"**Process wall time**, `{teapot['command']}` (a new Python process: interpreter start, imports, scene "
+            f"load, kernel cache load or compile, render, PNG write; NUMBA_NUM_THREADS={teapot['threads']}): "
+            f"warm Numba cache **{statistics.median(w):.2f} s** (median of {len(w)}: "
+            + ", ".join(f"{x:.2f}" for x in w) + f"), cold cache (NUMBA_CACHE_DIR an empty temporary directory) "
+            f"**{statistics.median(c):.1f} s** (median of {len(c)}: " + ", ".join(f"{x:.1f}" for x in c) + ").\n")
+    if memory:
+        case = memory["case"]
+        parts = []
+        for who, label in (("ours", "ours"), ("peer", "llvmpipe peer")):
+            m = memory.get(who) or {}
+            if "peak_kb" in m:
+                parts.append(f"{label} **{m['peak_kb'] / 1024:.0f} MiB** peak ({m['before_kb'] / 1024:.0f} MiB "
+                             f"before the render{', kernels loaded' if who == 'ours' else ', context created'})")
+            elif m:
+                parts.append(f"{label}: failed ({m.get('error')})")
+        L.append(f"**Peak memory** (ru_maxrss of a process that renders {case} once, threads "
+                 f"{memory['threads']}): " + "; ".join(parts) + ".\n")
+
+    # Full tables
+    for run in runs:
+        L.append(f"## All cases, {run['threads']} thread(s)\n")
+        rows = []
+        for c in run["cases"]:
+            if "pixel-sweep" in c["tags"]:
+                continue
+            r = _ratio(c)
+            peer = c.get("peer_ms")
+            nopack = c["ours_ms"] - c["stages_ms"]["pack"]
+            rows.append([
+                c["name"], c["triangles"], c["visibility"], _f(c["ours_ms"]), _f(nopack), _f(peer), _f(r, "{:.2f}"),
+                _f(c["pixels"] / c["ours_ms"] / 1e3, "{:.1f}"), _f(c["pixels"] / peer / 1e3 if peer else None, "{:.1f}"),
+                _f(c["triangles"] / c["ours_ms"] / 1e3, "{:.2f}"),
+                _f(c["triangles"] / peer / 1e3 if peer else None, "{:.2f}"),
+                _f(c.get("mad"), "{:.1e}"),
+            ])
+        L.append(markdown_table(["case", "triangles", "vis", "ours ms", "ours w/o pack ms", "peer ms", "ratio",
+                                 "ours Mpix/s", "peer Mpix/s", "ours Mtri/s", "peer Mtri/s", "MAD"], rows))
+        errs = [c for c in run["cases"] if c.get("peer_error")]
+        for c in errs:
+            L.append(f"\nPeer failed on {c['name']}: {c['peer_error']}")
+        L.append("")
+
+    # Scaling
+    L.append("## Scaling\n")
+    big = sizes[-1]
+    L.append(f"![frame time vs triangles](img/performance_triangles.png)\n")
+    L.append(f"![frame time vs pixels](img/performance_pixels.png)\n")
+    L.append("Fitted slopes of log(ms) against log(count), least squares over all points and over the last two "
+             "points alone (where the swept quantity dominates):\n")
+    rows = []
+    for kind, label in (("triangles", f"triangles (UV spheres at {big[0]}x{big[1]})"),
+                        ("pixels", f"pixels (the {PIXEL_SWEEP_TRIANGLES // 1000}k sphere, Phong shading, "
+                                   + ", ".join(f"{w}x{h}" for w, h in (QUICK_PIXEL_SWEEP if quick else PIXEL_SWEEP)) + ")")):
+        for s in scaling["slopes"][kind]:
+            top = s.get("top")
+            rows.append([label, "ours" if s["who"] == "ours" else "llvmpipe", s["shading"], s["threads"],
+                         f"{s['slope']:.2f}", f"{s['slope_top']:.2f}" + (f" ({top[0]:,} to {top[1]:,})" if top else "")])
+    L.append(markdown_table(["against", "renderer", "shading", "threads", "slope, all points", "slope, last two"], rows))
+    L.append("\nA slope of 1 is linear cost; well below 1 means a fixed per-frame cost (or the other quantity) "
+             "dominates over that range.\n")
+    L.append("Pixel sweep data (ms per frame):\n")
+    rows = []
+    sweep = QUICK_PIXEL_SWEEP if quick else PIXEL_SWEEP
+    for run in runs:
+        for c in sorted((c for c in run["cases"] if c["kind"] == "sphere" and c["shading"] == "phong"
+                         and c["params"]["triangles"] == PIXEL_SWEEP_TRIANGLES and (c["width"], c["height"]) in sweep),
+                        key=lambda c: c["pixels"]):
+            rows.append([run["threads"], f"{c['width']}x{c['height']}", c["pixels"], _f(c["ours_ms"]),
+                         _f(c.get("peer_ms")), _f(_ratio(c), "{:.2f}"), _f(c.get("mad"), "{:.1e}")])
+    L.append(markdown_table(["threads", "size", "pixels", "ours ms", "peer ms", "ratio", "MAD"], rows))
+    L.append("")
+
+    # Where time goes
+    sc = stage_case(quick)
+    L.append("## Where time goes\n")
+    L.append(f"Our stages for {sc.name} (`result.stats[\"time\"]`, medians over the frames, ms):\n")
+    rows = []
+    for run in runs:
+        c = next((c for c in run["cases"] if c["name"] == sc.name), None)
+        if c is None:
+            continue
+        st = c["stages_ms"]
+        total = sum(st.values())
+        rows.append([run["threads"]] + [f"{st[k]:.1f} ({100 * st[k] / total:.0f}%)" for k in STAGES]
+                    + [_f(c["ours_ms"]), _f(c["ours_wall_ms"]), _f(c.get("peer_ms")), _f(c.get("peer_read_ms"))])
+    L.append(markdown_table(["threads"] + list(STAGES) + ["render (sum)", "render() wall", "peer frame",
+                                                          "of which peer fbo.read"], rows))
+    L.append("")
+    L.append(
+        "pack: mesh generation (UV sphere tessellation and normals) and concatenation into world-space arrays; "
+        "transform: view/clip transform and near-plane clipping; setup: perspective divide, viewport, 1/256 "
+        "snapping, edge set-up; visibility: the z-buffer or scanline fill; shade: view-space attribute transform "
+        "and per-pixel (or per-vertex) lighting; resolve: face ids and depth of the output.\n")
+    path.write_text("\n".join(L) + "\n")
+
+
+# --------------------------------------------------------------------------
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="small sizes, fewer cases, 3 frames (under 2 minutes)")
+    ap.add_argument("--threads", default="1,2", help="comma-separated thread counts (default 1,2)")
+    ap.add_argument("--frames", type=int, default=None, help="timed frames per case (default 5, quick 3)")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "performance.md")
+    ap.add_argument("--only", default=None, help="only cases whose name contains this (development)")
+    ap.add_argument("--no-process", action="store_true", help="skip the teapot process and peak memory runs")
+    ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--json", type=Path, default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    frames = args.frames or (3 if args.quick else 5)
+
+    if args.worker is not None:
+        run_worker(args.worker, args.quick, frames, args.json, args.only)
+        return
+
+    start = time.perf_counter()
+    threads = [int(t) for t in args.threads.split(",") if t.strip()]
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="bench-perf-") as tmp:
+        for t in threads:
+            jp = Path(tmp) / f"threads-{t}.json"
+            cmd = [sys.executable, "-m", "benchmarks.performance", "--worker", str(t), "--json", str(jp),
+                   "--frames", str(frames)] + (["--quick"] if args.quick else []) + (
+                ["--only", args.only] if args.only else [])
+            proc = subprocess.run(cmd, env=_env(t), cwd=ROOT)
+            if jp.exists():
+                runs.append(json.loads(jp.read_text()))
+            if proc.returncode != 0:
+                print(f"worker for {t} thread(s) exited {proc.returncode}", file=sys.stderr)
+
+    teapot = memory = None
+    if not args.no_process:
+        tmax = max(threads)
+        print("teapot process, warm and cold Numba cache ...", flush=True)
+        teapot = teapot_process(tmax, warm_runs=3, cold_runs=1 if args.quick else 3)
+        print(f"  warm {teapot['warm_s']}  cold {teapot['cold_s']}", flush=True)
+        mc = memory_case(args.quick)
+        print(f"peak memory, {mc.name} ...", flush=True)
+        memory = {"case": mc.name, "threads": tmax, "ours": peak_memory(mc, tmax, "ours"),
+                  "peer": peak_memory(mc, tmax, "peer")}
+        print(f"  {memory}", flush=True)
+
+    scaling = plot_scaling(runs, args.quick, args.out.parent / "img")
+    command = "python -m benchmarks.performance" + (" --quick" if args.quick else "") + (
+        f" --threads {args.threads}" if args.threads != "1,2" else "") + (f" --frames {args.frames}" if args.frames else "")
+    write_report(args.out, runs, teapot, memory, scaling, args.quick, command, time.perf_counter() - start)
+    print(f"wrote {args.out} and {', '.join(str(p) for p in scaling['images'])} in "
+          f"{time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
