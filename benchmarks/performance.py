@@ -370,6 +370,11 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         L.append(f"- {run['threads']} thread(s): {run['machine']}; peer: {peer}; kernel compile/cache load "
                  f"{run['compile_s']:.2f} s (excluded); load average {run['loadavg_start'][0]:.2f} at start, "
                  f"{run.get('loadavg_end', [float('nan')])[0]:.2f} at end")
+    busy = [r for r in runs if max(r["loadavg_start"][0], r.get("loadavg_end", [0])[0]) > (os.cpu_count() or 1) + 0.5]
+    for r in busy:
+        L.append(f"\n**Warning**: the machine was busy during the {r['threads']}-thread run (load average above "
+                 f"{os.cpu_count()} cores + 0.5, our own worker included): its absolute times are inflated, and "
+                 "ours more than the peer's where our parallel loops wait on a descheduled thread.")
     L.append("")
     L.append(
         "The machine is shared with other work (2 cores), so absolute times carry noise; the two renderers are "

@@ -30,7 +30,7 @@ from rasterizer.visibility.fragments import Fragments
 from rasterizer.visibility.setup import setup_triangles
 
 Progress = Callable[[str, int, int], None]
-STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
+STAGES = ("pack", "transform", "setup", "plan", "visibility", "shade", "resolve")
 
 _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage",
                      "two_sided", "viewer"}
@@ -47,11 +47,6 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     stats: dict = {"time": {}, "settings": dataclasses.asdict(settings), "scene_hash": scene_hash(scene)}
     clock = _StageClock(stats["time"], progress)
 
-    if settings.backend == "numba":
-        from rasterizer.kernels.warmup import warm_up
-
-        stats["time"]["compile"] = warm_up()
-
     with clock("pack"):
         packed = pack_scene(scene)
     s = settings.samples
@@ -64,10 +59,20 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     with clock("setup"):
         screen = setup_triangles(clipped, width, height, packed.triangle_cull)
 
-    with clock("visibility"):
+    with clock("plan"):
         _check_visibility(settings.visibility)
         render_plan = plan(scene, prune=prune, screen=screen)
         method = render_plan.visibility
+    if settings.backend == "numba":
+        # Compile (or load) just the kernels this plan runs, timed apart
+        # from every stage.
+        from rasterizer.kernels.warmup import warm_up
+
+        t_compile = time.perf_counter()
+        warm_up(method, settings.shading, render_plan.variant)
+        stats["time"]["compile"] = time.perf_counter() - t_compile
+
+    with clock("visibility"):
         if method == "abuffer":
             lists = _fragment_lists(screen, packed, settings)
             frags = Fragments.empty(0, 0)
@@ -96,6 +101,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
             triangle_back_material=triangle_back,
             face_back_material=face_back,
             vertex_back_material=vertex_back,
+            variant=render_plan.variant,
         )
         if method == "abuffer":
             from rasterizer.shading.transparency import shade_lists

@@ -32,11 +32,14 @@ The plan is plain data: `str(plan)` is the `--explain` text, and
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from rasterizer.scene.schema import DEFAULT_MATERIAL, Light, Material, Scene
+from rasterizer.shading import variants as vr
+from rasterizer.shading.variants import ALL as ALL_TERMS
+from rasterizer.shading.variants import describe as describe_variant
 
 #: Mean projected triangle area (pixels) from which "auto" picks the scanline engine.
 SCANLINE_MIN_AREA = 64.0
@@ -73,7 +76,8 @@ class RenderPlan:
     lights: tuple[LightPlan, ...]
     warnings: tuple[str, ...] = ()
     pruned: bool = True
-    extra: dict = field(default_factory=dict)
+    variant: int = ALL_TERMS  # shading kernel variant bits (`shading.variants`)
+    options: tuple[str, ...] = ()  # scene-wide lighting options that run (fog, two-sided, viewer)
 
     @property
     def kept_lights(self) -> tuple[int, ...]:
@@ -88,13 +92,7 @@ class RenderPlan:
     @property
     def kernel_variant(self) -> str:
         """The shading kernel the plan selects, named by the terms it compiles in."""
-        terms = sorted({t for mp in self.materials for t in mp.terms})
-        parts = [self.shading] + terms
-        if any(lp.kept and lp.attenuation for lp in self.lights):
-            parts.append("attenuation")
-        if any(lp.kept and lp.spot for lp in self.lights):
-            parts.append("spot")
-        return "+".join(parts)
+        return f"{self.shading}:{describe_variant(self.variant)}"
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -104,6 +102,8 @@ class RenderPlan:
     def __str__(self) -> str:
         lines = [f"visibility: {self.visibility} ({self.visibility_reason})"]
         lines.append(f"shading: {self.shading}, kernel {self.kernel_variant}")
+        if self.options:
+            lines.append("options: " + ", ".join(self.options))
         if self.supersampling > 1:
             lines.append(f"supersampling: {self.supersampling}x{self.supersampling} samples per pixel")
         if self.visibility == "abuffer" and self.coverage_samples > 1:
@@ -172,7 +172,9 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
     `screen` (the setup stage's ScreenTriangles) lets "auto" measure the
     projected triangle sizes; without it they are computed here (NumPy only)."""
     settings = scene.render
-    used = {obj.material for obj in scene.objects}
+    used = {obj.material for obj in scene.objects} | {
+        obj.back_material for obj in scene.objects if getattr(obj, "back_material", None)
+    }
     materials = [scene.materials.get(n, DEFAULT_MATERIAL) for n in sorted(used)]
     warnings = list(scene.warnings)
 
@@ -221,6 +223,15 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         else:
             visibility = "zbuffer"
             reason = f"opaque; mean projected triangle area {mean_area:.1f} px < {SCANLINE_MIN_AREA:.0f}: many small triangles"
+    options = []
+    if scene.fog is not None:
+        options.append(f"fog ({scene.fog.mode}, {scene.fog.apply})")
+    if settings.two_sided or any(m.two_sided for m in materials) or any(
+        getattr(o, "back_material", None) for o in scene.objects
+    ):
+        options.append("two-sided lighting")
+    if settings.viewer != "local":
+        options.append(f"{settings.viewer} viewer")
     return RenderPlan(
         visibility=visibility,
         visibility_reason=reason,
@@ -231,7 +242,37 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         lights=tuple(light_plans),
         warnings=tuple(warnings),
         pruned=prune,
+        variant=_variant(mat_plans, materials, light_plans, scene) if prune else ALL_TERMS,
+        options=tuple(options),
     )
+
+
+def _variant(mat_plans, materials, light_plans, scene: Scene) -> int:
+    """The kernel variant: a term is compiled in when any material or light needs it."""
+    flags = 0
+    terms = {t for mp in mat_plans for t in mp.terms}
+    if "emission" in terms:
+        flags |= vr.EMISSION
+    if "ambient" in terms:
+        flags |= vr.AMBIENT
+    lit = [m for m in materials if m.model != "unlit"]
+    if lit and any(lp.kept for lp in light_plans):
+        flags |= vr.LIGHTS
+    if "specular" in terms:
+        flags |= vr.SPECULAR
+    if any(lp.kept and lp.attenuation for lp in light_plans):
+        flags |= vr.ATTENUATION
+    if any(lp.kept and lp.spot for lp in light_plans):
+        flags |= vr.SPOT
+    if scene.fog is not None:
+        flags |= vr.FOG
+    if any(m.model == "cook-torrance" for m in lit):
+        flags |= vr.COOK_TORRANCE
+    if any(m.model in ("phong-normalized", "blinn-phong-normalized") for m in lit):
+        flags |= vr.NORMALIZED
+    if any(m.specular_weight == "fresnel" for m in lit):
+        flags |= vr.FRESNEL_WEIGHT
+    return flags
 
 
 def _material_plan(m: Material, scene: Scene, lights: list[Light], prune: bool) -> MaterialPlan:
@@ -256,7 +297,10 @@ def _material_plan(m: Material, scene: Scene, lights: list[Light], prune: bool) 
             "diffuse": ("diffuse colour is black" if _black(m.diffuse)
                         else "" if any(not _black(l.diffuse) for l in lights) else "no light has a diffuse colour"),
             "specular": ("Lambert material has no specular term" if m.model == "lambert"
+                         # Cook-Torrance's Fresnel term and seed 003's W(theta) reach 1 at
+                         # grazing angles whatever F0: black F0 / ks does not zero them.
                          else "specular colour is black (ks = 0)" if _black(m.specular)
+                         and m.model != "cook-torrance" and m.specular_weight != "fresnel"
                          else "" if any(not _black(l.specular) for l in lights) else "no light has a specular colour"),
         }
         for t in TERMS:

@@ -183,9 +183,15 @@ def test_submission_order_does_not_matter_for_distinct_depths(path, backend, tri
 # -- whole scenes ---------------------------------------------------------------------------
 
 
+# Whole-scene properties render with prune=False: the unpruned plan uses one
+# shading-kernel variant, compiled (or loaded) once, where random scenes
+# would otherwise compile a variant per combination of lighting terms; the
+# plan's own tests check that pruning never changes the image.
+
+
 def render_all(scene_dict, **kw):
     scene = rz.scene_from_dict(scene_dict)
-    return {(p, b): rz.render(scene, visibility=p, backend=b, **kw) for p, b in COMBOS}
+    return {(p, b): rz.render(scene, visibility=p, backend=b, prune=False, **kw) for p, b in COMBOS}
 
 
 @pytest.mark.stability
@@ -246,8 +252,8 @@ def test_uniform_scale_invariance_of_the_projection(d, k, data):
     faces and depths bit for bit, and the same radiance."""
     path, backend = data.draw(st.sampled_from(COMBOS))
     base = _scaled_scene(d, 1.0)
-    a = rz.render(rz.scene_from_dict(base), visibility=path, backend=backend)
-    b = rz.render(rz.scene_from_dict(_scaled_scene(d, 2.0**k)), visibility=path, backend=backend)
+    a = rz.render(rz.scene_from_dict(base), visibility=path, backend=backend, prune=False)
+    b = rz.render(rz.scene_from_dict(_scaled_scene(d, 2.0**k)), visibility=path, backend=backend, prune=False)
     np.testing.assert_array_equal(a.face, b.face)
     np.testing.assert_array_equal(a.depth, b.depth)
     np.testing.assert_allclose(a.rgb, b.rgb, rtol=1e-12, atol=1e-15)
@@ -442,7 +448,7 @@ def test_superposition_of_lights_before_clamping(d, la, lb, shading, data):
     path, backend = data.draw(st.sampled_from(COMBOS))
     def img(lights):
         return rz.render(rz.scene_from_dict({**d, "lights": lights}), visibility=path, backend=backend,
-                         shading=shading).rgb
+                         shading=shading, prune=False).rgb
     both, a, b, none = img([la, lb]), img([la]), img([lb]), img([])
     np.testing.assert_allclose(both, a + b - none, rtol=1e-9, atol=1e-9 * (1 + np.abs(both).max()))
 
@@ -556,3 +562,33 @@ def test_compositing_kernels_equal_any_bracketing_of_over(layers, cut, masks, sa
     np.testing.assert_allclose(left, right, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(out[0, 0], left, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(oracle[0, 0], left, rtol=1e-12, atol=1e-12)
+
+
+# -- culling ------------------------------------------------------------------------------------
+
+
+@pytest.mark.stability
+@scaled(0.25)
+@given(cam=S.camera(), kind=st.sampled_from(["sphere", "cube"]), rot=st.tuples(*[st.floats(-180, 180)] * 3),
+       data=st.data())
+def test_culling_a_closed_convex_mesh_seen_from_outside_changes_nothing(cam, kind, rot, data):
+    """From outside a closed convex mesh, back faces are always hidden behind
+    front faces: culling them leaves the faces and depths bit for bit the
+    same, on every path and backend (front-face detection after the
+    viewport's y flip, and the winding of packed triangles, must agree)."""
+    path, backend = data.draw(st.sampled_from(COMBOS))
+    obj = {"mesh": kind, "transform": {"rotate": list(rot), "scale": 1.5}}
+    if kind == "sphere":
+        obj["subdivisions"] = data.draw(st.integers(0, 2))
+    eye = np.asarray(cam["position"], float)
+    assume(np.linalg.norm(eye) > 1.5 + cam["near"])  # the mesh (radius <= 1.5) is in front of the near plane
+    base = {"render": {"width": 16, "height": 16}, "camera": {**cam, "look_at": [0, 0, 0]}, "objects": [obj]}
+    a = rz.render(rz.scene_from_dict(base), visibility=path, backend=backend)
+    # A mesh smaller than a pixel may cover no pixel centre at all; then
+    # there is nothing to cull and nothing to compare.
+    assume((a.face >= 0).sum() >= 4)
+    culled = {**base, "objects": [{**obj, "cull": True}]}
+    b = rz.render(rz.scene_from_dict(culled), visibility=path, backend=backend)
+    np.testing.assert_array_equal(a.face, b.face)
+    np.testing.assert_array_equal(a.depth, b.depth)
+    assert b.stats["triangles_rasterized"] < a.stats["triangles_rasterized"]

@@ -3,7 +3,10 @@
 
 Rows run in parallel; each pixel is written by one thread. The lighting
 arithmetic is `shading.illumination.illuminate` and the two-sided choice
-`illumination.facing`, shared with NumPy.
+`illumination.facing`, shared with NumPy. The lighting drivers take the
+plan's `variant` bits as a compile-time literal (`numba.literally`): one
+cached compilation per variant a scene uses, with the terms it switches
+off compiled out (`shading.variants`).
 """
 
 from __future__ import annotations
@@ -16,11 +19,13 @@ from rasterizer.shading.illumination import facing, illuminate
 
 
 @jit(parallel=True)
-def shade_points(p, n, material, mats, lights, ga, env, out):
+def shade_points(p, n, material, mats, lights, ga, env, out, variant):
     """Radiance at each of N points (vertices for Gouraud, face centroids for flat)."""
+    numba.literally(variant)
     for i in numba.prange(p.shape[0]):
         r, g, b = illuminate(
-            p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], mats, material[i], lights, ga[0], ga[1], ga[2], env
+            p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], mats, material[i], lights, ga[0], ga[1], ga[2], env,
+            variant,
         )
         out[i, 0] = r
         out[i, 1] = g
@@ -28,9 +33,11 @@ def shade_points(p, n, material, mats, lights, ga, env, out):
 
 
 @jit(parallel=True)
-def shade_pixels_phong(tri, front, bary, triangles, p, n, tri_material, tri_back, mats, lights, ga, env, background, out):
+def shade_pixels_phong(tri, front, bary, triangles, p, n, tri_material, tri_back, mats, lights, ga, env, background,
+                       out, variant):
     """Phong shading: position and normal interpolated, lit per pixel (back
     faces of two-sided triangles with the negated normal and back material)."""
+    numba.literally(variant)
     height, width = tri.shape
     for row in numba.prange(height):
         for col in range(width):
@@ -50,7 +57,7 @@ def shade_pixels_phong(tri, front, bary, triangles, p, n, tri_material, tri_back
             nz = w0 * n[i0, 2] + w1 * n[i1, 2] + w2 * n[i2, 2]
             sign, m = facing(front[row, col], tri_material[t], tri_back[t])
             r, g, b = illuminate(
-                px, py, pz, nx * sign, ny * sign, nz * sign, mats, m, lights, ga[0], ga[1], ga[2], env
+                px, py, pz, nx * sign, ny * sign, nz * sign, mats, m, lights, ga[0], ga[1], ga[2], env, variant
             )
             out[row, col, 0] = r
             out[row, col, 1] = g

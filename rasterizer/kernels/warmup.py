@@ -1,9 +1,12 @@
-"""Compile (or load from Numba's cache) every kernel on a tiny input.
+"""Compile (or load from Numba's cache) the kernels a render needs, on a tiny input.
 
-The pipeline calls this before its timed stages, so the first-call cost is
-reported as `stats["time"]["compile"]` and never mixed into render time.
-The argument types here must match the pipeline's exactly (float64 and
-int64 C-contiguous arrays), or the real call would compile again.
+The pipeline calls `warm_up(method, mode, variant)` before its timed
+stages, so the first-call cost is reported as `stats["time"]["compile"]`
+and never mixed into render time. Only the kernels that render will run
+are loaded: the visibility path the plan chose and the shading kernels of
+its variant. The argument types here must match the pipeline's exactly
+(float64, int64 and bool C-contiguous arrays), or the real call would
+compile again.
 """
 
 from __future__ import annotations
@@ -12,31 +15,40 @@ import time
 
 import numpy as np
 
-_warm = False
+from rasterizer.shading.variants import ALL
+
+_done: set = set()
 
 
-def warm_up() -> float:
-    """Seconds spent compiling or loading kernels; 0 after the first call."""
-    global _warm
-    if _warm:
-        return 0.0
-    start = time.perf_counter()
-    from rasterizer.kernels import shade
-    from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
-    from rasterizer.visibility.scanline import scanline
+def _tiny_screen():
     from rasterizer.visibility.setup import setup_snapped
+
+    return setup_snapped([[0, 512, 0]], [[0, 0, 512]], np.zeros((1, 3)), None, None, None, 2, 2)
+
+
+def _warm_visibility(method: str):
     from rasterizer.visibility.zbuffer import zbuffer
 
-    screen = setup_snapped([[0, 512, 0]], [[0, 0, 512]], np.zeros((1, 3)), None, None, None, 2, 2)
-    zbuffer(screen, "numba")
-    frags = scanline(screen, "numba")
-    from rasterizer.kernels.abuffer import composite
-    from rasterizer.visibility.abuffer import abuffer
+    screen = _tiny_screen()
+    frags = zbuffer(screen, "numba")  # the shared resolve runs on every path
+    if method == "scanline":
+        from rasterizer.visibility.scanline import scanline
 
-    lists = abuffer(screen, np.array([False]), 2, 2, "numba")
-    composite(lists.count, lists.mask, np.zeros((2, 2, 2, 3)), np.zeros((2, 2, 2)), lists.cut_tri,
-              np.zeros((2, 2, 3)), np.zeros(3), 4, np.empty((2, 2, 3)))
-    tri_out, bary = frags.triangle, frags.bary
+        frags = scanline(screen, "numba")
+    elif method == "abuffer":
+        from rasterizer.kernels.abuffer import composite
+        from rasterizer.visibility.abuffer import abuffer
+
+        for samples in (1, 2):
+            lists = abuffer(screen, np.array([False]), 2, samples, "numba")
+        composite(lists.count, lists.mask, np.zeros((2, 2, 2, 3)), np.zeros((2, 2, 2)), lists.cut_tri,
+                  np.zeros((2, 2, 3)), np.zeros(3), 4, np.empty((2, 2, 3)))
+    return frags
+
+
+def _warm_shading(mode: str, variant: int, frags):
+    from rasterizer.kernels import shade
+    from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
 
     p = np.zeros((3, 3))
     n = np.tile([0.0, 0.0, 1.0], (3, 1))
@@ -46,14 +58,38 @@ def warm_up() -> float:
     ga = np.zeros(3)
     out_pts = np.empty((3, 3))
     env = np.zeros(ENV_COLUMNS)
-    front = frags.front  # (H, W) bool, C-contiguous
-    shade.shade_points(p, n, mat, mats, lights, ga, env, out_pts)
+    tri, bary, front = frags.triangle, frags.bary, frags.front
     triangles = np.array([[0, 1, 2]], dtype=np.int64)
     img = np.empty((2, 2, 3))
     tmat = np.zeros(1, dtype=np.int64)
     tback = np.full(1, -1, dtype=np.int64)
-    shade.shade_pixels_phong(tri_out, front, bary, triangles, p, n, tmat, tback, mats, lights, ga, env, ga, img)
-    shade.interpolate_vertex_colors(tri_out, front, bary, triangles, tback, out_pts, out_pts, ga, img)
-    shade.lookup_face_colors(tri_out, front, tmat, tback, out_pts, out_pts, ga, img)
-    _warm = True
+    if mode == "phong":
+        shade.shade_pixels_phong(tri, front, bary, triangles, p, n, tmat, tback, mats, lights, ga, env, ga, img, variant)
+    else:
+        shade.shade_points(p, n, mat, mats, lights, ga, env, out_pts, variant)
+    if mode == "gouraud":
+        shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, ga, img)
+    if mode == "flat":
+        shade.lookup_face_colors(tri, front, tmat, tback, out_pts, out_pts, ga, img)
+
+
+def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL) -> float:
+    """Seconds spent compiling or loading the kernels of (method, mode, variant);
+    0 when this process already has them."""
+    key = (method, mode, variant)
+    if key in _done:
+        return 0.0
+    start = time.perf_counter()
+    frags = _warm_visibility(method)
+    _warm_shading(mode, variant, frags)
+    _done.add(key)
     return time.perf_counter() - start
+
+
+def warm_everything() -> float:
+    """Every visibility path and shading mode with the full variant (tests, benchmarks)."""
+    total = 0.0
+    for method in ("zbuffer", "scanline", "abuffer"):
+        for mode in ("phong", "gouraud", "flat"):
+            total += warm_up(method, mode, ALL)
+    return total

@@ -50,6 +50,7 @@ from rasterizer.kernels.jit import jit
 from rasterizer.shading import fog as fg
 from rasterizer.shading import models as md
 from rasterizer.shading import tables as tb
+from rasterizer.shading import variants as vr
 
 ATTENUATION_FLOOR = 1e-9
 #: Local viewer, no fog: what `shade_point` lights with.
@@ -73,25 +74,33 @@ def facing(front, front_row, back_row):
 def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
     """Linear RGB radiance leaving view-space point p with normal n toward the
     eye: `illuminate` with a local viewer and no fog."""
-    return illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, DEFAULT_ENVIRONMENT)
+    return illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, DEFAULT_ENVIRONMENT, vr.ALL)
 
 
 @jit
-def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env):
+def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, variant=vr.ALL):
     """Linear RGB radiance leaving view-space point p with normal n toward the
-    eye, with the scene-wide options of `env` (`tables.environment_table`)."""
+    eye, with the scene-wide options of `env` (`tables.environment_table`).
+
+    `variant` (`shading.variants`) names the terms compiled in; in kernels it
+    is a literal, so the terms it leaves out cost nothing."""
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
     ks_r, ks_g, ks_b = mats[m, tb.M_SPECULAR], mats[m, tb.M_SPECULAR + 1], mats[m, tb.M_SPECULAR + 2]
     shininess = mats[m, tb.M_SHININESS]
-    r = mats[m, tb.M_EMISSION] + px * 0.0
-    g = mats[m, tb.M_EMISSION + 1] + px * 0.0
-    b = mats[m, tb.M_EMISSION + 2] + px * 0.0
+    if variant & vr.EMISSION:
+        r = mats[m, tb.M_EMISSION] + px * 0.0
+        g = mats[m, tb.M_EMISSION + 1] + px * 0.0
+        b = mats[m, tb.M_EMISSION + 2] + px * 0.0
+    else:
+        r = px * 0.0
+        g = px * 0.0
+        b = px * 0.0
 
     # Fog factor of the eye distance (seed 000, 003; OpenGL fog).
     dist = fg.eye_distance(px, py, pz)
-    fog_mode = env[tb.E_FOG_MODE]
+    fog_mode = env[tb.E_FOG_MODE] if variant & vr.FOG else fg.FOG_NONE
     blend = fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_BLEND
     if fog_mode != fg.FOG_NONE:
         f = fg.fog_factor(dist, fog_mode, env[tb.E_FOG_FRONT], env[tb.E_FOG_BACK], env[tb.E_FOG_DENSITY])
@@ -108,9 +117,14 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env):
         if blend:
             r, g, b = fg.fog_blend(r, f, fog_r), fg.fog_blend(g, f, fog_g), fg.fog_blend(b, f, fog_b)
         return r, g, b
-    r = r + ka_r * ga_r
-    g = g + ka_g * ga_g
-    b = b + ka_b * ga_b
+    if variant & vr.AMBIENT:
+        r = r + ka_r * ga_r
+        g = g + ka_g * ga_g
+        b = b + ka_b * ga_b
+    if not variant & vr.LIGHTS:
+        if blend:
+            r, g, b = fg.fog_blend(r, f, fog_r), fg.fog_blend(g, f, fog_g), fg.fog_blend(b, f, fog_b)
+        return r, g, b
 
     # Unit normal; zero stays zero.
     inv_n = 1.0 / np.maximum(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-300)
@@ -142,13 +156,16 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env):
             d_light = np.sqrt(lx * lx + ly * ly + lz * lz)
             inv_d = 1.0 / np.maximum(d_light, 1e-300)
             lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
-            a0 = lights[i, tb.L_ATTENUATION]
-            a1 = lights[i, tb.L_ATTENUATION + 1]
-            a2 = lights[i, tb.L_ATTENUATION + 2]
-            att = 1.0 / np.maximum(a0 + a1 * d_light + a2 * d_light * d_light, ATTENUATION_FLOOR)
+            if variant & vr.ATTENUATION:
+                a0 = lights[i, tb.L_ATTENUATION]
+                a1 = lights[i, tb.L_ATTENUATION + 1]
+                a2 = lights[i, tb.L_ATTENUATION + 2]
+                att = 1.0 / np.maximum(a0 + a1 * d_light + a2 * d_light * d_light, ATTENUATION_FLOOR)
+            else:
+                att = 1.0 + px * 0.0  # every light has (1, 0, 0): exactly 1
             # OpenGL: a cutoff of 180 degrees (packed as cos = -1) means no
             # spot factor at all, whatever the exponent.
-            if kind == tb.SPOT and lights[i, tb.L_COS_CUTOFF] > -1.0:
+            if variant & vr.SPOT and kind == tb.SPOT and lights[i, tb.L_COS_CUTOFF] > -1.0:
                 cos_s = -(
                     lx * lights[i, tb.L_DIRECTION]
                     + ly * lights[i, tb.L_DIRECTION + 1]
@@ -158,47 +175,60 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env):
                 att = att * np.power(np.maximum(cos_s, 0.0), lights[i, tb.L_EXPONENT]) * inside
 
         n_dot_l = nx * lx + ny * ly + nz * lz
-        if model == md.PHONG or model == md.PHONG_NORMALIZED:
-            spec = md.phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
-        elif model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED:
-            spec = md.blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
-        else:
-            spec = px * 0.0
         diff = md.lambert(n_dot_l)
-        if model == md.PHONG_NORMALIZED:
-            spec = spec * md.phong_normalization(shininess) * diff
-        elif model == md.BLINN_PHONG_NORMALIZED:
-            spec = spec * md.blinn_phong_normalization(shininess) * diff
-
-        if model == md.COOK_TORRANCE:
-            hx, hy, hz = lx + vx, ly + vy, lz + vz
-            inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
-            n_dot_h = (nx * hx + ny * hy + nz * hz) * inv_h
-            v_dot_h = (vx * hx + vy * hy + vz * hz) * inv_h
-            if beckmann:
-                lobe = md.beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
+        if variant & vr.SPECULAR:
+            if model == md.PHONG or model == md.PHONG_NORMALIZED:
+                spec = md.phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
+            elif model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED:
+                spec = md.blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
             else:
-                lobe = md.ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
-            w = md.schlick_weight(v_dot_h)
-            sr = (f0_r + (1.0 - f0_r) * w) * lobe
-            sg = (f0_g + (1.0 - f0_g) * w) * lobe
-            sb = (f0_b + (1.0 - f0_b) * w) * lobe
-        elif fresnel_weight:
-            sr = md.specular_weight_fresnel(ks_r, n_dot_l) * spec
-            sg = md.specular_weight_fresnel(ks_g, n_dot_l) * spec
-            sb = md.specular_weight_fresnel(ks_b, n_dot_l) * spec
-        else:
-            sr, sg, sb = ks_r * spec, ks_g * spec, ks_b * spec
+                spec = px * 0.0
+            if variant & vr.NORMALIZED:
+                if model == md.PHONG_NORMALIZED:
+                    spec = spec * md.phong_normalization(shininess) * diff
+                elif model == md.BLINN_PHONG_NORMALIZED:
+                    spec = spec * md.blinn_phong_normalization(shininess) * diff
 
-        r = r + att * (
-            ka_r * lights[i, tb.L_AMBIENT] + cue * (kd_r * diff * lights[i, tb.L_DIFFUSE]) + cue * (sr * lights[i, tb.L_SPECULAR])
-        )
-        g = g + att * (
-            ka_g * lights[i, tb.L_AMBIENT + 1] + cue * (kd_g * diff * lights[i, tb.L_DIFFUSE + 1]) + cue * (sg * lights[i, tb.L_SPECULAR + 1])
-        )
-        b = b + att * (
-            ka_b * lights[i, tb.L_AMBIENT + 2] + cue * (kd_b * diff * lights[i, tb.L_DIFFUSE + 2]) + cue * (sb * lights[i, tb.L_SPECULAR + 2])
-        )
+            if variant & vr.COOK_TORRANCE and model == md.COOK_TORRANCE:
+                hx, hy, hz = lx + vx, ly + vy, lz + vz
+                inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
+                n_dot_h = (nx * hx + ny * hy + nz * hz) * inv_h
+                v_dot_h = (vx * hx + vy * hy + vz * hz) * inv_h
+                if beckmann:
+                    lobe = md.beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
+                else:
+                    lobe = md.ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
+                w = md.schlick_weight(v_dot_h)
+                sr = (f0_r + (1.0 - f0_r) * w) * lobe
+                sg = (f0_g + (1.0 - f0_g) * w) * lobe
+                sb = (f0_b + (1.0 - f0_b) * w) * lobe
+            elif variant & vr.FRESNEL_WEIGHT and fresnel_weight:
+                sr = md.specular_weight_fresnel(ks_r, n_dot_l) * spec
+                sg = md.specular_weight_fresnel(ks_g, n_dot_l) * spec
+                sb = md.specular_weight_fresnel(ks_b, n_dot_l) * spec
+            else:
+                sr, sg, sb = ks_r * spec, ks_g * spec, ks_b * spec
+        else:
+            sr = px * 0.0
+            sg = px * 0.0
+            sb = px * 0.0
+
+        # Each pruned term is an exact zero in the full sum, so dropping it
+        # from the sum leaves the same bits: (A + B) + 0 == A + B.
+        lit_r = cue * (kd_r * diff * lights[i, tb.L_DIFFUSE])
+        lit_g = cue * (kd_g * diff * lights[i, tb.L_DIFFUSE + 1])
+        lit_b = cue * (kd_b * diff * lights[i, tb.L_DIFFUSE + 2])
+        if variant & vr.AMBIENT:
+            lit_r = ka_r * lights[i, tb.L_AMBIENT] + lit_r
+            lit_g = ka_g * lights[i, tb.L_AMBIENT + 1] + lit_g
+            lit_b = ka_b * lights[i, tb.L_AMBIENT + 2] + lit_b
+        if variant & vr.SPECULAR:
+            lit_r = lit_r + cue * (sr * lights[i, tb.L_SPECULAR])
+            lit_g = lit_g + cue * (sg * lights[i, tb.L_SPECULAR + 1])
+            lit_b = lit_b + cue * (sb * lights[i, tb.L_SPECULAR + 2])
+        r = r + att * lit_r
+        g = g + att * lit_g
+        b = b + att * lit_b
     if blend:
         r, g, b = fg.fog_blend(r, f, fog_r), fg.fog_blend(g, f, fog_g), fg.fog_blend(b, f, fog_b)
     return r, g, b

@@ -32,6 +32,7 @@ import numpy as np
 from rasterizer.kernels.jit import python_function
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
+from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.visibility.fragments import Fragments
 
 _illuminate = python_function(illuminate)
@@ -62,6 +63,8 @@ class ShadingInputs:
     triangle_back_material: np.ndarray | None = None  # (T,) int64
     face_back_material: np.ndarray | None = None  # (F,) int64
     vertex_back_material: np.ndarray | None = None  # (V,) int64
+    # The plan's kernel variant (`shading.variants`): the terms compiled in.
+    variant: int = ALL_TERMS
 
     def env(self) -> np.ndarray:
         e = DEFAULT_ENVIRONMENT if self.environment is None else self.environment
@@ -94,7 +97,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
 
             k.shade_pixels_phong(
                 frags.triangle, front, frags.bary, s.triangles, s.positions, s.normals, s.triangle_material,
-                tri_back, s.materials, s.lights, ga, env, bg, out,
+                tri_back, s.materials, s.lights, ga, env, bg, out, s.variant,
             )
         else:
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
@@ -156,12 +159,12 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     if backend == "numba":
         from rasterizer.kernels import shade as k
 
-        k.shade_points(p, n, material, s.materials, s.lights, ga, env, out)
+        k.shade_points(p, n, material, s.materials, s.lights, ga, env, out, s.variant)
         return out
     for m in np.unique(material):
         sel = material == m
         q, v = p[sel], n[sel]
-        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env)
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant)
         out[sel] = np.stack(rgb, axis=1)
     return out
 
@@ -182,5 +185,5 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     for m in np.unique(mat):
         sel = mat == m
         q, v = pos[sel], nrm[sel]
-        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env)
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant)
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)

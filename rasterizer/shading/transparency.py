@@ -74,7 +74,7 @@ def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingIn
     all_row = np.concatenate([row, crow])
     depth, bary, source = resolve_points(screen, t, all_col, all_row)
     # Shading runs once per stored fragment: the fragments as an (N, 1) image.
-    frags = Fragments(source[:, None], depth[:, None], bary[:, None, :])
+    frags = Fragments(source[:, None], depth[:, None], bary[:, None, :], front=screen.front[t][:, None])
     rgb, stats = shade(frags, inputs, mode, backend)
     rgb = rgb[:, 0, :]
     alpha = fragment_opacity(source, bary, inputs, materials)

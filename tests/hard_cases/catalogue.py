@@ -550,6 +550,14 @@ case(
     expect="covered_once",
 )
 case(
+    "camera_inside_cube_culled", "clipping", "scene",
+    "the cube around the camera with back-face culling on: nothing drawn (every face is seen from behind)",
+    "faces cut by the near plane must keep the facing of their source triangle, after the viewport's y flip",
+    scene={**eye_scene(16, 16, [{**_cube(4.0), "cull": True}]),
+           "camera": {"position": [0.25, -0.125, 0.5], "look_at": [0.25, -0.125, -1], "fov": 90, "near": 0.1, "far": 100}},
+    expect="empty",
+)
+case(
     "vertex_behind_eye", "clipping", "scene",
     "a triangle with one vertex behind the eye: only its part in front is drawn, as a ray cast says",
     "w < 0 behind the eye: dividing before clipping would mirror the vertex across the screen",

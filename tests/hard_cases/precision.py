@@ -217,7 +217,7 @@ def shading_errors(case):
     from rasterizer.kernels.jit import python_function
     from rasterizer.shading import models as md
     from rasterizer.shading.illumination import shade_point
-    from tests.hard_cases.test_hard_cases import shading_tables
+    from tests.hard_cases.runner import shading_tables
 
     d = case.data
     rows = []
@@ -350,7 +350,7 @@ Per stage, what the renderer uses and what breaks in float32 (the tables above):
   surface, the point at the eye, Cook-Torrance at N.V = 0, Beckmann at N.H = 0. Where nothing is
   degenerate the error is float32 rounding (about 2e-8 relative), except where it decides or
   cancels: the spot-cone test 1e-7 rad from the cutoff comes out on the wrong side (light where
-  there is none), and GGX's 1 + (a^2 - 1) near the mirror limit loses 2.6e-2 (float64: ~1e-10).
+  there is none), and GGX's 1 + (a^2 - 1) near the mirror limit loses 2.6e-2 (float64: 6e-11).
 """
 
 

@@ -97,3 +97,14 @@ def oracle_of_screen(screen, *, col0=0, row0=0, width=None, height=None):
     img = eo.rasterize(tris, width or screen.width, height or screen.height, depths, col0=col0, row0=row0)
     ids = np.append(screen.source, -1)[img.ids_array()]
     return img, ids
+
+
+def shading_tables(case, model):
+    """Material and light tables of a catalogue `shade` case, validated through
+    `scene_from_dict`, in view space (the eye at the origin: view = world)."""
+    import rasterizer as rz
+    from rasterizer.shading.tables import light_table, material_table
+
+    d = case.data
+    scene = rz.scene_from_dict({"materials": {"m": {**d["material"], "model": model}}, "lights": d["lights"]})
+    return material_table([scene.materials["m"]]), light_table(scene.lights, np.eye(4))

@@ -23,7 +23,9 @@ import pytest
 import rasterizer as rz
 from tests import exact_oracle as eo
 from tests.hard_cases import catalogue as cat
-from tests.hard_cases.runner import COMBO_IDS, COMBOS, BACKENDS, oracle_of_screen, render_pixels, visible
+from tests.hard_cases.runner import (
+    BACKENDS, COMBO_IDS, COMBOS, oracle_of_screen, render_pixels, shading_tables, visible,
+)
 
 pytestmark = pytest.mark.stability
 
@@ -301,14 +303,6 @@ SHADE = of_kind("shade")
 SHADE_PARAMS = [pytest.param(c, m, id=f"{c.name}-{m}") for c in SHADE for m in c.data["models"]]
 
 
-def shading_tables(c, model):
-    from rasterizer.shading.tables import light_table, material_table
-
-    d = c.data
-    scene = rz.scene_from_dict({"materials": {"m": {**d["material"], "model": model}}, "lights": d["lights"]})
-    return material_table([scene.materials["m"]]), light_table(scene.lights, np.eye(4))
-
-
 @pytest.mark.parametrize("case, model", SHADE_PARAMS)
 def test_shade_case(case, model):
     from rasterizer.kernels.jit import python_function
@@ -461,11 +455,11 @@ print(json.dumps(out))
 """
 
 
-@pytest.mark.slow
 def test_disable_jit_gives_the_same_bits():
     """The Numba kernels run as plain Python under NUMBA_DISABLE_JIT=1 and give
     bit-identical ids and depths on a sample of hard cases."""
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1",
+           "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)}
     proc = subprocess.run([sys.executable, "-c", _NOJIT_SCRIPT, *JIT_SAMPLE], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
