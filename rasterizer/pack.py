@@ -39,11 +39,18 @@ class PackedScene:
         return len(self.triangles)
 
 
+def material_rows(scene: Scene) -> dict[str, int]:
+    """Row of each material in the packed table: 0 is the default material,
+    then the scene's materials in sorted name order."""
+    rows = {n: i + 1 for i, n in enumerate(sorted(scene.materials))}
+    rows.setdefault("default", 0)
+    return rows
+
+
 def pack_scene(scene: Scene) -> PackedScene:
     names = sorted(scene.materials)
     materials = [DEFAULT_MATERIAL] + [scene.materials[n] for n in names]
-    material_row = {n: i + 1 for i, n in enumerate(names)}
-    material_row.setdefault("default", 0)
+    material_row = material_rows(scene)
 
     parts = {k: [] for k in ("p", "n", "tri", "tface", "tmat", "tcull", "fn", "fc", "fmat", "fobj", "vmat")}
     v_base = f_base = 0

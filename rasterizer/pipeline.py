@@ -17,7 +17,7 @@ import numpy as np
 
 from rasterizer.geometry.clipping import clip_triangles
 from rasterizer.geometry.transforms import apply_directions, apply_homogeneous, apply_points, clip_from_view, view_from_world
-from rasterizer.pack import pack_scene
+from rasterizer.pack import material_rows, pack_scene
 from rasterizer.plan import plan
 from rasterizer.result import Result
 from rasterizer.scene.errors import SceneError
@@ -49,6 +49,8 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
 
     with clock("pack"):
         packed = pack_scene(scene)
+    if settings.visibility == "raycast":
+        return _render_raycast(scene, packed, stats, clock, prune)
     s = settings.samples
     width, height = settings.width * s, settings.height * s
 
@@ -81,28 +83,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
             frags = _visible(screen, method, settings.backend)
 
     with clock("shade"):
-        nm = view[:3, :3]  # rigid: its own inverse transpose
-        face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
-        inputs = ShadingInputs(
-            triangles=packed.triangles,
-            triangle_face=packed.triangle_face,
-            triangle_material=packed.triangle_material,
-            positions=np.ascontiguousarray(apply_points(view, packed.positions)),
-            normals=np.ascontiguousarray(apply_directions(nm, packed.normals)),
-            vertex_material=packed.vertex_material,
-            face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids)),
-            face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals)),
-            face_material=packed.face_material,
-            materials=material_table(_planned_materials(packed.materials, render_plan)),
-            lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),
-            global_ambient=np.asarray(scene.ambient, dtype=np.float64),
-            background=np.asarray(settings.background, dtype=np.float64),
-            environment=environment_table(settings, scene.fog),
-            triangle_back_material=triangle_back,
-            face_back_material=face_back,
-            vertex_back_material=vertex_back,
-            variant=render_plan.variant,
-        )
+        inputs = _shading_inputs(scene, packed, view, render_plan)
         if method == "abuffer":
             from rasterizer.shading.transparency import shade_lists
 
@@ -139,6 +120,74 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output, normal=normal)
 
 
+def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> ShadingInputs:
+    """View-space geometry and the plan's tables, as the shading stage needs them."""
+    settings = scene.render
+    nm = view[:3, :3]  # rigid: its own inverse transpose
+    face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
+    return ShadingInputs(
+        triangles=packed.triangles,
+        triangle_face=packed.triangle_face,
+        triangle_material=packed.triangle_material,
+        positions=np.ascontiguousarray(apply_points(view, packed.positions)),
+        normals=np.ascontiguousarray(apply_directions(nm, packed.normals)),
+        vertex_material=packed.vertex_material,
+        face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids)),
+        face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals)),
+        face_material=packed.face_material,
+        materials=material_table(_planned_materials(packed.materials, render_plan)),
+        lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),
+        global_ambient=np.asarray(scene.ambient, dtype=np.float64),
+        background=np.asarray(settings.background, dtype=np.float64),
+        environment=environment_table(settings, scene.fog),
+        triangle_back_material=triangle_back,
+        face_back_material=face_back,
+        vertex_back_material=vertex_back,
+        variant=render_plan.variant,
+    )
+
+
+def _render_raycast(scene: Scene, packed, stats: dict, clock, prune: bool) -> Result:
+    """The analytic ground truth (seed 003's ray casting): exact surfaces and
+    normals, lit per sample with the same lighting equation; `samples`
+    supersamples it. Opaque surfaces only; faces are reported per object."""
+    from rasterizer.shading.shade import shade_points
+    from rasterizer.visibility.raycast import raycast, window_depth
+
+    settings = scene.render
+    s = settings.samples
+    with clock("transform"):
+        view = view_from_world(scene.camera)
+    with clock("plan"):
+        render_plan = plan(scene, prune=prune, screen=None)
+    with clock("visibility"):
+        hits = raycast(scene, view, settings.width, settings.height, s)
+    with clock("shade"):
+        inputs = _shading_inputs(scene, packed, view, render_plan)
+        rows = np.array([material_rows(scene).get(o.material, 0) for o in scene.objects] or [0], dtype=np.int64)
+        hit = hits.obj >= 0
+        rgb = np.empty((len(hits.obj), 3))
+        rgb[:] = inputs.background
+        if hit.any():
+            rgb[hit] = shade_points(
+                np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(hits.n_view[hit]),
+                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy",
+            )
+    with clock("resolve"):
+        h, w = settings.height * s, settings.width * s
+        rgb = rgb.reshape(h, w, 3)
+        depth = np.where(hit, window_depth(hits.z_view, scene), np.inf).reshape(h, w)
+        first_face = np.r_[0, np.cumsum(np.bincount(packed.face_object, minlength=len(scene.objects)))]
+        face = np.where(hit, first_face[np.maximum(hits.obj, 0)], -1).reshape(h, w)
+        if s > 1:
+            rgb, depth, face = _box_filter(rgb, depth, face, s)
+    stats["plan"] = render_plan.as_dict()
+    stats.update({"visibility": "raycast", "rays": int(len(hits.obj)), "points_lit": int(hit.sum()),
+                  "pixels": settings.width * settings.height, "samples_per_pixel": s * s})
+    stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)
+    return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output, normal=None)
+
+
 def _clip(scene: Scene, packed, view: np.ndarray):
     clip_from_world = clip_from_view(scene.camera, scene.render.width / scene.render.height) @ view
     return clip_triangles(apply_homogeneous(clip_from_world, packed.positions), packed.triangles)
@@ -167,7 +216,7 @@ def _with_overrides(scene: Scene, overrides: dict) -> Scene:
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **fields))
 
 
-AVAILABLE_VISIBILITY = ("zbuffer", "scanline", "abuffer")
+AVAILABLE_VISIBILITY = ("zbuffer", "scanline", "abuffer", "raycast")
 
 
 def _check_visibility(requested: str) -> None:

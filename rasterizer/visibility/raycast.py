@@ -185,6 +185,7 @@ def window_depth(z_view: np.ndarray, scene: Scene) -> np.ndarray:
     """Window depth in [0, 1] of view-space z, through the scene's projection."""
     n, f = scene.camera.near, scene.camera.far
     if scene.camera.projection == "perspective":
+        z_view = np.where(z_view < 0, z_view, -n)  # misses (z = 0) get the near plane's value
         z_ndc = (f + n) / (f - n) + 2.0 * f * n / ((f - n) * z_view)
     else:
         z_ndc = (-2.0 * z_view - (f + n)) / (f - n)
