@@ -38,7 +38,11 @@ def test_plane_depth_matches_the_rasterizer_exactly_where_both_draw():
     a, b = rz.render(s, visibility="raycast"), rz.render(s, visibility="zbuffer")
     both = (a.face >= 0) & (b.face >= 0)
     assert both.mean() > 0.15
-    np.testing.assert_allclose(a.depth[both], b.depth[both], rtol=0, atol=1e-9)
+    # Rasterized depth interpolates the corners snapped to 1/256 pixel, so it
+    # may differ from the exact plane by the depth change over that snap.
+    grad = max(np.abs(np.diff(a.depth, axis=0)[np.isfinite(np.diff(a.depth, axis=0))]).max(),
+               np.abs(np.diff(a.depth, axis=1)[np.isfinite(np.diff(a.depth, axis=1))]).max())
+    np.testing.assert_allclose(a.depth[both], b.depth[both], rtol=0, atol=2 * grad / 256)
     np.testing.assert_allclose(a.rgb[both], b.rgb[both], rtol=0, atol=1e-9)
     # Coverage differs at most on the plane's outline (snapping of its corners).
     assert ((a.face >= 0) != (b.face >= 0)).sum() <= 4 * 64
