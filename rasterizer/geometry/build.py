@@ -10,6 +10,8 @@ normals.
 
 from __future__ import annotations
 
+import functools
+
 from itertools import chain
 from typing import TYPE_CHECKING, Sequence
 
@@ -105,6 +107,20 @@ def mesh_from_packed(
     )
 
 
+@functools.lru_cache(maxsize=32)
+def _primitive(name: str, params: tuple) -> Mesh:
+    """Primitive meshes are pure functions of their parameters: built once per
+    process and shared, read-only (re-rendering a scene, as benchmarks and
+    notebooks do, then never rebuilds its spheres or teapots)."""
+    from rasterizer.geometry.primitives import PRIMITIVE_BUILDERS
+
+    mesh = PRIMITIVE_BUILDERS[name](**dict(params))
+    for array in (mesh.positions, mesh.face_indices, mesh.face_offsets, mesh.triangles, mesh.triangle_face,
+                  mesh.normals, mesh.face_normals):
+        array.flags.writeable = False
+    return mesh
+
+
 def mesh_from_spec(spec: "MeshSpec") -> Mesh:
     """The Mesh a scene object's `MeshSpec` describes (primitive, inline polygons or a file)."""
     if spec.kind == "primitive":
@@ -116,7 +132,7 @@ def mesh_from_spec(spec: "MeshSpec") -> Mesh:
             raise ValueError(
                 f"unknown primitive {spec.primitive!r}; expected one of {sorted(PRIMITIVE_BUILDERS)}"
             ) from None
-        return builder(**dict(spec.params))
+        return _primitive(spec.primitive, tuple(sorted(dict(spec.params).items())))
     if spec.kind == "inline":
         return mesh_from_polygons(spec.positions, spec.faces, spec.normals)
     if spec.kind == "file":

@@ -48,6 +48,7 @@ def _warm_visibility(method: str):
 
 def _warm_shading(mode: str, variant: int, frags):
     from rasterizer.kernels import shade
+    from rasterizer.kernels.jit import call_variant
     from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
 
     p = np.zeros((3, 3))
@@ -64,9 +65,10 @@ def _warm_shading(mode: str, variant: int, frags):
     tmat = np.zeros(1, dtype=np.int64)
     tback = np.full(1, -1, dtype=np.int64)
     if mode == "phong":
-        shade.shade_pixels_phong(tri, front, bary, triangles, p, n, tmat, tback, mats, lights, ga, env, ga, img, variant)
+        call_variant(shade.shade_pixels_phong, variant, tri, front, bary, triangles, p, n, tmat, tback, mats, lights,
+                     ga, env, ga, img)
     else:
-        shade.shade_points(p, n, mat, mats, lights, ga, env, out_pts, variant)
+        call_variant(shade.shade_points, variant, p, n, mat, mats, lights, ga, env, out_pts)
     if mode == "gouraud":
         shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, ga, img)
     if mode == "flat":

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rasterizer.kernels.jit import python_function
+from rasterizer.kernels.jit import call_variant, python_function
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
@@ -95,9 +95,10 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.kernels import shade as k
 
-            k.shade_pixels_phong(
+            call_variant(
+                k.shade_pixels_phong, s.variant,
                 frags.triangle, front, frags.bary, s.triangles, s.positions, s.normals, s.triangle_material,
-                tri_back, s.materials, s.lights, ga, env, bg, out, s.variant,
+                tri_back, s.materials, s.lights, ga, env, bg, out,
             )
         else:
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
@@ -159,7 +160,7 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     if backend == "numba":
         from rasterizer.kernels import shade as k
 
-        k.shade_points(p, n, material, s.materials, s.lights, ga, env, out, s.variant)
+        call_variant(k.shade_points, s.variant, p, n, material, s.materials, s.lights, ga, env, out)
         return out
     for m in np.unique(material):
         sel = material == m

@@ -43,4 +43,4 @@ NAMES = {
 
 def describe(flags: int) -> str:
     on = [name for bit, name in NAMES.items() if flags & bit]
-    return "+".join(on) if on else "unlit-black"
+    return "+".join(on) if on else "colour-only"

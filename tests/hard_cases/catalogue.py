@@ -77,7 +77,6 @@ def by_name(name: str) -> Case:
 
 
 S = 1 / 256  # one sub-pixel step, in pixels
-HALF_STEP = 1 / 512  # half a sub-pixel step: a snapping tie
 
 
 def quad(a, b, c, d, diagonal="ac"):
@@ -279,7 +278,7 @@ def fixed_to_pixels(*pts):
 _A32, _B32, _C32, _D32 = one_unit_edge((8 * 256 + 128, 8 * 256 + 128), (10246, 5889))
 case(
     "edge_one_unit_from_centre", "coverage", "screen",
-    "an edge 46 px long passing 1/|d| of a sub-pixel unit from centre (8.5, 8.5): the triangle on that side covers it, "
+    "an edge 46 px long passing 1/length of a sub-pixel unit from centre (8.5, 8.5): the triangle on that side covers it, "
     "the one on the other side does not; each pixel once",
     "the edge function there is exactly 1 while its two products are ~2^26: float32 (24 bits) rounds 1 to 0 or -4",
     triangles=[fixed_to_pixels(_A32, _B32, _C32), fixed_to_pixels(_A32, _D32, _B32)], depths=[0.5, 0.5],
@@ -880,8 +879,11 @@ def markdown() -> str:
         "| name | area | what is checked | expectation | why it is hard |",
         "| --- | --- | --- | --- | --- |",
     ]
+    def cell(s):
+        return s.replace("|", "\\|")  # a literal pipe would end the table cell
+
     for c in CASES:
-        lines.append(f"| `{c.name}` | {c.area} | {c.checks} | {expectation(c)} | {c.why} |")
+        lines.append(f"| `{c.name}` | {c.area} | {cell(c.checks)} | {expectation(c)} | {cell(c.why)} |")
     return "\n".join(lines) + "\n"
 
 

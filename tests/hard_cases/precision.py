@@ -185,7 +185,6 @@ def _nearest(screen, dtype, window):
 
 def depth_errors(case):
     """Pixels whose nearest triangle differs from the oracle's, with float32 and float64 depth."""
-    from tests.hard_cases.runner import oracle_of_screen
 
     s = _screen_of_case(case)
     wins = case.data.get("windows") or [(0, 0, s.width, s.height)]
