@@ -55,24 +55,34 @@ class ClippedTriangles:
 def clip_triangles(clip_vertices: np.ndarray, triangles: np.ndarray, guard: float = GUARD_BAND) -> ClippedTriangles:
     """Clip (T, 3) triangles over (V, 4) clip-space vertices."""
     planes = _planes(guard)
-    corners = clip_vertices[triangles]  # (T, 3, 4)
-    dist = corners @ planes.T  # (T, 3, P)
-    # NaN coordinates compare false everywhere: such a triangle is neither
-    # inside nor clippable, and is dropped below.
-    finite = np.isfinite(corners).all(axis=(1, 2))
-    inside = (dist >= 0).all(axis=(1, 2)) & finite
-    rejected = (dist < 0).all(axis=1).any(axis=1) | ~finite
+    # Classify per vertex (V x P), then per triangle by gathering booleans:
+    # far cheaper than distances per corner. NaN coordinates compare false
+    # everywhere: such a vertex is neither inside nor outside, and any
+    # triangle using it is dropped below.
+    dist = clip_vertices @ planes.T  # (V, P)
+    finite = np.isfinite(clip_vertices).all(axis=1)
+    vertex_inside = (dist >= 0).all(axis=1) & finite
+    vertex_outside = dist < 0  # (V, P)
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    tri_finite = finite[a] & finite[b] & finite[c]
+    inside = vertex_inside[a] & vertex_inside[b] & vertex_inside[c]
+    rejected = (vertex_outside[a] & vertex_outside[b] & vertex_outside[c]).any(axis=1) | ~tri_finite
     straddling = np.flatnonzero(~inside & ~rejected)
 
     keep = np.flatnonzero(inside)
+    if not len(straddling):
+        # The common case: nothing to cut, submission order already kept.
+        corners = clip_vertices[triangles[keep]]
+        bary = np.broadcast_to(np.eye(3), (len(keep), 3, 3)).copy()
+        return ClippedTriangles(corners, bary, keep.astype(np.int64))
+    corners = clip_vertices[triangles]
     clip_parts = [corners[keep]]
     bary_parts = [np.broadcast_to(np.eye(3), (len(keep), 3, 3))]
     source_parts = [keep]
-    if len(straddling):
-        c, b, s = _clip_straddling(corners[straddling], straddling, planes)
-        clip_parts.append(c)
-        bary_parts.append(b)
-        source_parts.append(s)
+    cc, bb, ss = _clip_straddling(corners[straddling], straddling, planes)
+    clip_parts.append(cc)
+    bary_parts.append(bb)
+    source_parts.append(ss)
     clip = np.concatenate(clip_parts).reshape(-1, 3, 4)
     bary = np.concatenate(bary_parts).reshape(-1, 3, 3)
     source = np.concatenate(source_parts).astype(np.int64)

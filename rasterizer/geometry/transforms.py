@@ -110,8 +110,15 @@ def apply_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def apply_homogeneous(m: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(N, 3) points to (N, 4) homogeneous coordinates through a 4x4 matrix."""
-    return np.c_[p, np.ones(len(p))] @ m.T
+    """(N, 3) points to (N, 4) homogeneous coordinates through a 4x4 matrix.
+
+    Written out per row (no BLAS): a fixed evaluation order, so the result
+    does not depend on the BLAS build or its thread count."""
+    out = np.empty((len(p), 4))
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    for r in range(4):
+        out[:, r] = x * m[r, 0] + y * m[r, 1] + z * m[r, 2] + m[r, 3]
+    return out
 
 
 def apply_directions(m3: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -116,13 +116,22 @@ def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_o
     (and its facing, `front_out`, from the per-triangle `front`).
 
     `tri` holds screen-triangle ids; the outputs speak of packed (source)
-    triangles and barycentrics with respect to their unclipped vertices."""
+    triangles and barycentrics with respect to their unclipped vertices.
+    Every pixel is written (empty ones too), so the outputs may be
+    uninitialized, and `triangle_out` may be `tri` itself (each pixel reads
+    its id before writing it): no separate clearing pass over the frame."""
     height, width = tri.shape
     for row in numba.prange(height):
         py = row * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
         for col in range(width):
             t = tri[row, col]
             if t < 0:
+                triangle_out[row, col] = -1
+                depth_out[row, col] = np.inf
+                bary_out[row, col, 0] = 0.0
+                bary_out[row, col, 1] = 0.0
+                bary_out[row, col, 2] = 0.0
+                front_out[row, col] = True
                 continue
             px = col * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
             e0 = edge_function(x[t, 1], y[t, 1], x[t, 2], y[t, 2], px, py)

@@ -61,7 +61,7 @@ def scanline(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
         _scan_python(0, height, width, *args, tri, stats[0], aet_capacity(et, height), *_no_trace(height))
     totals = stats.sum(axis=0)
     totals[k.S_AET_MAX] = stats[:, k.S_AET_MAX].max()
-    frags = resolve(screen, tri, backend)
+    frags = resolve(screen, tri, backend, reuse=(tri, np.empty((height, width))))
     frags.stats.update({name: int(v) for name, v in zip(STAT_NAMES, totals)})
     frags.stats.update({"edges": len(et), "triangles": len(screen), "fragments": int(frags.covered.sum())})
     return frags

@@ -46,7 +46,7 @@ def zbuffer(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
         )
     else:
         tests = _fill_numpy(screen, depth, tri)
-    frags = resolve(screen, tri, backend)
+    frags = resolve(screen, tri, backend, reuse=(tri, depth))
     frags.stats.update({"depth_tests": tests, "fragments": tests, "triangles": len(screen)})
     return frags
 
@@ -111,20 +111,25 @@ def _chunks(box_n: np.ndarray):
         start = stop
 
 
-def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba") -> Fragments:
+def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba", reuse=None) -> Fragments:
     """Deferred resolve shared by every path that yields a screen-triangle id
     per pixel: depth and perspective-correct barycentrics of the kept
-    triangle at each covered pixel centre, in source-triangle terms."""
+    triangle at each covered pixel centre, in source-triangle terms.
+
+    `reuse = (tri, depth)`: frame-sized buffers the caller hands over, which
+    the Numba resolve overwrites in place instead of allocating new ones."""
     height, width = tri.shape
-    frags = Fragments.empty(height, width)
     if backend == "numba":
         from rasterizer.kernels import raster
 
+        triangle_out, depth_out = reuse if reuse is not None else (np.empty_like(tri), np.empty((height, width)))
+        frags = Fragments(triangle_out, depth_out, np.empty((height, width, 3)), front=np.empty((height, width), bool))
         raster.resolve_fragments(
             screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source,
             tri, frags.triangle, frags.depth, frags.bary, screen.front, frags.front,
         )
         return frags
+    frags = Fragments.empty(height, width)
     row, col = np.nonzero(tri >= 0)
     t = tri[row, col]
     frags.depth[row, col], frags.bary[row, col], frags.triangle[row, col] = resolve_points(screen, t, col, row)
