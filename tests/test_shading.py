@@ -205,3 +205,22 @@ def test_a_spot_without_a_cone_has_no_falloff():
     for direction in ((0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)):
         spot = Light(type="spot", position=(0.0, 0.0, 0.0), direction=direction, exponent=8.0)
         np.testing.assert_array_equal(shade(p, n, lam, [spot]), shade(p, n, lam, [point]))
+
+
+def test_smooth_spot_cone_ramps_from_inner_to_outer():
+    """Full Warn factor inside inner_cutoff, 0 at the cutoff, smoothstep between."""
+    m = Material(name="m", model="lambert", ambient=(0, 0, 0), diffuse=(1, 1, 1))
+    spot = Light(type="spot", position=(0.0, 0.0, 0.0), direction=(0.0, 0.0, -1.0), cutoff=30.0, exponent=0.0,
+                 inner_cutoff=10.0)
+    values = []
+    for deg in (5.0, 10.0, 15.0, 20.0, 25.0, 30.5):
+        a = math.radians(deg)
+        p = (math.sin(a) * 5, 0.0, -math.cos(a) * 5)
+        n = (-p[0] / 5, 0.0, -p[2] / 5)
+        values.append(float(shade(p, n, m, [spot])[0]))
+    assert values[0] == pytest.approx(1.0) and values[1] == pytest.approx(1.0)
+    assert values[-1] == 0.0
+    assert values[1] > values[2] > values[3] > values[4] > 0
+    c_in, c_out = math.cos(math.radians(10)), math.cos(math.radians(30))
+    t = (math.cos(math.radians(20)) - c_out) / (c_in - c_out)
+    assert values[3] == pytest.approx(t * t * (3 - 2 * t), rel=1e-12)

@@ -109,6 +109,9 @@ class Light:
     attenuation: Vec3 = (1.0, 0.0, 0.0)  # a0 + a1 d + a2 d^2, each >= 0, not all 0
     cutoff: float = 180.0  # spot: cone half-angle in degrees, [0, 90] or 180
     exponent: float = 0.0  # spot: cos^exponent falloff, [0, 128]
+    # Spot: an optional smooth edge; full strength inside inner_cutoff,
+    # smoothstep to 0 at cutoff (degrees, inner_cutoff < cutoff <= 90).
+    inner_cutoff: float | None = None
 
 
 @dataclass(frozen=True)

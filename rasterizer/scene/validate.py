@@ -83,6 +83,7 @@ LIGHT_KEYS = (
     "attenuation",
     "cutoff",
     "exponent",
+    "inner_cutoff",
 )
 MATERIAL_KEYS = (
     "model",
@@ -805,6 +806,13 @@ class _Validator:
             kw["cutoff"] = cutoff
         if "exponent" in t:
             kw["exponent"] = self.number(t["exponent"], path + ("exponent",), lo=0, hi=128)
+        if "inner_cutoff" in t:
+            inner = self.number(t["inner_cutoff"], path + ("inner_cutoff",), lo=0, hi=90)
+            outer = kw.get("cutoff", 180.0)
+            if inner is not INVALID and outer is not INVALID and not inner < outer <= 90:
+                inner = self.fail(path + ("inner_cutoff",), "an angle below the cutoff (which must be <= 90)",
+                                  t["inner_cutoff"])
+            kw["inner_cutoff"] = inner
 
         if kind is not INVALID:
             needs = {"point": ("position",), "directional": ("direction",), "spot": ("position", "direction")}[kind]
@@ -814,7 +822,7 @@ class _Validator:
                 elif key not in needs and key in t:
                     self.err.add(path + (key,), f"a {kind} light has no {key}; expected it only on " + (
                         "point and spot lights" if key == "position" else "directional and spot lights"))
-            for key in ("cutoff", "exponent"):
+            for key in ("cutoff", "exponent", "inner_cutoff"):
                 if key in t and kind != "spot":
                     self.err.add(path + (key,), f"only spot lights have a {key}; this is a {kind} light")
             if "attenuation" in t and kind == "directional":

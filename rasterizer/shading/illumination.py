@@ -13,7 +13,8 @@ specular colours per light) and seed 003's attenuation and spot factor:
            (d = 0, a0 = 0) stays finite.
   spot_i = max(-L.D, 0)^exponent inside the cone (cos >= cos cutoff), 0
            outside (seed 003, Warn's model; OpenGL's GL_SPOT_*); 1 for a
-           cutoff of 180 degrees, as OpenGL (no cone, no falloff).
+           cutoff of 180 degrees, as OpenGL (no cone, no falloff); with an
+           `inner_cutoff`, times smoothstep(cos cutoff, cos inner, -L.D).
   spec_i = the model's lobe (`shading.models`), 0 where N.L <= 0.
   W      = ks (OpenGL; `specular_weight = "constant"`) or seed 003's W(theta)
            by Schlick with F0 = ks (`"fresnel"`, theta the angle of N and L).
@@ -171,8 +172,15 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
                     + ly * lights[i, tb.L_DIRECTION + 1]
                     + lz * lights[i, tb.L_DIRECTION + 2]
                 )
-                inside = cos_s >= lights[i, tb.L_COS_CUTOFF]
+                cos_cut = lights[i, tb.L_COS_CUTOFF]
+                inside = cos_s >= cos_cut
                 att = att * np.power(np.maximum(cos_s, 0.0), lights[i, tb.L_EXPONENT]) * inside
+                cos_inner = lights[i, tb.L_COS_INNER]
+                if cos_inner > cos_cut:
+                    # Smooth inner/outer cone: smoothstep from the cutoff (0) to
+                    # the inner angle (1), on top of Warn's cos^exponent.
+                    ramp = md.clamp01((cos_s - cos_cut) / (cos_inner - cos_cut))
+                    att = att * (ramp * ramp * (3.0 - 2.0 * ramp))
 
         n_dot_l = nx * lx + ny * ly + nz * lz
         diff = md.lambert(n_dot_l)

@@ -31,8 +31,8 @@ MATERIAL_COLUMNS = 21
 
 # Light table columns.
 L_TYPE, L_POSITION, L_DIRECTION, L_AMBIENT, L_DIFFUSE, L_SPECULAR = 0, 1, 4, 7, 10, 13
-L_ATTENUATION, L_COS_CUTOFF, L_EXPONENT = 16, 19, 20
-LIGHT_COLUMNS = 21
+L_ATTENUATION, L_COS_CUTOFF, L_EXPONENT, L_COS_INNER = 16, 19, 20, 21
+LIGHT_COLUMNS = 22
 POINT, DIRECTIONAL, SPOT = 0, 1, 2
 LIGHT_TAGS = {"point": POINT, "directional": DIRECTIONAL, "spot": SPOT}
 
@@ -83,6 +83,9 @@ def light_table(lights: tuple[Light, ...], view_from_world: np.ndarray) -> np.nd
         # cos(180 deg) = -1 marks "no cone": every direction passes the test.
         table[i, L_COS_CUTOFF] = -1.0 if light.cutoff >= 180.0 else math.cos(math.radians(light.cutoff))
         table[i, L_EXPONENT] = light.exponent
+        # No smooth edge is packed as cos(inner) = cos(cutoff): a zero-width ramp.
+        inner = light.inner_cutoff if light.inner_cutoff is not None else light.cutoff
+        table[i, L_COS_INNER] = -1.0 if inner >= 180.0 else math.cos(math.radians(inner))
     return table
 
 
