@@ -120,3 +120,14 @@ def test_pruning_never_changes_the_image(mats, lights, ambient, shading):
     np.testing.assert_array_equal(pruned.face, full.face)
     np.testing.assert_array_equal(pruned.to_uint8(), full.to_uint8())
     np.testing.assert_allclose(pruned.rgb, full.rgb, rtol=1e-15, atol=0)
+
+
+def test_an_effect_the_renderer_cannot_do_is_a_warning_naming_it():
+    s = rz.scene_from_dict({**BASE, "lights": [{"type": "area", "position": [0, 3, 0]}, BASE["lights"][0]]})
+    assert len(s.lights) == 1
+    (warning,) = s.warnings
+    assert "lights[0]" in warning and "area lights are not supported" in warning
+    assert warning in str(plan(s))
+    # A light type nobody knows stays an error, with a did-you-mean.
+    with pytest.raises(rz.SceneError, match="spot"):
+        rz.scene_from_dict({**BASE, "lights": [{"type": "spto", "position": [0, 3, 0]}]})

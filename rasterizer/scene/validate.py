@@ -63,6 +63,14 @@ __all__ = [
     "FOG_KEYS",
 ]
 
+#: Light types of other renderers that this one cannot simulate, with why:
+#: a scene naming one renders without it and warns.
+UNSUPPORTED_LIGHT_TYPES = {
+    "area": "they need soft shadows and integration over the emitter",
+    "hemisphere": "sky/ground ambient is not modelled; use [ambient]",
+    "environment": "image-based lighting is not modelled",
+}
+
 TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects", "fog")
 RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output", "layers", "coverage",
                "two_sided", "viewer")
@@ -273,6 +281,7 @@ class _Validator:
         self.err = ErrorCollector(source)
         self.base_dir = base_dir
         self.obj_import = None  # obj_scene.ObjImport, made by the first `file` object
+        self.warnings: list[str] = []  # effects the scene asks for that render differently
 
     # -- leaf checkers -----------------------------------------------------
 
@@ -398,7 +407,7 @@ class _Validator:
         kw["materials"] = MappingProxyType(materials)
         kw["objects"] = self.objects(d.get("objects", _MISSING), names)
         kw["fog"] = self.fog(d.get("fog", _MISSING))
-        scene = Scene(**kw, source=self.err.source, base_dir=self.base_dir)
+        scene = Scene(**kw, source=self.err.source, base_dir=self.base_dir, warnings=tuple(self.warnings))
         # OBJ/MTL import: add the materials and warnings `file` objects brought.
         return scene if self.obj_import is None else self.obj_import.finish(scene)
 
@@ -762,6 +771,15 @@ class _Validator:
     def lights(self, v: object) -> tuple[Light, ...]:
         out = []
         for i, item in enumerate(self.array_of_tables(v, ("lights",), "[[lights]]")):
+            kind = item.get("type") if isinstance(item, Mapping) else None
+            if isinstance(kind, str) and kind in UNSUPPORTED_LIGHT_TYPES:
+                # A light the renderer knows of but cannot do: rendered without
+                # it, and said so (never silently dropped).
+                self.warnings.append(
+                    f"{self.err.source}: lights[{i}]: {kind} lights are not supported "
+                    f"({UNSUPPORTED_LIGHT_TYPES[kind]}); the light is left out"
+                )
+                continue
             light = self.light(item, ("lights", i))
             if light is not INVALID:
                 out.append(light)
