@@ -71,7 +71,7 @@ KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
 PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
 CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
-               "settings")
+               "dropped_fragments", "settings")
 
 
 # --------------------------------------------------------------------------
@@ -173,6 +173,7 @@ class Measured:
     time_s: float
     compile_s: float | None
     runs: int
+    dropped: int | None = None  # A-buffer fragments dropped by full lists (layers)
 
 
 @dataclass
@@ -204,12 +205,16 @@ def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int
     times = [first.stats["time"]["render"]] if not warmup else []
     for _ in range(repeats - len(times)):
         times.append(_render(scene_dict, cfg, width, height).stats["time"]["render"])
-    rgb = first.rgb
-    if cfg.precision == "float32 image":
-        # float32 shading is not implemented: this is the float64 render's
-        # final linear image stored in float32 and read back.
-        rgb = rgb.astype(np.float32).astype(np.float64)
-    return Measured(rgb, statistics.median(times), compile_s, len(times))
+    return Measured(first.rgb, statistics.median(times), compile_s, len(times),
+                    first.stats.get("dropped_fragments"))
+
+
+def with_precision(m: Measured, precision: str) -> Measured:
+    """float32 shading is not implemented: "float32 image" is the float64
+    render's final linear image stored in float32 and read back (same time)."""
+    if precision == "float64":
+        return m
+    return dataclasses.replace(m, rgb=m.rgb.astype(np.float32).astype(np.float64))
 
 
 def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[tuple[str, str, Config]]:
@@ -285,13 +290,14 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     cfg = rcfg
                 else:
                     truth = reference(cfg.model)
-                    if cfg not in cache:
+                    key = dataclasses.replace(cfg, precision="float64")  # one render serves both precisions
+                    if key not in cache:
                         # Ray casting a mesh is brute force (every triangle against every ray):
                         # seconds per frame, so it is timed once, without a warm-up (no compile).
                         slow = cfg.visibility == "raycast" and not sc.analytic
-                        cache[cfg] = measure(sc.build(width, height, cfg.level, cfg.model), cfg, width, height,
+                        cache[key] = measure(sc.build(width, height, cfg.level, cfg.model), key, width, height,
                                              1 if slow else repeats, warmup=not slow)
-                    m = cache[cfg]
+                    m = with_precision(cache[key], cfg.precision)
                 from rasterizer.image.compare import image_errors
 
                 err = image_errors(m.rgb, truth)
@@ -299,7 +305,7 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     "knob": knob, "value": value, "scene": sc.name, "time_ms": m.time_s * 1e3,
                     "rmse": err["rmse"], "max_error": err["max_error"], "psnr": err["psnr"], "series": series,
                     "compile_ms": None if m.compile_s is None else m.compile_s * 1e3, "runs": m.runs,
-                    "settings": cfg.label(sc),
+                    "settings": cfg.label(sc), "dropped_fragments": m.dropped,
                 }
                 study.rows.append(row)
                 if keep_images:
@@ -470,7 +476,8 @@ def write_csv(rows: list[dict], path: Path) -> None:
         for r in rows:
             w.writerow([r["knob"], r["value"], r["scene"], _fmt(r["time_ms"], ".3f"), _fmt(r["rmse"], ".6g"),
                         _fmt(r["max_error"], ".6g"), _fmt(r["psnr"], ".3f"), r["series"], _fmt(r["compile_ms"], ".1f"),
-                        r["runs"], r["settings"]])
+                        r["runs"], "" if r.get("dropped_fragments") is None else r["dropped_fragments"],
+                        r["settings"]])
 
 
 def write_png(path: Path, rgb_linear: np.ndarray) -> None:
