@@ -385,10 +385,21 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
                 txt += f"; 8x8 reaches {ss[3]['rmse']:.4f} at {ss[3]['time_ms'] / s1['time_ms']:.1f}x"
             if cov[0] and cov[2]:
                 c1, c4 = cov[0], cov[2]
-                txt += (f". A-buffer coverage masks (4x4 per fragment, shaded once) remove "
-                        f"{_removed(c4['rmse'], c1['rmse']):.0f}% of the A-buffer's one-sample RMSE "
-                        f"({c1['rmse']:.4f} -> {c4['rmse']:.4f}) for {c4['time_ms'] / c1['time_ms']:.1f}x its time "
-                        f"({c4['time_ms']:.1f} ms vs {s4['time_ms']:.1f} ms for 4x4 supersampling)")
+                if c4["rmse"] < c1["rmse"]:
+                    txt += (f". A-buffer coverage masks (4x4 per fragment, shaded once) remove "
+                            f"{_removed(c4['rmse'], c1['rmse']):.0f}% of the A-buffer's one-sample RMSE "
+                            f"({c1['rmse']:.4f} -> {c4['rmse']:.4f}) for {c4['time_ms'] / c1['time_ms']:.1f}x its "
+                            f"time ({c4['time_ms']:.1f} ms vs {s4['time_ms']:.1f} ms for 4x4 supersampling)")
+                else:
+                    txt += (f". A-buffer coverage masks *raise* the RMSE here ({c1['rmse']:.4f} at 1x1, "
+                            f"{c4['rmse']:.4f} at 4x4, {c4['time_ms']:.1f} ms): each fragment is ordered by one "
+                            f"depth (its pixel centre's, clamped to the triangle), so where small triangles of "
+                            f"different surfaces share a pixel a farther one can be composited over a nearer one "
+                            f"on some samples (dark patches on the lid in the error image)")
+                drops = [(c, r["dropped_fragments"]) for c, r in zip(COVERAGES, cov) if r and r.get("dropped_fragments")]
+                if drops:
+                    txt += ("; the 8-layer fragment lists overflowed, dropping " +
+                            ", ".join(f"{d} fragments at {c}x{c}" for c, d in drops) + " (reported by the A-buffer)")
             out.append(txt + ".")
         vis = {v: pick(rows, name, "visibility", v) for v in VISIBILITIES}
         if all(vis.values()):
@@ -600,6 +611,7 @@ def error_images(study: Study, img_dir: Path) -> list[tuple[str, Path]]:
             (f"Phong, level {low}", (name, "tessellation", str(low), "phong"), f"phong_level{low}"),
             ("1 sample", (name, "supersampling", "1", ""), "samples1"),
             ("4x4 samples", (name, "supersampling", "4", ""), "samples4"),
+            ("A-buffer coverage 4x4", (name, "coverage", "4", ""), "coverage4"),
         ):
             if key in study.images and ref is not None:
                 p = img_dir / f"accuracy_error_{name}_{fname}.png"
@@ -791,9 +803,14 @@ def main(argv=None):
     ap.add_argument("--docs", type=Path, default=DOCS, help="where accuracy.md, accuracy.csv and img/ go")
     ap.add_argument("--scenes", nargs="+", choices=list(SCENES), help="only these scenes")
     ap.add_argument("--knobs", nargs="+", choices=list(KNOBS), help="only these knobs")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="Numba threads (default 1: on a shared machine, parallel regions wait for busy cores)")
     ap.add_argument("--export", type=Path, metavar="DIR",
                     help="write the study scenes (TOML) and their references (.npy) to DIR, and exit")
     args = ap.parse_args(argv)
+    import numba
+
+    numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     if args.export:
         export(args.export, args.quick)
         return
@@ -813,7 +830,8 @@ def main(argv=None):
         print("matplotlib is missing (pip install matplotlib, or '.[bench]'): no plots", flush=True)
         plots = []
     elapsed = time.perf_counter() - t0
-    command = "python -m benchmarks.accuracy" + (" --quick" if args.quick else "")
+    command = "python -m benchmarks.accuracy" + (" --quick" if args.quick else "") + \
+        (f" --threads {args.threads}" if args.threads != 1 else "")
     write_report(docs / "accuracy.md", rows, study, command, elapsed, plots, images)
     print(f"wrote {docs / 'accuracy.md'}, {docs / 'accuracy.csv'} and {len(plots) + len(images)} images "
           f"in {elapsed:.0f} s", flush=True)

@@ -204,3 +204,28 @@ def test_trace_reports_the_tables_and_decisions():
     # The traced image is the engine's: row 5 reads square, triangle, square.
     assert trace["image"][5, 2] == 0 and trace["image"][5, 6] == 1 and trace["image"][5, 10] == -1
     assert trace["polygons"][0]["plane"][2] != 0
+
+
+def test_engine_runs_as_plain_python_for_teaching(tmp_path):
+    """Under NUMBA_DISABLE_JIT=1 the same engine runs as plain Python, with
+    the same face ids as the jitted run."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    import rasterizer as rz
+
+    code = (
+        "import json, rasterizer as rz\n"
+        "s = rz.load_scene('scenes/spheres.toml')\n"
+        "r = rz.render(s, visibility='scanline', width=45, height=12)\n"
+        "print(json.dumps(r.face.tolist()))\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=root, capture_output=True, text=True, check=True)
+    plain = np.array(json.loads(out.stdout))
+    jitted = rz.render(rz.load_scene(os.path.join(root, "scenes", "spheres.toml")), visibility="scanline",
+                       width=45, height=12).face
+    np.testing.assert_array_equal(plain, jitted)
