@@ -53,7 +53,7 @@ DOCS = ROOT / "docs"
 FULL_SIZE = (256, 192)
 QUICK_SIZE = (96, 72)
 FULL_REPEATS = 5
-QUICK_REPEATS = 3
+QUICK_REPEATS = 5
 #: Reference supersampling per axis. Full: twice the largest swept sample count,
 #: so no swept setting samples the same points as its reference.
 FULL_REF_SAMPLES = 16
@@ -69,9 +69,10 @@ PRECISIONS = ("float64", "float32 image")
 KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "model", "backend",
          "reference")
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
-PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
+#: (Precision is left out: its rows are the same renders as the float64 ones.)
+PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "backend")
 CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
-               "dropped_fragments", "settings")
+               "dropped_fragments", "time_spread", "settings")
 
 
 # --------------------------------------------------------------------------
@@ -174,6 +175,8 @@ class Measured:
     compile_s: float | None
     runs: int
     dropped: int | None = None  # A-buffer fragments dropped by full lists (layers)
+    spread: float = 0.0  # (slowest - fastest) / median of the timed runs
+    stages: dict = field(default_factory=dict)  # per-stage median seconds of the timed runs
 
 
 @dataclass
@@ -202,11 +205,14 @@ def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int
     `repeats` renders' stats["time"]["render"]."""
     first = _render(scene_dict, cfg, width, height)
     compile_s = first.stats["time"].get("compile")
-    times = [first.stats["time"]["render"]] if not warmup else []
-    for _ in range(repeats - len(times)):
-        times.append(_render(scene_dict, cfg, width, height).stats["time"]["render"])
-    return Measured(first.rgb, statistics.median(times), compile_s, len(times),
-                    first.stats.get("dropped_fragments"))
+    runs = [first.stats["time"]] if not warmup else []
+    for _ in range(repeats - len(runs)):
+        runs.append(_render(scene_dict, cfg, width, height).stats["time"])
+    times = [t["render"] for t in runs]
+    med = statistics.median(times)
+    stages = {k: statistics.median(t.get(k, 0.0) for t in runs) for k in runs[0] if k not in ("render", "compile")}
+    return Measured(first.rgb, med, compile_s, len(times), first.stats.get("dropped_fragments"),
+                    (max(times) - min(times)) / med if med > 0 else 0.0, stages)
 
 
 def with_precision(m: Measured, precision: str) -> Measured:
@@ -305,7 +311,9 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     "knob": knob, "value": value, "scene": sc.name, "time_ms": m.time_s * 1e3,
                     "rmse": err["rmse"], "max_error": err["max_error"], "psnr": err["psnr"], "series": series,
                     "compile_ms": None if m.compile_s is None else m.compile_s * 1e3, "runs": m.runs,
-                    "settings": cfg.label(sc), "dropped_fragments": m.dropped,
+                    "settings": cfg.label(sc), "dropped_fragments": m.dropped, "time_spread": m.spread,
+                    "stages_ms": {k: v * 1e3 for k, v in m.stages.items()},
+                    "base": cfg == base,
                 }
                 study.rows.append(row)
                 if keep_images:
@@ -326,6 +334,16 @@ def pick(rows, scene: str, knob: str, value, series: str = "") -> dict | None:
     return None
 
 
+def pareto_points(rows, scene: str) -> list[dict]:
+    """The rows of a scene that share its one reference, each setting once."""
+    seen, out = set(), []
+    for r in rows:
+        if r["scene"] == scene and r["knob"] in PARETO_KNOBS and r["rmse"] > 0 and r["settings"] not in seen:
+            seen.add(r["settings"])
+            out.append(r)
+    return out
+
+
 def pareto_front(points: list[dict]) -> list[dict]:
     """The rows no other row beats in both time and RMSE, fastest first."""
     front, best = [], math.inf
@@ -339,6 +357,11 @@ def pareto_front(points: list[dict]) -> list[dict]:
 def _pct(a: float, b: float) -> float:
     """How much more a is than b, in percent."""
     return 100.0 * (a / b - 1.0)
+
+
+def _costs(t: float, t_ref: float) -> str:
+    d = _pct(t, t_ref)
+    return f"costs {d:.0f}% more time than" if d >= 0 else f"takes {-d:.0f}% less time than"
 
 
 def _removed(err: float, base_err: float) -> float:
@@ -359,8 +382,8 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             g, p, f = (pick(rows, name, "tessellation", level, m) for m in ("gouraud", "phong", "flat"))
             if g and p:
                 out.append(
-                    f"**{name}, {sc.level_name} {level}**: Phong shading costs {_pct(p['time_ms'], g['time_ms']):+.0f}% "
-                    f"time against Gouraud ({p['time_ms']:.1f} vs {g['time_ms']:.1f} ms) and removes "
+                    f"**{name}, {sc.level_name} {level}**: Phong shading {_costs(p['time_ms'], g['time_ms'])} "
+                    f"Gouraud ({p['time_ms']:.1f} vs {g['time_ms']:.1f} ms) and removes "
                     f"{_removed(p['rmse'], g['rmse']):.0f}% of its RMSE ({g['rmse']:.4f} -> {p['rmse']:.4f}); "
                     + (f"flat shading's RMSE is {f['rmse']:.4f} at {f['time_ms']:.1f} ms." if f else ""))
         tess = sorted((r for r in rows if r["scene"] == name and r["knob"] == "tessellation" and r["series"] == "phong"),
@@ -368,12 +391,21 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
         if len(tess) >= 2:
             best = min(r["rmse"] for r in tess)
             knee = next(r for r in tess if r["rmse"] <= 1.1 * best)
-            out.append(
-                f"**{name}, tessellation** (Phong shading): RMSE falls from {tess[0]['rmse']:.4f} at level "
-                f"{tess[0]['value']} to {tess[-1]['rmse']:.4f} at level {tess[-1]['value']}; it is within 10% of its "
-                f"minimum from level {knee['value']} on ({knee['time_ms']:.1f} ms), while the finest level costs "
-                f"{tess[-1]['time_ms']:.1f} ms ({tess[-1]['time_ms'] / knee['time_ms']:.1f}x). The error left is "
-                f"what tessellation cannot fix: aliasing at one sample per pixel.")
+            fin = tess[-1]
+            pack = fin.get("stages_ms", {}).get("pack")
+            txt = (f"**{name}, tessellation** (Phong shading): RMSE falls from {tess[0]['rmse']:.4f} at level "
+                   f"{tess[0]['value']} to {fin['rmse']:.4f} at level {fin['value']}; it is within 10% of its "
+                   f"minimum from level {knee['value']} on ({knee['time_ms']:.1f} ms), while the finest level costs "
+                   f"{fin['time_ms']:.1f} ms ({fin['time_ms'] / knee['time_ms']:.1f}x"
+                   + (f", {pack:.1f} ms of it building and packing the mesh" if pack is not None else "") + ")")
+            rc, s4 = pick(rows, name, "visibility", "raycast"), pick(rows, name, "supersampling", 4)
+            if sc and sc.analytic and rc:
+                txt += (f". The ray cast at one sample (exact geometry) has RMSE {rc['rmse']:.4f}: the floor that "
+                        f"aliasing leaves, which no tessellation lowers")
+            elif s4:
+                txt += (f". What is left is mostly aliasing: 4x4 supersampling at the base level reaches "
+                        f"{s4['rmse']:.4f}")
+            out.append(txt + ".")
         ss = [pick(rows, name, "supersampling", s) for s in SAMPLES]
         cov = [pick(rows, name, "coverage", c) for c in COVERAGES]
         if ss[0] and ss[2]:
@@ -409,7 +441,7 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             txt = (f"**{name}, visibility**: scanline and z-buffer give {same} ({s['time_ms']:.1f} vs "
                    f"{z['time_ms']:.1f} ms); the A-buffer (one coverage sample) costs {a['time_ms']:.1f} ms for RMSE "
                    f"{a['rmse']:.4f}; the ray cast costs {rc['time_ms']:.1f} ms "
-                   f"({rc['time_ms'] / z['time_ms']:.0f}x the z-buffer) for RMSE {rc['rmse']:.4f}")
+                   f"({rc['time_ms'] / z['time_ms']:.1f}x the z-buffer) for RMSE {rc['rmse']:.4f}")
             if sc and sc.analytic:
                 txt += (" -- exact geometry and normals, so what it leaves is aliasing alone, against "
                         f"{z['rmse']:.4f} for the z-buffer at {sc.level_name} {sc.base_level}")
@@ -433,30 +465,48 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             out.append(
                 f"**{name}, reflection model** (each against its own reference): times range from "
                 f"{fastest['time_ms']:.1f} ms ({fastest['value']}) to {slowest['time_ms']:.1f} ms ({slowest['value']}); "
-                f"RMSE from {bestm['rmse']:.4f} ({bestm['value']}) to {worst['rmse']:.4f} ({worst['value']}). "
-                f"Sharper or brighter highlights are harder to interpolate, so the error follows the look.")
+                f"RMSE from {bestm['rmse']:.4f} ({bestm['value']}) to {worst['rmse']:.4f} ({worst['value']}), PSNR "
+                f"from {min(r['psnr'] for r in mods.values()):.1f} to {max(r['psnr'] for r in mods.values()):.1f} dB. "
+                f"The error follows the look: brighter, sharper highlights (the normalized lobes exceed 1) weigh "
+                f"heavily in the linear RMSE, while the 8-bit encoding behind the PSNR clips them.")
         nb, npy = pick(rows, name, "backend", "numba"), pick(rows, name, "backend", "numpy")
         if nb and npy:
             same = abs(nb["rmse"] - npy["rmse"]) <= 1e-9 * max(nb["rmse"], 1e-300)
             out.append(
                 f"**{name}, backend**: NumPy takes {npy['time_ms']:.1f} ms, Numba {nb['time_ms']:.1f} ms "
                 f"({npy['time_ms'] / nb['time_ms']:.1f}x faster), " +
-                ("with the same error" if same else f"RMSE {npy['rmse']:.6f} vs {nb['rmse']:.6f}") +
-                (f" (Numba's first call: {nb['compile_ms']:.0f} ms of compile or cache load, not in the time)."
-                 if nb.get("compile_ms") is not None else "."))
+                ("with the same error." if same else f"RMSE {npy['rmse']:.6f} vs {nb['rmse']:.6f}."))
         ref = pick(rows, name, "reference", "self")
         if ref:
             out.append(f"**{name}, the reference itself** renders again to error {ref['rmse']:.1e} in "
                        f"{ref['time_ms'] / 1e3:.1f} s (timed once): {ref['settings']}.")
-        pts = [r for r in rows if r["scene"] == name and r["knob"] in PARETO_KNOBS and r["rmse"] > 0]
-        front = pareto_front(pts)
+        front = pareto_front(pareto_points(rows, name))
         if front:
             out.append(f"**{name}, Pareto front** (fastest first): " + "; ".join(
                 f"{_short(r)} ({r['time_ms']:.1f} ms, RMSE {r['rmse']:.4f})" for r in front) + ".")
     return out
 
 
+def _threads_text(threads: dict | None) -> str:
+    import numba
+
+    n = numba.get_num_threads()
+    txt = f"the study ran on {n} Numba thread{'s' if n > 1 else ''} (`--threads`)"
+    if threads and len(threads) > 1:
+        (one, t1), (many, tn) = sorted(threads.items())[0], sorted(threads.items())[-1]
+        txt += (f". Measured side by side before the study (spheres base setting): {t1:.1f} ms on 1 thread, "
+                f"{tn:.1f} ms on {many}. This machine's cores are shared with other work and a parallel region "
+                f"waits for its slowest thread, so times on all threads depend on that other work (during "
+                f"development the same setting took several times longer on 2 threads than on 1); one thread "
+                f"measures the work itself")
+    return txt + "."
+
+
 def _short(r: dict) -> str:
+    if r.get("base"):
+        return "base setting"
+    if r["knob"] == "shading":
+        return f"{r['value']} shading"
     if r["knob"] == "tessellation":
         return f"{r['series']} at level {r['value']}"
     if r["knob"] == "supersampling":
@@ -488,7 +538,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
             w.writerow([r["knob"], r["value"], r["scene"], _fmt(r["time_ms"], ".3f"), _fmt(r["rmse"], ".6g"),
                         _fmt(r["max_error"], ".6g"), _fmt(r["psnr"], ".3f"), r["series"], _fmt(r["compile_ms"], ".1f"),
                         r["runs"], "" if r.get("dropped_fragments") is None else r["dropped_fragments"],
-                        r["settings"]])
+                        _fmt(r.get("time_spread"), ".3f"), r["settings"]])
 
 
 def write_png(path: Path, rgb_linear: np.ndarray) -> None:
@@ -519,6 +569,16 @@ MARKERS = {"shading": "o", "tessellation": ".", "supersampling": "s", "coverage"
            "precision": "x", "backend": "v"}
 
 
+def _log_axes(ax) -> None:
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    for axis, scale in ((ax.xaxis, ax.set_xscale), (ax.yaxis, ax.set_yscale)):
+        scale("log")
+        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FormatStrFormatter("%g"))
+        axis.set_minor_formatter(NullFormatter())
+
+
 def plot(rows: list[dict], img_dir: Path, settings: dict) -> list[Path]:
     """The Pareto plot and one plot per knob (matplotlib, Agg)."""
     import matplotlib
@@ -532,12 +592,13 @@ def plot(rows: list[dict], img_dir: Path, settings: dict) -> list[Path]:
 
     fig, axes = plt.subplots(1, len(scenes), figsize=(6.2 * len(scenes), 4.8), squeeze=False)
     for ax, name in zip(axes[0], scenes):
-        pts = [r for r in rows if r["scene"] == name and r["knob"] in PARETO_KNOBS and r["rmse"] > 0]
+        pts = pareto_points(rows, name)
         for knob in PARETO_KNOBS:
             ks = [r for r in pts if r["knob"] == knob]
-            if ks:
-                ax.scatter([r["time_ms"] for r in ks], [r["rmse"] for r in ks], marker=MARKERS[knob], s=28,
-                           label=knob, alpha=0.75)
+            for series in dict.fromkeys(r["series"] for r in ks):
+                ss = [r for r in ks if r["series"] == series]
+                ax.scatter([r["time_ms"] for r in ss], [r["rmse"] for r in ss], marker=MARKERS[knob], s=28,
+                           label=f"{knob} ({series})" if series else knob, alpha=0.75)
         front = pareto_front(pts)
         if front:
             xs, ys = [front[0]["time_ms"]], [front[0]["rmse"]]
@@ -548,8 +609,7 @@ def plot(rows: list[dict], img_dir: Path, settings: dict) -> list[Path]:
             for p in front:
                 ax.annotate(_short(p), (p["time_ms"], p["rmse"]), fontsize=6, xytext=(4, 3),
                             textcoords="offset points")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        _log_axes(ax)
         ax.set_xlabel("render time, ms (median, compile excluded)")
         ax.set_ylabel("RMSE vs reference (linear RGB)")
         ax.set_title(f"{name}: error vs time")
@@ -570,12 +630,13 @@ def plot(rows: list[dict], img_dir: Path, settings: dict) -> list[Path]:
             ks = [r for r in ks_all if r["scene"] == name and r["rmse"] > 0]
             for series in dict.fromkeys(r["series"] for r in ks):
                 ss = [r for r in ks if r["series"] == series]
-                ax.plot([r["time_ms"] for r in ss], [r["rmse"] for r in ss], "-o", ms=4, label=series or None)
+                ordered = knob in ("tessellation", "supersampling", "coverage")  # lines join ordered sweeps only
+                ax.plot([r["time_ms"] for r in ss], [r["rmse"] for r in ss], "-o" if ordered else "o", ms=4,
+                        label=series or None)
                 for r in ss:
                     ax.annotate(r["value"], (r["time_ms"], r["rmse"]), fontsize=7, xytext=(4, 3),
                                 textcoords="offset points")
-            ax.set_xscale("log")
-            ax.set_yscale("log")
+            _log_axes(ax)
             ax.set_xlabel("render time, ms")
             ax.set_ylabel("RMSE vs reference")
             ax.set_title(f"{name}: {KNOB_TITLES[knob]}", fontsize=10)
@@ -635,15 +696,33 @@ def table(rows: list[dict], scene: str, knob: str) -> str:
     return markdown_table(header, body)
 
 
+def thread_check(size: tuple[int, int], repeats: int) -> dict[int, float]:
+    """Render time (ms) of the spheres base setting on 1 and on all Numba
+    threads, side by side: why the study runs on one thread by default."""
+    import numba
+
+    sc, before = SCENES["spheres"], numba.get_num_threads()
+    out = {}
+    try:
+        for n in dict.fromkeys((1, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(n)
+            out[n] = measure(sc.build(*size, sc.base_level), Config(level=sc.base_level), *size, repeats).time_s * 1e3
+    finally:
+        numba.set_num_threads(before)
+    return out
+
+
 def write_report(path: Path, rows: list[dict], study: Study, command: str, elapsed: float,
-                 plots: list[Path], images: list[tuple[str, Path]]) -> None:
+                 plots: list[Path], images: list[tuple[str, Path]], threads: dict | None = None) -> None:
     from benchmarks.common import machine_line
 
     st = study.settings
     w, h = st["size"]
     rel = lambda p: p.relative_to(path.parent).as_posix()  # noqa: E731
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
-    compiles = [r["compile_ms"] for r in rows if r.get("compile_ms") is not None]
+    compiles = [r for r in rows if r.get("compile_ms") is not None]
+    slowest_compile = max(compiles, key=lambda r: r["compile_ms"]) if compiles else None
+    spreads = [r["time_spread"] for r in rows if r.get("runs", 1) > 1 and "time_spread" in r]
     lines = [
         "# Accuracy versus time",
         "",
@@ -652,7 +731,7 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "",
         f"Measured by `{command}` on {machine_line()}, at {w}x{h} pixels; the study took "
         f"{elapsed / 60:.1f} minutes ({elapsed:.0f} s) of wall time"
-        + (" (`--quick`: smaller images, fewer levels, 3 runs per setting -- a smoke run; the full study is "
+        + (" (`--quick`: smaller images, fewer levels, a smaller reference -- a smoke run; the full study is "
            "`python -m benchmarks.accuracy`)." if st["quick"] else "."),
         "This file, `docs/accuracy.csv` and `docs/img/accuracy_*.png` are generated by that command; edit",
         "`benchmarks/accuracy.py`, not them.",
@@ -673,9 +752,15 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         f"- **Time**: `result.stats[\"time\"][\"render\"]` (the sum of the pipeline's stages, from packing the "
         f"scene -- which builds the meshes, so finer tessellation pays for its mesh -- to the box filter), the "
         f"median of {st['repeats']} runs after one warm-up run. The Numba compile (or cache load) of the first "
-        "call is excluded and reported apart (`compile_ms` in the CSV"
-        + (f"; {min(compiles):.0f}-{max(compiles):.0f} ms here" if compiles else "") + "). Rows marked "
-        "\"(1 run)\" were timed once: ray casting a mesh (every triangle against every ray) and the reference.",
+        "call is excluded and reported apart (`compile_ms` in the CSV; kernels compile or load from the cache "
+        "once per process, so only the first setting to use a kernel shows it"
+        + (f": at most {slowest_compile['compile_ms']:.0f} ms, for {slowest_compile['scene']} "
+           f"{slowest_compile['knob']} = {slowest_compile['value']}" if slowest_compile else "") + "). Rows marked "
+        "\"(1 run)\" were timed once: ray casting a mesh (every triangle against every ray) and the reference."
+        + (f" Run-to-run spread of a setting (slowest minus fastest run, over the median; `time_spread` in the "
+           f"CSV) has a median of {100 * statistics.median(spreads):.0f}% over the settings: time differences "
+           f"smaller than that are noise." if spreads else ""),
+        "- **Threads**: " + _threads_text(threads),
         "- **Error** (`rasterizer.image.compare.image_errors`): RMSE and maximum absolute error of linear RGB "
         "against the reference, and PSNR of the two images' 8-bit sRGB encodings. The maximum error is "
         "nearly always an edge pixel, so it moves little until edges are anti-aliased.",
@@ -712,10 +797,13 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
                 lines += [f"*{name}*", "", table(rows, name, knob), ""]
     if images:
         lines += ["## Images", "",
-                  "References (sRGB) and absolute errors against them, x10, linear (black = exact, clipped at 0.1):",
-                  ""]
-        lines += ["| " + " | ".join(t for t, _ in images) + " |", "|" + "---|" * len(images),
-                  "| " + " | ".join(f"![{t}]({rel(p)})" for t, p in images) + " |", ""]
+                  "The reference (sRGB), then absolute errors against it per channel, x10, in linear RGB without "
+                  "gamma (black = exact, white = 0.1 or more):", ""]
+        for name in scenes:
+            mine = [(t.split(": ", 1)[1], p) for t, p in images if t.startswith(name + ": ")]
+            if mine:
+                lines += [f"*{name}*", "", "| " + " | ".join(t for t, _ in mine) + " |", "|" + "---|" * len(mine),
+                          "| " + " | ".join(f"![{name} {t}]({rel(p)})" for t, p in mine) + " |", ""]
     lines += [
         "## Place your own settings on the chart",
         "",
@@ -725,10 +813,18 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "with your settings:",
         "",
         "```sh",
-        "python -m benchmarks.accuracy --export /tmp/accuracy      # spheres.toml, teapot.toml, *-reference.npy",
+        "python -m benchmarks.accuracy --export /tmp/accuracy   # spheres.toml, teapot.toml, *-reference.npy",
+        "# the spheres are objects[1..3]; the base setting has subdivisions 4, 1 sample, Phong shading",
         "rasterizer render /tmp/accuracy/spheres.toml -o /tmp/mine.png --shading gouraud --samples 2 \\",
-        "    -D 'objects[1].subdivisions=5' --reference /tmp/accuracy/spheres-reference.npy",
+        "    -D 'objects[1].subdivisions=5' -D 'objects[2].subdivisions=5' -D 'objects[3].subdivisions=5' \\",
+        "    --reference /tmp/accuracy/spheres-reference.npy",
+        "rasterizer render /tmp/accuracy/teapot.toml -o /tmp/mine.png -D 'objects[0].level=12' \\",
+        "    --reference /tmp/accuracy/teapot-reference.npy",
         "```",
+        "",
+        "It prints `reference REF: RMSE r, max error m, PSNR p dB, render t s`:",
+        "read RMSE and time against the plot above (`--export --quick` writes the smaller quick-mode images;",
+        "prefix `NUMBA_NUM_THREADS=1` to time on one thread, as the study does).",
         "",
         "For a scene of your own, make the reference with the ray cast (analytic spheres, cubes and planes) or",
         "the finest tessellation, supersampled: `rasterizer render my.toml -o ref.npy --visibility raycast",
@@ -815,6 +911,9 @@ def main(argv=None):
         export(args.export, args.quick)
         return
     t0 = time.perf_counter()
+    size = QUICK_SIZE if args.quick else FULL_SIZE
+    threads = thread_check(size, QUICK_REPEATS if args.quick else FULL_REPEATS)
+    print(f"render ms by Numba threads: {threads}", flush=True)
     study = Study()
     run_study(args.scenes, args.knobs, quick=args.quick, keep_images=True,
               progress=lambda m: print(m, flush=True), study=study)
@@ -832,7 +931,7 @@ def main(argv=None):
     elapsed = time.perf_counter() - t0
     command = "python -m benchmarks.accuracy" + (" --quick" if args.quick else "") + \
         (f" --threads {args.threads}" if args.threads != 1 else "")
-    write_report(docs / "accuracy.md", rows, study, command, elapsed, plots, images)
+    write_report(docs / "accuracy.md", rows, study, command, elapsed, plots, images, threads)
     print(f"wrote {docs / 'accuracy.md'}, {docs / 'accuracy.csv'} and {len(plots) + len(images)} images "
           f"in {elapsed:.0f} s", flush=True)
 

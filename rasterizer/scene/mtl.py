@@ -42,6 +42,7 @@ from typing import Mapping
 
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Material
+from rasterizer.scene.wavefront import statements
 
 __all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "SHININESS_MIN", "SHININESS_MAX"]
 
@@ -222,20 +223,7 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
         ignored.setdefault(keyword, []).append(lineno)
         ignored_reason.setdefault(keyword, reason)
 
-    lines = text.splitlines()
-    lineno = 0
-    while lineno < len(lines):
-        start = lineno + 1
-        line = lines[lineno]
-        lineno += 1
-        while line.endswith("\\") and lineno < len(lines):
-            line = line[:-1] + " " + lines[lineno]
-            lineno += 1
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        tokens = line.split()
-        keyword, args = tokens[0], tokens[1:]
+    for start, keyword, args in statements(text):
         try:
             if keyword == "newmtl":
                 name = " ".join(args)

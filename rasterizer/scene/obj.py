@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from rasterizer.scene.errors import SceneError
+from rasterizer.scene.wavefront import statements
 
 __all__ = ["ObjData", "read_obj", "parse_obj", "MAX_ERRORS"]
 
@@ -114,21 +115,7 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
     mtllibs: list[str] = []
     material = group = obj = None
 
-    lines = text.splitlines()
-    lineno = 0
-    while lineno < len(lines):
-        start = lineno + 1
-        line = lines[lineno]
-        lineno += 1
-        # A trailing backslash continues the statement on the next line (OBJ spec).
-        while line.endswith("\\") and lineno < len(lines):
-            line = line[:-1] + " " + lines[lineno]
-            lineno += 1
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        tokens = line.split()
-        keyword, args = tokens[0], tokens[1:]
+    for start, keyword, args in statements(text):
         try:
             if keyword == "v":
                 # x y z, optionally w (rational weight) or r g b (vertex colour): keep xyz.
