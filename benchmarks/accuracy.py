@@ -415,20 +415,22 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
                    f"{s4['time_ms'] / s1['time_ms']:.1f}x the time")
             if ss[3]:
                 txt += f"; 8x8 reaches {ss[3]['rmse']:.4f} at {ss[3]['time_ms'] / s1['time_ms']:.1f}x"
-            if cov[0] and cov[2]:
-                c1, c4 = cov[0], cov[2]
-                if c4["rmse"] < c1["rmse"]:
-                    txt += (f". A-buffer coverage masks (4x4 per fragment, shaded once) remove "
-                            f"{_removed(c4['rmse'], c1['rmse']):.0f}% of the A-buffer's one-sample RMSE "
-                            f"({c1['rmse']:.4f} -> {c4['rmse']:.4f}) for {c4['time_ms'] / c1['time_ms']:.1f}x its "
-                            f"time ({c4['time_ms']:.1f} ms vs {s4['time_ms']:.1f} ms for 4x4 supersampling)")
-                else:
-                    txt += (f". A-buffer coverage masks *raise* the RMSE here ({c1['rmse']:.4f} at 1x1, "
-                            f"{c4['rmse']:.4f} at 4x4, {c4['time_ms']:.1f} ms): each fragment is ordered by one "
-                            f"depth (its pixel centre's, clamped to the triangle), so where small triangles of "
-                            f"different surfaces share a pixel a farther one can be composited over a nearer one "
-                            f"on some samples (dark patches on the lid in the error image)")
-                drops = [(c, r["dropped_fragments"]) for c, r in zip(COVERAGES, cov) if r and r.get("dropped_fragments")]
+            if cov[0] and all(cov):
+                c1 = cov[0]
+                txt += (". A-buffer coverage masks (shaded once per fragment) take the A-buffer's one-sample RMSE "
+                        f"{c1['rmse']:.4f} ({c1['time_ms']:.1f} ms) to " + ", ".join(
+                            f"{r['rmse']:.4f} at {c}x{c} ({r['time_ms'] / c1['time_ms']:.1f}x its time)"
+                            for c, r in zip(COVERAGES[1:], cov[1:])))
+                best_cov = min(cov[1:], key=lambda r: r["rmse"])
+                txt += f" (4x4 supersampling: {s4['rmse']:.4f} at {s4['time_ms']:.1f} ms)"
+                if _removed(best_cov["rmse"], c1["rmse"]) < 0.5 * _removed(s4["rmse"], s1["rmse"]):
+                    txt += (f": far less than supersampling removes (at {best_cov['value']}x{best_cov['value']}: PSNR "
+                            f"{c1['psnr']:.1f} -> {best_cov['psnr']:.1f} dB, max error {c1['max_error']:.3f} -> "
+                            f"{best_cov['max_error']:.3f}). The silhouettes are smoothed, but new errors appear where "
+                            f"two surfaces lie close together (see the coverage error image). Each fragment is ordered by one depth (its pixel centre's, clamped to the "
+                            f"triangle), so there a farther fragment can be composited over a nearer one on some "
+                            f"samples -- a likely cause, not yet isolated")
+                drops = [(c, r["dropped_fragments"]) for c, r in zip(COVERAGES, cov) if r.get("dropped_fragments")]
                 if drops:
                     txt += ("; the 8-layer fragment lists overflowed, dropping " +
                             ", ".join(f"{d} fragments at {c}x{c}" for c, d in drops) + " (reported by the A-buffer)")

@@ -211,7 +211,10 @@ def _with_overrides(scene: Scene, overrides: dict) -> Scene:
     # Re-validate through the scene dict path so overrides get the same checks.
     from rasterizer.scene.validate import scene_from_dict
 
-    checked = scene_from_dict({"render": {k: v for k, v in overrides.items()}}, source="render() overrides")
+    # Checks that relate keys (samples against the image size) see the
+    # scene's own size unless the overrides change it.
+    table = {"width": scene.render.width, "height": scene.render.height, **overrides}
+    checked = scene_from_dict({"render": table}, source="render() overrides")
     fields = {k: getattr(checked.render, k) for k in overrides}
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **fields))
 

@@ -131,3 +131,10 @@ def test_an_effect_the_renderer_cannot_do_is_a_warning_naming_it():
     # A light type nobody knows stays an error, with a did-you-mean.
     with pytest.raises(rz.SceneError, match="spot"):
         rz.scene_from_dict({**BASE, "lights": [{"type": "spto", "position": [0, 3, 0]}]})
+
+
+def test_samples_override_is_checked_against_the_scene_size():
+    """A 40-pixel-wide scene may supersample 16x: the override is validated
+    with the scene's own width, not the default 640."""
+    r = rz.render(scene(render={"width": 40, "height": 30}), samples=16)
+    assert r.rgb.shape == (30, 40, 3) and r.stats["samples_per_pixel"] == 256

@@ -166,6 +166,26 @@ def test_every_path_equals_the_exact_oracle(path, backend, tris, data):
     np.testing.assert_allclose(depth[cov], want.depth_array()[cov], rtol=0, atol=1e-12)
 
 
+TALL = 70  # rows: crosses the z-buffer's 16-row and the scanline's 32-row bands
+tall_point = st.tuples(S.fixed_coord(W), S.fixed_coord(TALL))
+
+
+@pytest.mark.stability
+@combos()
+@scaled(0.5)
+@given(tris=st.lists(st.tuples(tall_point, tall_point, tall_point), min_size=1, max_size=5), data=st.data())
+def test_every_path_equals_the_exact_oracle_across_row_bands(path, backend, tris, data):
+    """Tall triangles in a 12 x 70 image, vertices often on centre rows and
+    pixel corners at band boundaries: each band starts its own active edge
+    table and span walk, and must continue the edges of the band above exactly."""
+    z = [tuple(data.draw(S.dyadic_depth()) for _ in range(3)) for _ in tris]
+    ids, _ = render_fixed(tris, z, W, TALL, path, backend)
+    want = oracle_fixed(tris, z, W, TALL)
+    clear = ~want.ambiguous_array(2.0**-44)
+    np.testing.assert_array_equal(ids[clear], want.ids_array()[clear])
+    np.testing.assert_array_equal(ids >= 0, want.ids_array() >= 0)
+
+
 @combos()
 @scaled(1.0)
 @given(tris=st.lists(S.hard_triangle(W), min_size=2, max_size=6), data=st.data())

@@ -629,6 +629,28 @@ case(
     points=[(0.0, 0.0, -2.0)], normals=[(0.0, 0.0, 0.0)], ambient=GA, expected=[rgb(0.125 + KA * GA)],
 )
 case(
+    "tiny_normal_1e-200", "shading", "shade",
+    "a normal (0, 0, 1e-200) -- tiny, but a direction -- lit head-on: ka Ga + kd, as with (0, 0, 1)",
+    "its squared length underflows to 0: a guard max(sqrt(n.n), 1e-300) then scales it by 1e300 instead of 1e200",
+    models=["lambert"], material=mat("lambert"), lights=[{"type": "point", "position": [0, 0, 0]}],
+    points=[(0.0, 0.0, -2.0)], normals=[(0.0, 0.0, 1e-200)], ambient=GA, expected=[rgb(KA * GA + KD)],
+)
+case(
+    "light_1e-200_from_point", "shading", "shade",
+    "a point light 1e-200 above the shaded point, along its normal: ka Ga + kd (N.L = 1, attenuation 1)",
+    "|L|^2 underflows: L normalized by the 1e-300 floor comes out 1e100 long, and so does N.L",
+    models=["lambert"], material=mat("lambert"), lights=[{"type": "point", "position": [0, 1e-200, 0]}],
+    points=[(0.0, 0.0, 0.0)], normals=[(0.0, 1.0, 0.0)], ambient=GA, expected=[rgb(KA * GA + KD)],
+)
+case(
+    "spot_1e-200_from_point", "shading", "shade",
+    "a spot light 1e-200 above the point, aimed at it (exponent 128): factor 1, so ka Ga + kd",
+    "the same underflow makes cos = -L.D about 1e100, and its 128th power inf (then inf * 0 = NaN)",
+    models=["lambert"], material=mat("lambert"),
+    lights=[{"type": "spot", "position": [0, 1e-200, 0], "direction": [0, -1, 0], "cutoff": 30, "exponent": 128}],
+    points=[(0.0, 0.0, 0.0)], normals=[(0.0, 1.0, 0.0)], ambient=GA, expected=[rgb(KA * GA + KD)],
+)
+case(
     "light_opposite_view", "shading", "shade",
     "L = -V (light straight behind the point), N toward the light: ka Ga + kd, no highlight",
     "the halfway vector L + V is exactly zero (0/0), and Phong's R.V = -1",

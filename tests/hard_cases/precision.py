@@ -350,6 +350,10 @@ Per stage, what the renderer uses and what breaks in float32 (the tables above):
   degenerate the error is float32 rounding (about 2e-8 relative), except where it decides or
   cancels: the spot-cone test 1e-7 rad from the cutoff comes out on the wrong side (light where
   there is none), and GGX's 1 + (a^2 - 1) near the mirror limit loses 2.6e-2 (float64: 6e-11).
+  float64 has the same weakness further out: a non-zero vector shorter than about 2e-162 has a
+  squared length that underflows to 0, and the 1e-300 floor then scales it to length ~1e100
+  (`tiny_normal_1e-200`, `light_1e-200_from_point`: radiance 5e99; `spot_1e-200_from_point`: inf).
+  Those three cases fail on the renderer today (open bug, see the catalogue).
 """
 
 
