@@ -14,7 +14,6 @@ a fraction of the profile's (`HYPOTHESIS_PROFILE=thorough` scales them up).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -473,60 +472,7 @@ def test_superposition_of_lights_before_clamping(d, la, lb, shading, data):
     np.testing.assert_allclose(both, a + b - none, rtol=1e-9, atol=1e-9 * (1 + np.abs(both).max()))
 
 
-BRDF_TESTS = Path(__file__).with_name("test_shading_models.py")
-
-
-def _skip_if_covered_elsewhere():
-    if BRDF_TESTS.exists():
-        pytest.skip("normalized-BRDF energy and reciprocity are tested in tests/test_shading_models.py")
-
-
-def _hemisphere(n_theta=160, n_phi=320):
-    th = (np.arange(n_theta) + 0.5) * (math.pi / 2) / n_theta
-    ph = (np.arange(n_phi) + 0.5) * 2 * math.pi / n_phi
-    T, Ph = np.meshgrid(th, ph, indexing="ij")
-    v = np.stack([np.sin(T) * np.cos(Ph), np.sin(T) * np.sin(Ph), np.cos(T)], axis=-1).reshape(-1, 3)
-    dw = (np.sin(T) * (math.pi / 2 / n_theta) * (2 * math.pi / n_phi)).reshape(-1)
-    return v, dw
-
-
-@given(theta=st.floats(0, 1.5), shininess=st.floats(0, 60), model=st.sampled_from(["phong", "blinn"]))
-def test_normalized_brdf_albedo_is_at_most_one(theta, shininess, model):
-    """Directional albedo integral f cos(theta_o) dw_o <= 1 for ks = 1 (normalized
-    Phong), <= 1.075 (normalized Blinn-Phong's approximate factor), by quadrature."""
-    _skip_if_covered_elsewhere()
-    from rasterizer.kernels.jit import python_function
-    from rasterizer.shading import models as md
-
-    v, dw = _hemisphere()
-    l_ = np.array([math.sin(theta), 0.0, math.cos(theta)])
-    fn = python_function(md.phong_normalized_brdf if model == "phong" else md.blinn_phong_normalized_brdf)
-    f = fn(0.0, 0.0, 1.0, *l_, v[:, 0], v[:, 1], v[:, 2], 1.0, shininess)
-    albedo = float(np.sum(f * v[:, 2] * dw))
-    assert np.isfinite(albedo)
-    assert albedo <= (1.0 if model == "phong" else 1.075) + 0.01
-
-
-@given(l_=S.unit_vector(), v=S.unit_vector(), shininess=st.floats(0, 500), alpha=st.floats(0.01, 1.0),
-       f0=st.floats(0, 1))
-def test_normalized_brdfs_are_reciprocal(l_, v, shininess, alpha, f0):
-    """Helmholtz reciprocity f(L, V) = f(V, L), jitted and on the array path."""
-    _skip_if_covered_elsewhere()
-    from rasterizer.kernels.jit import python_function
-    from rasterizer.shading import models as md
-
-    n = (0.0, 0.0, 1.0)
-    for fn in (md.phong_normalized_brdf, md.blinn_phong_normalized_brdf):
-        for f in (fn, python_function(fn)):
-            a, b = f(*n, *l_, *v, 1.0, shininess), f(*n, *v, *l_, 1.0, shininess)
-            assert math.isfinite(a) and a >= 0
-            assert a == pytest.approx(b, rel=1e-9, abs=1e-300)
-    for dist in (md.GGX, md.BECKMANN):
-        a = md.cook_torrance_brdf(*n, *l_, *v, f0, alpha, dist)
-        b = md.cook_torrance_brdf(*n, *v, *l_, f0, alpha, dist)
-        assert math.isfinite(a) and a >= 0
-        assert a == pytest.approx(b, rel=1e-9, abs=1e-300)
-
+# Normalized-BRDF energy and reciprocity: tests/test_shading_models.py.
 
 # -- transparency -----------------------------------------------------------------------------
 

@@ -128,15 +128,13 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
         return r, g, b
 
     # Unit normal; zero stays zero.
-    inv_n = 1.0 / np.maximum(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-300)
-    nx, ny, nz = nx * inv_n, ny * inv_n, nz * inv_n
+    nx, ny, nz, _ = md.unit(nx, ny, nz)
     if env[tb.E_VIEWER] == tb.VIEWER_INFINITE:
         # Infinite viewer: V is the view direction reversed, the same everywhere.
         vx, vy, vz = px * 0.0, px * 0.0, px * 0.0 + 1.0
     else:
         # Local viewer: V points from the surface to the eye at the origin.
-        inv_v = 1.0 / np.maximum(dist, 1e-300)
-        vx, vy, vz = -px * inv_v, -py * inv_v, -pz * inv_v
+        vx, vy, vz, _ = md.unit(-px, -py, -pz)
     n_dot_v = nx * vx + ny * vy + nz * vz
     alpha = mats[m, tb.M_ROUGHNESS]
     beckmann = mats[m, tb.M_DISTRIBUTION] == md.BECKMANN
@@ -154,9 +152,7 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
             lx = lights[i, tb.L_POSITION] - px
             ly = lights[i, tb.L_POSITION + 1] - py
             lz = lights[i, tb.L_POSITION + 2] - pz
-            d_light = np.sqrt(lx * lx + ly * ly + lz * lz)
-            inv_d = 1.0 / np.maximum(d_light, 1e-300)
-            lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
+            lx, ly, lz, d_light = md.unit(lx, ly, lz)
             if variant & vr.ATTENUATION:
                 a0 = lights[i, tb.L_ATTENUATION]
                 a1 = lights[i, tb.L_ATTENUATION + 1]
@@ -199,9 +195,9 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
 
             if variant & vr.COOK_TORRANCE and model == md.COOK_TORRANCE:
                 hx, hy, hz = lx + vx, ly + vy, lz + vz
-                inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
-                n_dot_h = (nx * hx + ny * hy + nz * hz) * inv_h
-                v_dot_h = (vx * hx + vy * hy + vz * hz) * inv_h
+                hx, hy, hz, _ = md.unit(hx, hy, hz)
+                n_dot_h = nx * hx + ny * hy + nz * hz
+                v_dot_h = vx * hx + vy * hy + vz * hz
                 if beckmann:
                     lobe = md.beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
                 else:

@@ -65,6 +65,23 @@ ALPHA_MIN = 1e-3
 
 
 @jit
+def unit(x, y, z):
+    """(x, y, z) / |(x, y, z)| and the length, safe for every finite input.
+
+    The vector is first divided by its largest |component|, so squaring can
+    neither underflow (a 1e-200 normal would square to 0 and be blown up
+    by any floor on the length) nor overflow; a zero vector stays zero."""
+    m = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
+    d = np.maximum(m, 5e-324)  # the smallest denormal: 0 / d stays 0
+    sx = x / d
+    sy = y / d
+    sz = z / d
+    length = np.sqrt(sx * sx + sy * sy + sz * sz)
+    inv = 1.0 / np.maximum(length, 1.0)  # |s| >= 1 unless the vector is zero
+    return sx * inv, sy * inv, sz * inv, m * length
+
+
+@jit
 def clamp01(x):
     return np.minimum(np.maximum(x, 0.0), 1.0)
 
@@ -100,8 +117,8 @@ def blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
     hx = lx + vx
     hy = ly + vy
     hz = lz + vz
-    inv = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
-    n_dot_h = (nx * hx + ny * hy + nz * hz) * inv
+    hx, hy, hz, _ = unit(hx, hy, hz)
+    n_dot_h = nx * hx + ny * hy + nz * hz
     return np.power(clamp01(n_dot_h), shininess) * (n_dot_l > 0.0)
 
 
