@@ -110,7 +110,7 @@ class MtlData:
 
 
 class _MtlError(Exception):
-    pass
+    """One bad MTL statement; collected into the file's SceneError."""
 
 
 def _number(tok: str, what: str) -> float:

@@ -49,7 +49,7 @@ class ObjData:
 
 
 class _ObjError(Exception):
-    pass
+    """One bad OBJ statement; collected into the file's SceneError."""
 
 
 _PLURAL = {"vertex": "vertices", "normal": "normals", "texture coordinate": "texture coordinates"}
@@ -159,7 +159,7 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
             elif keyword == "mtllib":
                 mtllibs.extend(args)
             elif keyword in _IGNORED:
-                pass
+                continue  # standard OBJ statements that carry nothing this renderer uses
             else:
                 raise _ObjError(f"unknown statement {keyword!r}")
         except _ObjError as e:

@@ -233,9 +233,8 @@ def render(c, path, backend):
     with np.errstate(divide="raise", invalid="raise", over="raise"):  # no floating-point exception anywhere in the pipeline
         try:
             return rz.render(scene_of(c), visibility=path, backend=backend)
-        except FloatingPointError:
-            pass
-    pytest.fail(f"{c.name}: a floating-point exception (overflow, 0/0, invalid) inside render")
+        except FloatingPointError as exc:
+            pytest.fail(f"{c.name}: a floating-point exception (overflow, 0/0, invalid) inside render: {exc}")
 
 
 @pytest.mark.parametrize("case, path, backend", SCENE_PARAMS)
