@@ -20,10 +20,14 @@ pixel (a zero factor multiplies it), so pruning changes nothing but time:
 
 Visibility ("auto"): the A-buffer only when some drawn material is
 translucent (opaque scenes never allocate one); otherwise the scanline
-engine when the scene's triangles are large on screen (mean projected area
->= SCANLINE_MIN_AREA pixels: span coherence pays, as measured in
-docs/scanline.md), else the z-buffer (many small triangles: one depth test
-per fragment is cheaper than per-row edge bookkeeping).
+engine when the scene is deep and made of large triangles -- depth
+complexity (projected triangle area over image area) >= SCANLINE_MIN_DEPTH
+and mean projected triangle area >= SCANLINE_MIN_AREA pixels: there span
+coherence replaces many per-fragment depth tests by a few per span, as
+measured in docs/scanline.md (0.17x the z-buffer's time at 64 layers) --
+else the z-buffer, which the same measurements show faster for shallow
+scenes and for many small triangles (one depth test per fragment is
+cheaper than per-row edge bookkeeping).
 
 The plan is plain data: `str(plan)` is the `--explain` text, and
 `result.stats["plan"]` holds `plan.as_dict()`.
@@ -41,7 +45,9 @@ from rasterizer.shading import variants as vr
 from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.shading.variants import describe as describe_variant
 
-#: Mean projected triangle area (pixels) from which "auto" picks the scanline engine.
+#: "auto" picks the scanline engine from this depth complexity (fragments per pixel) ...
+SCANLINE_MIN_DEPTH = 8.0
+#: ... when the mean projected triangle area (pixels) is at least this.
 SCANLINE_MIN_AREA = 64.0
 TERMS = ("emission", "ambient", "diffuse", "specular")
 
@@ -216,13 +222,17 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
 
             screen = screen_triangles(scene)
         n = max(len(screen), 1)
-        mean_area = float(screen.area.sum()) / 2.0 / (256.0 * 256.0) / n
-        if len(screen) and mean_area >= SCANLINE_MIN_AREA:
+        total = float(screen.area.sum()) / 2.0 / (256.0 * 256.0)
+        mean_area = total / n
+        depth = total / float(screen.width * screen.height)
+        if len(screen) and depth >= SCANLINE_MIN_DEPTH and mean_area >= SCANLINE_MIN_AREA:
             visibility = "scanline"
-            reason = f"opaque; mean projected triangle area {mean_area:.0f} px >= {SCANLINE_MIN_AREA:.0f}: span coherence pays"
+            reason = (f"opaque; depth complexity {depth:.1f} >= {SCANLINE_MIN_DEPTH:.0f} with mean projected "
+                      f"triangle area {mean_area:.0f} px >= {SCANLINE_MIN_AREA:.0f}: span coherence pays")
         else:
             visibility = "zbuffer"
-            reason = f"opaque; mean projected triangle area {mean_area:.1f} px < {SCANLINE_MIN_AREA:.0f}: many small triangles"
+            reason = (f"opaque; depth complexity {depth:.1f}, mean projected triangle area {mean_area:.1f} px: "
+                      "one depth test per fragment is cheaper here")
     options = []
     if scene.fog is not None:
         options.append(f"fog ({scene.fog.mode}, {scene.fog.apply})")

@@ -61,11 +61,14 @@ def test_translucent_material_calls_for_the_abuffer_and_only_then():
     assert p.visibility == "abuffer" and "matte" in p.visibility_reason
 
 
-def test_auto_visibility_rule_follows_projected_triangle_size():
-    big = {"objects": [{"mesh": "plane", "size": 4, "transform": {"rotate": [90, 0, 0]}}]}
+def test_auto_visibility_rule_follows_depth_complexity_and_triangle_size():
+    layers = {"objects": [{"mesh": "plane", "size": 8, "transform": {"rotate": [90, 0, 0], "translate": [0, 0, -k]}}
+                          for k in range(16)]}
+    one = {"objects": [{"mesh": "plane", "size": 8, "transform": {"rotate": [90, 0, 0]}}]}
     small = {"objects": [{"mesh": "sphere", "subdivisions": 6}]}
-    assert plan(scene(**big)).visibility == "scanline"
-    assert plan(scene(**small)).visibility == "zbuffer"
+    assert plan(scene(**layers)).visibility == "scanline"  # deep, large triangles
+    assert plan(scene(**one)).visibility == "zbuffer"  # large but shallow
+    assert plan(scene(**small)).visibility == "zbuffer"  # many small triangles
 
 
 def test_stats_hold_the_plan_and_no_prune_keeps_everything():
