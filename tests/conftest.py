@@ -28,3 +28,17 @@ def warm_kernels():
     from rasterizer.kernels.warmup import warm_up
 
     warm_up()
+
+
+@pytest.fixture(scope="module")
+def one_numba_thread():
+    """Run the Numba kernels on one thread in the modules that ask for it: the results do not depend on
+    the thread count (rows are split into bands with one writer each; see
+    `test_thread_count_does_not_change_the_bits`), and on a shared, loaded
+    machine waking a thread team costs milliseconds per call on tiny images."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)

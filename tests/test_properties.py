@@ -30,18 +30,7 @@ P = SUBPIXEL_SCALE
 W = H = 12
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_numba_thread():
-    """Run the Numba kernels on one thread here: the results do not depend on
-    the thread count (rows are split into bands with one writer each; see
-    `test_thread_count_does_not_change_the_bits`), and on a shared, loaded
-    machine waking a thread team costs milliseconds per call on tiny images."""
-    import numba
-
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def scaled(fraction: float, minimum: int = 5):

@@ -18,6 +18,7 @@ never destroys a good image that was already there.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
@@ -170,10 +171,8 @@ def atomic_write(path, write: Callable[[BinaryIO], object]) -> Path:
         os.chmod(tmp_name, _new_file_mode(path))
         os.replace(tmp_name, path)
     except BaseException as exc:
-        try:
+        with contextlib.suppress(OSError):  # already gone: nothing to clean up
             os.unlink(tmp_name)
-        except OSError:
-            pass
         if isinstance(exc, OSError):
             raise OutputError(_describe(exc, path)) from exc
         raise

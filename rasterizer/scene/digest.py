@@ -69,12 +69,9 @@ def _canonical(value: Any, base_dir: Path | None) -> Any:
         a = np.ascontiguousarray(value)
         return {"@ndarray": a.dtype.str, "shape": list(a.shape), "sha256": hashlib.sha256(a.tobytes()).hexdigest()}
     if isinstance(value, Path):
-        shown = value
-        if base_dir is not None:
-            try:
-                shown = value.relative_to(base_dir)
-            except ValueError:
-                pass
+        # Relative to the scene's folder when inside it, so a moved folder keeps its hash.
+        inside = base_dir is not None and value.is_relative_to(base_dir)
+        shown = value.relative_to(base_dir) if inside else value
         return {"@file": shown.as_posix(), "sha256": _file_digest(value)}
     if isinstance(value, Mapping):
         return {str(k): _canonical(v, base_dir) for k, v in value.items()}

@@ -42,7 +42,7 @@ from typing import Mapping
 
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Material
-from rasterizer.scene.wavefront import statements
+from rasterizer.scene.wavefront import read_text, statements
 
 __all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "SHININESS_MIN", "SHININESS_MAX"]
 
@@ -294,17 +294,4 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
 
 def read_mtl(path: str | Path) -> MtlData:
     """Read an MTL file. Missing file: FileNotFoundError; bad content: SceneError."""
-    path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise
-    except IsADirectoryError:
-        raise SceneError(f"{path}: is a directory, not an MTL file") from None
-    except OSError as e:
-        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")
-    return parse_mtl(text, str(path))
+    return parse_mtl(read_text(path, "MTL"), str(path))

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from rasterizer.scene.errors import SceneError
-from rasterizer.scene.wavefront import statements
+from rasterizer.scene.wavefront import read_text, statements
 
 __all__ = ["ObjData", "read_obj", "parse_obj", "MAX_ERRORS"]
 
@@ -227,18 +227,4 @@ def _vertex_normals(faces, normals: np.ndarray, n_vertices: int) -> np.ndarray |
 
 def read_obj(path: str | Path) -> ObjData:
     """Read an OBJ file. Missing file: FileNotFoundError; bad content: SceneError."""
-    path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise
-    except IsADirectoryError:
-        raise SceneError(f"{path}: is a directory, not an OBJ file") from None
-    except OSError as e:
-        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
-    # OBJ has no declared encoding; names in g/usemtl may be Latin-1.
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")
-    return parse_obj(text, str(path))
+    return parse_obj(read_text(path, "OBJ"), str(path))

@@ -2,7 +2,31 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Iterator
+
+from rasterizer.scene.errors import SceneError
+
+
+def read_text(path: str | Path, kind: str) -> str:
+    """The text of an OBJ or MTL file (`kind` names it in messages).
+
+    Missing file: FileNotFoundError (the CLI's exit 66); a directory or an
+    unreadable file: SceneError. Wavefront files declare no encoding and
+    names in g/usemtl/newmtl may be Latin-1, so that is the fallback."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a directory, not an {kind} file") from None
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
 
 
 def statements(text: str) -> Iterator[tuple[int, str, list[str]]]:

@@ -27,23 +27,11 @@ from tests.hard_cases.runner import (
     BACKENDS, COMBO_IDS, COMBOS, oracle_of_screen, render_pixels, shading_tables, visible,
 )
 
-pytestmark = pytest.mark.stability
+pytestmark = [pytest.mark.stability, pytest.mark.usefixtures("one_numba_thread")]
 
 REPO = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_numba_thread():
-    """Run the Numba kernels on one thread here: the results do not depend on
-    the thread count (rows are split into bands with one writer each; see
-    `test_thread_count_does_not_change_the_bits`), and on a shared, loaded
-    machine waking a thread team costs milliseconds per call on tiny images."""
-    import numba
-
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
 #: Exact depth gaps below this may be resolved either way by float64 depth
 #: (the catalogue is designed to have none; the test says so if one appears).
 DEPTH_RESOLUTION = 2.0 ** -44
