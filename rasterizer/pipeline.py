@@ -27,7 +27,7 @@ from rasterizer.shading.aov import abuffer_normals, aov_names, fragment_normals
 from rasterizer.shading.shade import ShadingInputs, shade
 from rasterizer.shading.tables import back_material_rows, environment_table, light_table, material_table
 from rasterizer.visibility.fragments import Fragments
-from rasterizer.visibility.setup import setup_triangles
+from rasterizer.visibility.setup import setup_triangles, setup_vertices, transform_vertices
 
 Progress = Callable[[str, int, int], None]
 STAGES = ("pack", "transform", "setup", "plan", "visibility", "shade", "resolve")
@@ -54,12 +54,24 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     s = settings.samples
     width, height = settings.width * s, settings.height * s
 
+    numba_backend = settings.backend == "numba"
+    if numba_backend:
+        from rasterizer.kernels.warmup import warm_front_end
+
+        stats["time"]["compile"] = warm_front_end()
     with clock("transform"):
         view = view_from_world(scene.camera)
-        clipped = _clip(scene, packed, view)
+        if numba_backend:
+            # Per vertex, once: clip coordinates, outcodes, snapped screen positions.
+            vertices = transform_vertices(_clip_from_world(scene, view), packed.positions, width, height)
+        else:
+            clipped = _clip(scene, packed, view)
 
     with clock("setup"):
-        screen = setup_triangles(clipped, width, height, packed.triangle_cull)
+        if numba_backend:
+            screen = setup_vertices(vertices, packed.triangles, packed.triangle_cull)
+        else:
+            screen = setup_triangles(clipped, width, height, packed.triangle_cull)
 
     with clock("plan"):
         _check_visibility(settings.visibility)
@@ -72,7 +84,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
 
         t_compile = time.perf_counter()
         warm_up(method, settings.shading, render_plan.variant)
-        stats["time"]["compile"] = time.perf_counter() - t_compile
+        stats["time"]["compile"] += time.perf_counter() - t_compile
 
     with clock("visibility"):
         if method == "abuffer":
@@ -188,9 +200,12 @@ def _render_raycast(scene: Scene, packed, stats: dict, clock, prune: bool) -> Re
     return Result(rgb=rgb, depth=depth, face=face, stats=stats, output=settings.output, normal=None)
 
 
+def _clip_from_world(scene: Scene, view: np.ndarray) -> np.ndarray:
+    return clip_from_view(scene.camera, scene.render.width / scene.render.height) @ view
+
+
 def _clip(scene: Scene, packed, view: np.ndarray):
-    clip_from_world = clip_from_view(scene.camera, scene.render.width / scene.render.height) @ view
-    return clip_triangles(apply_homogeneous(clip_from_world, packed.positions), packed.triangles)
+    return clip_triangles(apply_homogeneous(_clip_from_world(scene, view), packed.positions), packed.triangles)
 
 
 def screen_triangles(scene: Scene, **overrides):

@@ -26,20 +26,82 @@ from dataclasses import dataclass
 import numpy as np
 
 from rasterizer.conventions import GUARD_BAND
+from rasterizer.kernels.jit import jit, python_function
+
+#: Planes, in the order they are clipped against (near, far, then the guard band).
+N_PLANES = 6
+#: A triangle clipped by N_PLANES planes has at most 3 + N_PLANES corners.
+MAX_POLYGON = 3 + N_PLANES
+#: Outcode bit of a vertex with a non-finite clip coordinate.
+NON_FINITE = 1 << N_PLANES
 
 
-def _planes(guard: float) -> np.ndarray:
-    g = guard
-    return np.array(
-        [
-            [0.0, 0.0, 1.0, 1.0],  # near
-            [0.0, 0.0, -1.0, 1.0],  # far
-            [-1.0, 0.0, 0.0, g],
-            [1.0, 0.0, 0.0, g],
-            [0.0, -1.0, 0.0, g],
-            [0.0, 1.0, 0.0, g],
-        ]
-    )
+@jit
+def plane_distance(k, x, y, z, w, guard):
+    """d_k(p) of clip-space point p against plane k (>= 0 inside), written out
+    term by term: the same bits on both backends and any BLAS."""
+    if k == 0:
+        return z + w  # near
+    if k == 1:
+        return w - z  # far
+    if k == 2:
+        return guard * w - x
+    if k == 3:
+        return guard * w + x
+    if k == 4:
+        return guard * w - y
+    return guard * w + y
+
+
+@jit
+def clip_polygon(corners, guard, poly, bary, tmp_poly, tmp_bary):
+    """Sutherland-Hodgman: clip one triangle's (3, 4) clip-space `corners`
+    against every plane in turn. Writes the convex polygon's corners into
+    `poly` (MAX_POLYGON, 4) and their source barycentrics into `bary`
+    (MAX_POLYGON, 3) and returns the corner count (below 3: nothing left).
+    `tmp_*` are scratch of the same shapes (one pass's output)."""
+    n = 3
+    for i in range(3):
+        for c in range(4):
+            poly[i, c] = corners[i, c]
+        for c in range(3):
+            bary[i, c] = 1.0 if c == i else 0.0
+    for k in range(N_PLANES):
+        m = 0
+        for i in range(n):
+            j = (i + 1) % n
+            da = plane_distance(k, poly[i, 0], poly[i, 1], poly[i, 2], poly[i, 3], guard)
+            db = plane_distance(k, poly[j, 0], poly[j, 1], poly[j, 2], poly[j, 3], guard)
+            if da >= 0:
+                for c in range(4):
+                    tmp_poly[m, c] = poly[i, c]
+                for c in range(3):
+                    tmp_bary[m, c] = bary[i, c]
+                m += 1
+            if (da >= 0) != (db >= 0):
+                # Interpolate from the inside end toward the outside end, whichever
+                # way this polygon walks the edge: a neighbour sharing the edge walks
+                # it the other way and must get the bit-identical new vertex, or the
+                # near plane would open a crack between them.
+                if da >= 0:
+                    a, b, di, do = i, j, da, db
+                else:
+                    a, b, di, do = j, i, db, da
+                t = di / (di - do)
+                for c in range(4):
+                    tmp_poly[m, c] = poly[a, c] + t * (poly[b, c] - poly[a, c])
+                for c in range(3):
+                    tmp_bary[m, c] = bary[a, c] + t * (bary[b, c] - bary[a, c])
+                m += 1
+        for i in range(m):
+            for c in range(4):
+                poly[i, c] = tmp_poly[i, c]
+            for c in range(3):
+                bary[i, c] = tmp_bary[i, c]
+        n = m
+        if n < 3:
+            return n
+    return n
 
 
 @dataclass(frozen=True)
@@ -52,21 +114,28 @@ class ClippedTriangles:
         return len(self.source)
 
 
-def clip_triangles(clip_vertices: np.ndarray, triangles: np.ndarray, guard: float = GUARD_BAND) -> ClippedTriangles:
-    """Clip (T, 3) triangles over (V, 4) clip-space vertices."""
-    planes = _planes(guard)
-    # Classify per vertex (V x P), then per triangle by gathering booleans:
-    # far cheaper than distances per corner. NaN coordinates compare false
-    # everywhere: such a vertex is neither inside nor outside, and any
-    # triangle using it is dropped below.
-    dist = clip_vertices @ planes.T  # (V, P)
+def vertex_outcodes(clip_vertices: np.ndarray, guard: float = GUARD_BAND) -> np.ndarray:
+    """Per vertex: bit k set where it is outside plane k, NON_FINITE where a
+    coordinate is NaN or infinite (such a vertex is neither inside nor
+    outside, and any triangle using it is dropped)."""
+    x, y, z, w = (clip_vertices[:, c] for c in range(4))
+    distance = python_function(plane_distance)
+    code = np.zeros(len(clip_vertices), dtype=np.int64)
+    for k in range(N_PLANES):
+        code |= (distance(k, x, y, z, w, guard) < 0).astype(np.int64) << k
     finite = np.isfinite(clip_vertices).all(axis=1)
-    vertex_inside = (dist >= 0).all(axis=1) & finite
-    vertex_outside = dist < 0  # (V, P)
-    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    tri_finite = finite[a] & finite[b] & finite[c]
-    inside = vertex_inside[a] & vertex_inside[b] & vertex_inside[c]
-    rejected = (vertex_outside[a] & vertex_outside[b] & vertex_outside[c]).any(axis=1) | ~tri_finite
+    return np.where(finite, code, NON_FINITE)
+
+
+def clip_triangles(clip_vertices: np.ndarray, triangles: np.ndarray, guard: float = GUARD_BAND) -> ClippedTriangles:
+    """Clip (T, 3) triangles over (V, 4) clip-space vertices (the NumPy
+    backend; `kernels.setup` is the Numba one, with the same leaf math)."""
+    # Classify per vertex, then per triangle by combining outcodes: far
+    # cheaper than distances per corner.
+    code = vertex_outcodes(clip_vertices, guard)
+    a, b, c = code[triangles[:, 0]], code[triangles[:, 1]], code[triangles[:, 2]]
+    inside = (a | b | c) == 0
+    rejected = ((a & b & c) != 0) | (((a | b | c) & NON_FINITE) != 0)
     straddling = np.flatnonzero(~inside & ~rejected)
 
     keep = np.flatnonzero(inside)
@@ -79,7 +148,7 @@ def clip_triangles(clip_vertices: np.ndarray, triangles: np.ndarray, guard: floa
     clip_parts = [corners[keep]]
     bary_parts = [np.broadcast_to(np.eye(3), (len(keep), 3, 3))]
     source_parts = [keep]
-    cc, bb, ss = _clip_straddling(corners[straddling], straddling, planes)
+    cc, bb, ss = _clip_straddling(corners[straddling], straddling, guard)
     clip_parts.append(cc)
     bary_parts.append(bb)
     source_parts.append(ss)
@@ -92,43 +161,18 @@ def clip_triangles(clip_vertices: np.ndarray, triangles: np.ndarray, guard: floa
     return ClippedTriangles(np.ascontiguousarray(clip[order]), np.ascontiguousarray(bary[order]), source[order])
 
 
-def _clip_straddling(corners: np.ndarray, ids: np.ndarray, planes: np.ndarray):
+def _clip_straddling(corners: np.ndarray, ids: np.ndarray, guard: float):
+    clip_polygon_py = python_function(clip_polygon)
     clip_out, bary_out, src_out = [], [], []
-    eye3 = np.eye(3)
+    poly, tmp_poly = np.empty((MAX_POLYGON, 4)), np.empty((MAX_POLYGON, 4))
+    bary, tmp_bary = np.empty((MAX_POLYGON, 3)), np.empty((MAX_POLYGON, 3))
     for tri_corners, tri_id in zip(corners, ids):
-        poly = [(tri_corners[k], eye3[k]) for k in range(3)]
-        for plane in planes:
-            poly = _clip_polygon(poly, plane)
-            if len(poly) < 3:
-                break
-        if len(poly) < 3:
-            continue
+        n = clip_polygon_py(tri_corners, guard, poly, bary, tmp_poly, tmp_bary)
         # Fan from the first vertex: the clipped polygon is convex.
-        for k in range(1, len(poly) - 1):
-            tri = (poly[0], poly[k], poly[k + 1])
-            clip_out.append([v[0] for v in tri])
-            bary_out.append([v[1] for v in tri])
+        for k in range(1, n - 1):
+            clip_out.append(poly[[0, k, k + 1]])
+            bary_out.append(bary[[0, k, k + 1]])
             src_out.append(tri_id)
     if not src_out:
         return np.zeros((0, 3, 4)), np.zeros((0, 3, 3)), np.zeros(0, np.int64)
     return np.array(clip_out), np.array(bary_out), np.array(src_out, dtype=np.int64)
-
-
-def _clip_polygon(poly, plane):
-    """One Sutherland-Hodgman pass: keep the part with plane . p >= 0."""
-    out = []
-    n = len(poly)
-    for i in range(n):
-        a, b = poly[i], poly[(i + 1) % n]
-        da, db = float(plane @ a[0]), float(plane @ b[0])
-        if da >= 0:
-            out.append(a)
-        if (da >= 0) != (db >= 0):
-            # Interpolate from the inside end toward the outside end, whichever
-            # way this polygon walks the edge: a neighbour sharing the edge walks
-            # it the other way and must get the bit-identical new vertex, or the
-            # near plane would open a crack between them.
-            (pi, di), (po, do) = ((a, da), (b, db)) if da >= 0 else ((b, db), (a, da))
-            t = di / (di - do)
-            out.append((pi[0] + t * (po[0] - pi[0]), pi[1] + t * (po[1] - pi[1])))
-    return out

@@ -26,6 +26,25 @@ def _tiny_screen():
     return setup_snapped([[0, 512, 0]], [[0, 0, 512]], np.zeros((1, 3)), None, None, None, 2, 2)
 
 
+def warm_front_end() -> float:
+    """Seconds to compile or load the Numba transform and setup
+    (`visibility.setup.transform_vertices`, `setup_vertices`), run on one
+    triangle inside the view and one crossing the near plane (so the
+    clipping path is loaded too); 0 when this process already has them."""
+    if "front end" in _done:
+        return 0.0
+    from rasterizer.visibility.setup import setup_vertices, transform_vertices
+
+    start = time.perf_counter()
+    positions = np.array([[0.0, 0.0, -2.0], [1.0, 0.0, -2.0], [0.0, 1.0, -2.0], [0.0, 0.0, 5.0]])
+    clip_from_world = np.eye(4)
+    clip_from_world[3] = [0.0, 0.0, -1.0, 0.0]
+    vertices = transform_vertices(clip_from_world, positions, 2, 2)
+    setup_vertices(vertices, np.array([[0, 1, 2], [0, 1, 3]]), np.zeros(2, bool))
+    _done.add("front end")
+    return time.perf_counter() - start
+
+
 def _warm_visibility(method: str):
     from rasterizer.visibility.zbuffer import zbuffer
 
@@ -82,6 +101,7 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL) ->
     if key in _done:
         return 0.0
     start = time.perf_counter()
+    warm_front_end()
     frags = _warm_visibility(method)
     _warm_shading(mode, variant, frags)
     _done.add(key)

@@ -28,6 +28,7 @@ import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_BITS, SUBPIXEL_SCALE
 from rasterizer.geometry.clipping import ClippedTriangles
+from rasterizer.kernels.jit import jit, python_function
 
 
 @dataclass(frozen=True)
@@ -54,16 +55,35 @@ def snap(coord_pixels: np.ndarray) -> np.ndarray:
     return np.rint(coord_pixels * SUBPIXEL_SCALE).astype(np.int64)
 
 
+@jit
+def viewport(cx, cy, cz, cw, width, height):
+    """Clip coordinates to (x, y) pixels (not yet snapped), window depth and
+    1 / w: the divide and the viewport map, the same bits for a scalar
+    (Numba) or an array (NumPy)."""
+    inv_w = 1.0 / cw
+    x = (cx * inv_w + 1.0) * 0.5 * width
+    y = (1.0 - cy * inv_w) * 0.5 * height
+    z = (cz * inv_w + 1.0) * 0.5
+    return x, y, z, inv_w
+
+
+@jit
+def top_left_bias(ax, ay, bx, by):
+    """Top-left bias of the edge from a to b of an oriented triangle: 0 for a
+    top edge (dy == 0, dx > 0) or a left edge (dy < 0), else -1."""
+    dx, dy = bx - ax, by - ay
+    return ((dy < 0) | ((dy == 0) & (dx > 0))) * 1 - 1
+
+
 def edge_bias(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Top-left bias per edge k (from vertex k+1 to vertex k+2) of oriented triangles."""
-    ax, ay = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
-    bx, by = np.roll(x, -2, axis=1), np.roll(y, -2, axis=1)
-    dx, dy = bx - ax, by - ay
-    top_left = (dy < 0) | ((dy == 0) & (dx > 0))
-    return np.where(top_left, 0, -1).astype(np.int64)
+    bias = python_function(top_left_bias)
+    return np.stack([bias(x[:, (k + 1) % 3], y[:, (k + 1) % 3], x[:, (k + 2) % 3], y[:, (k + 2) % 3])
+                     for k in range(3)], axis=1).astype(np.int64)
 
 
-def pixel_range(lo_fixed: np.ndarray, hi_fixed: np.ndarray, limit: int):
+@jit
+def pixel_range(lo_fixed, hi_fixed, limit):
     """Pixels whose centre lies in [lo, hi] (fixed point), clamped to [0, limit)."""
     first = -((PIXEL_CENTER_FIXED - lo_fixed) >> SUBPIXEL_BITS)  # ceil((lo - c) / 256)
     last = (hi_fixed - PIXEL_CENTER_FIXED) >> SUBPIXEL_BITS  # floor((hi - c) / 256)
@@ -79,10 +99,8 @@ def setup_triangles(
     faces. Zero-area triangles (after snapping) cover nothing and are dropped.
     """
     clip = clipped.clip
-    inv_w = 1.0 / clip[:, :, 3]
-    x = snap((clip[:, :, 0] * inv_w + 1.0) * 0.5 * width)
-    y = snap((1.0 - clip[:, :, 1] * inv_w) * 0.5 * height)
-    z = (clip[:, :, 2] * inv_w + 1.0) * 0.5
+    x, y, z, inv_w = python_function(viewport)(clip[:, :, 0], clip[:, :, 1], clip[:, :, 2], clip[:, :, 3], width, height)
+    x, y = snap(x), snap(y)
     cull = None if cull_back is None else cull_back[clipped.source]
     return setup_snapped(x, y, z, inv_w, clipped.bary, clipped.source, width, height, cull)
 
@@ -113,8 +131,8 @@ def setup_snapped(x, y, z, inv_w, bary, source, width: int, height: int, cull=No
     bary = bary[rows, order]
     area = np.abs(area)
 
-    x0, x1 = pixel_range(x.min(axis=1), x.max(axis=1), width)
-    y0, y1 = pixel_range(y.min(axis=1), y.max(axis=1), height)
+    x0, x1 = python_function(pixel_range)(x.min(axis=1), x.max(axis=1), width)
+    y0, y1 = python_function(pixel_range)(y.min(axis=1), y.max(axis=1), height)
     keep &= (x0 <= x1) & (y0 <= y1)
     bbox = np.stack([x0, x1, y0, y1], axis=1).reshape(n, 4)
 
@@ -133,3 +151,49 @@ def setup_snapped(x, y, z, inv_w, bary, source, width: int, height: int, cull=No
         width=width,
         height=height,
     )
+
+
+@dataclass(frozen=True)
+class ScreenVertices:
+    """The Numba front end's per-vertex pass (`kernels.setup.transform_vertices`)."""
+
+    clip: np.ndarray  # (V, 4) clip coordinates
+    outcode: np.ndarray  # (V,) int64 outside-plane bits (`geometry.clipping`)
+    x: np.ndarray  # (V,) int64 snapped screen x, where outcode == 0
+    y: np.ndarray  # (V,) int64
+    z: np.ndarray  # (V,) float64 window depth
+    inv_w: np.ndarray  # (V,) float64 1 / w_clip
+    width: int
+    height: int
+
+
+def transform_vertices(clip_from_world: np.ndarray, positions: np.ndarray, width: int, height: int) -> ScreenVertices:
+    """Per vertex, once (Numba): clip coordinates, outcodes and, for vertices
+    inside every clip plane, the snapped screen position."""
+    from rasterizer.conventions import GUARD_BAND
+    from rasterizer.kernels import setup as k
+
+    n = len(positions)
+    v = ScreenVertices(np.empty((n, 4)), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
+                       np.empty(n), np.empty(n), width, height)
+    k.transform_vertices(np.ascontiguousarray(clip_from_world, dtype=np.float64),
+                         np.ascontiguousarray(positions, dtype=np.float64), GUARD_BAND, width, height,
+                         v.clip, v.outcode, v.x, v.y, v.z, v.inv_w)
+    return v
+
+
+def setup_vertices(vertices: ScreenVertices, triangles: np.ndarray, cull_back: np.ndarray | None = None) -> ScreenTriangles:
+    """Clip, orient and bound (T, 3) triangles over `transform_vertices`'
+    output (Numba): the same ScreenTriangles, bit for bit, as the NumPy
+    backend's `setup_triangles(clip_triangles(...))`."""
+    from rasterizer.conventions import GUARD_BAND
+    from rasterizer.kernels import setup as k
+
+    v = vertices
+    triangles = np.ascontiguousarray(triangles, dtype=np.int64)
+    cull = np.zeros(len(triangles), np.bool_) if cull_back is None else np.ascontiguousarray(cull_back, dtype=np.bool_)
+    x, y, z, inv_w, area, bias, bbox, bary, source, front = k.setup_triangles(
+        triangles, v.clip, v.outcode, v.x, v.y, v.z, v.inv_w, cull, GUARD_BAND, v.width, v.height
+    )
+    return ScreenTriangles(x=x, y=y, z=z, inv_w=inv_w, area=area, bias=bias, bbox=bbox, bary=bary, source=source,
+                           front=front, width=v.width, height=v.height)
