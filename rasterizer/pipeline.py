@@ -86,11 +86,16 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
         warm_up(method, settings.shading, render_plan.variant)
         stats["time"]["compile"] += time.perf_counter() - t_compile
 
+    # Opaque paths on Numba resolve each pixel inside the shading pass
+    # (`shade_visible`); the normal AOV needs the resolved barycentrics.
+    fused = numba_backend and method != "abuffer" and "normal" not in aovs
     with clock("visibility"):
         if method == "abuffer":
             lists = _fragment_lists(screen, packed, settings)
             frags = Fragments.empty(0, 0)
             frags.stats.update(lists.stats)
+        elif fused:
+            ids, fill_depth, visibility_stats = _visible_ids(screen, method)
         else:
             frags = _visible(screen, method, settings.backend)
 
@@ -103,12 +108,20 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
                 lists, screen, inputs, packed.materials, settings.shading, settings.backend
             )
             frags = Fragments(nearest, depth, np.zeros(depth.shape + (3,)), frags.stats)
+        elif fused:
+            from rasterizer.shading.shade import shade_visible
+
+            rgb, depth, face, shade_stats = shade_visible(ids, screen, inputs, settings.shading, fill_depth)
+            if method == "scanline":
+                visibility_stats["fragments"] = shade_stats["covered_pixels"]
+            del shade_stats["covered_pixels"]
         else:
             rgb, shade_stats = shade(frags, inputs, settings.shading, settings.backend)
 
     with clock("resolve"):
-        face = np.where(frags.covered, packed.triangle_face[np.maximum(frags.triangle, 0)], -1)
-        depth = frags.depth
+        if not fused:
+            face = np.where(frags.covered, packed.triangle_face[np.maximum(frags.triangle, 0)], -1)
+            depth = frags.depth
         normal = None
         if "normal" in aovs:
             normal = abuffer_normals(lists, screen, inputs) if method == "abuffer" else fragment_normals(frags, inputs)
@@ -116,7 +129,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
             rgb, depth, face = _box_filter(rgb, depth, face, s)
             normal = None if normal is None else normal[s // 2 :: s, s // 2 :: s]  # the sample `face` keeps
 
-    stats.update(frags.stats)
+    stats.update(visibility_stats if fused else frags.stats)
     stats.update(shade_stats)
     stats["plan"] = render_plan.as_dict()
     stats.update(
@@ -276,6 +289,18 @@ def _visible(screen, method: str, backend: str) -> Fragments:
     from rasterizer.visibility.zbuffer import zbuffer
 
     return zbuffer(screen, backend)
+
+
+def _visible_ids(screen, method: str):
+    """The Numba fill alone: (screen-triangle ids, fill depth or None, stats)."""
+    if method == "scanline":
+        from rasterizer.visibility.scanline import scanline_visible
+
+        ids, stats = scanline_visible(screen, "numba")
+        return ids, None, stats
+    from rasterizer.visibility.zbuffer import zbuffer_visible
+
+    return zbuffer_visible(screen, "numba")
 
 
 def _box_filter(rgb: np.ndarray, depth: np.ndarray, face: np.ndarray, s: int):

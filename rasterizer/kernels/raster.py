@@ -63,16 +63,24 @@ def bin_triangles(bbox, rows_per_band, n_bands):
 
 @jit(parallel=True)
 def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
-    """Depth-test every covered pixel centre; `depth` and `tri` are in/out.
+    """Depth-test every covered pixel centre into `depth` and `tri`, which
+    this fills (inf and -1 where nothing is drawn) and may be uninitialized.
 
     Triangles are binned into bands of rows first; each band walks its own
     triangles in submission order, row by row over the exact covered span.
     Returns the number of depth tests (covered fragments) per band."""
     band_start, ids = bin_triangles(bbox, rows_per_band, n_bands)
     tests = np.zeros(n_bands, dtype=np.int64)
+    height, width = depth.shape
     for band in numba.prange(n_bands):
         row_lo = band * rows_per_band
         row_hi = row_lo + rows_per_band - 1
+        # Each band clears its own rows (the buffers may come uninitialized):
+        # no separate pass over the frame, and the rows are in cache after.
+        for row in range(row_lo, min(row_hi + 1, height)):
+            for col in range(width):
+                depth[row, col] = np.inf
+                tri[row, col] = -1
         count = 0
         for i in range(band_start[band], band_start[band + 1]):
             t = ids[i]
@@ -110,6 +118,38 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
     return tests
 
 
+@jit
+def pixel_edges(x, y, t, col, row):
+    """Edge functions E_0, E_1, E_2 of screen triangle `t` at the centre of pixel (col, row)."""
+    px = col * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
+    py = row * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
+    e0 = edge_function(x[t, 1], y[t, 1], x[t, 2], y[t, 2], px, py)
+    e1 = edge_function(x[t, 2], y[t, 2], x[t, 0], y[t, 0], px, py)
+    e2 = edge_function(x[t, 0], y[t, 0], x[t, 1], y[t, 1], px, py)
+    return e0, e1, e2
+
+
+@jit
+def source_barycentrics(e0, e1, e2, inv_w, corner_bary, t):
+    """Perspective-correct barycentrics with respect to the source
+    (unclipped) triangle of screen triangle `t`, from its edge functions."""
+    w0, w1, w2 = perspective_weights(e0, e1, e2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
+    b0 = w0 * corner_bary[t, 0, 0] + w1 * corner_bary[t, 1, 0] + w2 * corner_bary[t, 2, 0]
+    b1 = w0 * corner_bary[t, 0, 1] + w1 * corner_bary[t, 1, 1] + w2 * corner_bary[t, 2, 1]
+    b2 = w0 * corner_bary[t, 0, 2] + w1 * corner_bary[t, 1, 2] + w2 * corner_bary[t, 2, 2]
+    return b0, b1, b2
+
+
+@jit
+def resolve_pixel(x, y, z, area, inv_w, corner_bary, t, col, row):
+    """Window depth and source barycentrics of screen triangle `t` at the
+    centre of pixel (col, row): the deferred resolve of one pixel."""
+    e0, e1, e2 = pixel_edges(x, y, t, col, row)
+    d = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
+    b0, b1, b2 = source_barycentrics(e0, e1, e2, inv_w, corner_bary, t)
+    return d, b0, b1, b2
+
+
 @jit(parallel=True)
 def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_out, depth_out, bary_out, front, front_out):
     """Deferred resolve: depth and barycentrics only for the triangle each pixel kept
@@ -122,7 +162,6 @@ def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_o
     its id before writing it): no separate clearing pass over the frame."""
     height, width = tri.shape
     for row in numba.prange(height):
-        py = row * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
         for col in range(width):
             t = tri[row, col]
             if t < 0:
@@ -133,15 +172,10 @@ def resolve_fragments(x, y, z, area, inv_w, corner_bary, source, tri, triangle_o
                 bary_out[row, col, 2] = 0.0
                 front_out[row, col] = True
                 continue
-            px = col * SUBPIXEL_SCALE + PIXEL_CENTER_FIXED
-            e0 = edge_function(x[t, 1], y[t, 1], x[t, 2], y[t, 2], px, py)
-            e1 = edge_function(x[t, 2], y[t, 2], x[t, 0], y[t, 0], px, py)
-            e2 = edge_function(x[t, 0], y[t, 0], x[t, 1], y[t, 1], px, py)
-            depth_out[row, col] = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
-            w0, w1, w2 = perspective_weights(e0, e1, e2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
-            for k in range(3):
-                bary_out[row, col, k] = (
-                    w0 * corner_bary[t, 0, k] + w1 * corner_bary[t, 1, k] + w2 * corner_bary[t, 2, k]
-                )
+            d, b0, b1, b2 = resolve_pixel(x, y, z, area, inv_w, corner_bary, t, col, row)
+            depth_out[row, col] = d
+            bary_out[row, col, 0] = b0
+            bary_out[row, col, 1] = b1
+            bary_out[row, col, 2] = b2
             triangle_out[row, col] = source[t]
             front_out[row, col] = front[t]

@@ -92,6 +92,18 @@ def _warm_shading(mode: str, variant: int, frags):
         shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, ga, img)
     if mode == "flat":
         shade.lookup_face_colors(tri, front, tmat, tback, out_pts, out_pts, ga, img)
+    # The fused resolve-and-shade of the opaque paths (`shading.shade.shade_visible`).
+    screen = _tiny_screen()
+    ids = np.zeros((2, 2), dtype=np.int64)
+    geometry = (ids, screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source, screen.front)
+    depth, face = np.empty((2, 2)), np.empty((2, 2), dtype=np.int64)
+    if mode == "phong":
+        call_variant(shade.resolve_shade_phong, variant, *geometry, triangles, tmat, p, n, tmat, tback, mats, lights,
+                     ga, env, ga, False, img, depth, face)
+    elif mode == "gouraud":
+        shade.resolve_shade_gouraud(*geometry, triangles, tmat, tback, out_pts, out_pts, ga, False, img, depth, face)
+    else:
+        shade.resolve_shade_flat(*geometry, tmat, tback, out_pts, out_pts, ga, False, img, depth, face)
 
 
 def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL) -> float:

@@ -103,9 +103,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         else:
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
     elif mode == "gouraud":
-        vertex_rgb = shade_points(s.positions, s.normals, s.vertex_material, s, backend)
-        vertex_back = _back_colours(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), vertex_rgb, s, backend, two_sided)
-        lit = len(vertex_rgb) * (2 if two_sided else 1)
+        vertex_rgb, vertex_back, lit = _vertex_colours(s, backend, two_sided)
         if backend == "numba":
             from rasterizer.kernels import shade as k
 
@@ -124,11 +122,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
                 acc = term if c == 0 else acc + term
             out[cov] = acc
     elif mode == "flat":
-        face_rgb = shade_points(s.face_centroids, s.face_normals, s.face_material, s, backend)
-        face_back = _back_colours(
-            s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), face_rgb, s, backend, two_sided
-        )
-        lit = len(face_rgb) * (2 if two_sided else 1)
+        face_rgb, face_back, lit = _face_colours(s, backend, two_sided)
         if backend == "numba":
             from rasterizer.kernels import shade as k
 
@@ -143,6 +137,61 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
     return out, {"points_lit": lit}
+
+
+def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, depth: np.ndarray | None = None):
+    """Resolve and shade in one pass (Numba): from the fill's screen-triangle
+    id per pixel (`zbuffer_visible`, `scanline_visible`) to (radiance
+    (H, W, 3), window depth, face id, shading stats). The same bits as
+    `resolve` then `shade` on the Numba backend, without the (H, W, 3)
+    barycentric buffer between them. `depth`, if given, already holds the
+    window depths (the z-buffer's fill buffer: the same values the resolve
+    computes) and is returned as it is."""
+    from rasterizer.kernels import shade as k
+
+    height, width = ids.shape
+    rgb = np.empty((height, width, 3))
+    depth_known = depth is not None
+    depth = np.empty((height, width)) if depth is None else depth
+    face = np.empty((height, width), dtype=np.int64)
+    s = inputs
+    bg = np.ascontiguousarray(s.background, dtype=np.float64)
+    tri_back = s.back_rows("triangle")
+    two_sided = bool((tri_back >= 0).any())
+    geometry = (ids, screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source, screen.front)
+    if mode == "phong":
+        ga = np.ascontiguousarray(s.global_ambient, dtype=np.float64)
+        call_variant(k.resolve_shade_phong, s.variant, *geometry, s.triangles, s.triangle_face, s.positions, s.normals,
+                     s.triangle_material, tri_back, s.materials, s.lights, ga, s.env(), bg, depth_known, rgb, depth, face)
+        lit = -1  # counted below, from the face ids
+    elif mode == "gouraud":
+        vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
+        k.resolve_shade_gouraud(*geometry, s.triangles, s.triangle_face, tri_back, vertex_rgb, vertex_back, bg,
+                                depth_known, rgb, depth, face)
+    elif mode == "flat":
+        face_rgb, face_back, lit = _face_colours(s, "numba", two_sided)
+        k.resolve_shade_flat(*geometry, s.triangle_face, tri_back, face_rgb, face_back, bg, depth_known, rgb, depth,
+                             face)
+    else:
+        raise ValueError(f"unknown shading mode {mode!r}")
+    covered = int(np.count_nonzero(face >= 0))
+    return rgb, depth, face, {"points_lit": covered if lit < 0 else lit, "covered_pixels": covered}
+
+
+def _vertex_colours(s: ShadingInputs, backend: str, two_sided: bool):
+    """Gouraud's lit vertices: front colours, back colours, points lit."""
+    vertex_rgb = shade_points(s.positions, s.normals, s.vertex_material, s, backend)
+    vertex_back = _back_colours(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), vertex_rgb, s, backend,
+                                two_sided)
+    return vertex_rgb, vertex_back, len(vertex_rgb) * (2 if two_sided else 1)
+
+
+def _face_colours(s: ShadingInputs, backend: str, two_sided: bool):
+    """Flat shading's lit face centroids: front colours, back colours, points lit."""
+    face_rgb = shade_points(s.face_centroids, s.face_normals, s.face_material, s, backend)
+    face_back = _back_colours(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), face_rgb, s,
+                              backend, two_sided)
+    return face_rgb, face_back, len(face_rgb) * (2 if two_sided else 1)
 
 
 def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backend: str, two_sided: bool) -> np.ndarray:

@@ -41,8 +41,19 @@ def tables_from_screen(screen: ScreenTriangles) -> tuple[EdgeTable, PolygonTable
 
 
 def scanline(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
-    from rasterizer.kernels import scanline as k
     from rasterizer.visibility.zbuffer import resolve
+
+    tri, stats = scanline_visible(screen, backend)
+    frags = resolve(screen, tri, backend, reuse=(tri, np.empty(tri.shape)))
+    frags.stats.update(stats)
+    frags.stats["fragments"] = int(frags.covered.sum())
+    return frags
+
+
+def scanline_visible(screen: ScreenTriangles, backend: str = "numba"):
+    """The ET/AET walk alone: (screen-triangle id per pixel, -1 where empty;
+    stats), for a resolve or a fused resolve-and-shade."""
+    from rasterizer.kernels import scanline as k
 
     et, pt = tables_from_screen(screen)
     height, width = screen.height, screen.width
@@ -61,10 +72,9 @@ def scanline(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
         _scan_python(0, height, width, *args, tri, stats[0], aet_capacity(et, height), *_no_trace(height))
     totals = stats.sum(axis=0)
     totals[k.S_AET_MAX] = stats[:, k.S_AET_MAX].max()
-    frags = resolve(screen, tri, backend, reuse=(tri, np.empty((height, width))))
-    frags.stats.update({name: int(v) for name, v in zip(STAT_NAMES, totals)})
-    frags.stats.update({"edges": len(et), "triangles": len(screen), "fragments": int(frags.covered.sum())})
-    return frags
+    stats = {name: int(v) for name, v in zip(STAT_NAMES, totals)}
+    stats.update({"edges": len(et), "triangles": len(screen)})
+    return tri, stats
 
 
 def aet_capacity(et: EdgeTable, height: int) -> int:

@@ -31,12 +31,21 @@ CHUNK_CANDIDATES = 1 << 22
 
 
 def zbuffer(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
+    tri, depth, stats = zbuffer_visible(screen, backend)
+    frags = resolve(screen, tri, backend, reuse=(tri, depth))
+    frags.stats.update(stats)
+    return frags
+
+
+def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba"):
+    """The fill alone: (screen-triangle id per pixel, -1 where empty; window
+    depth, inf where empty; stats), for a resolve or a fused resolve-and-shade."""
     height, width = screen.height, screen.width
-    depth = np.full((height, width), DEPTH_EMPTY, dtype=np.float64)
-    tri = np.full((height, width), NO_FACE, dtype=np.int64)
     if backend == "numba":
         from rasterizer.kernels import raster
 
+        depth = np.empty((height, width), dtype=np.float64)  # the fill clears it band by band
+        tri = np.empty((height, width), dtype=np.int64)
         n_bands = (height + raster.ROWS_PER_BAND - 1) // raster.ROWS_PER_BAND
         tests = int(
             raster.zbuffer_fill(
@@ -45,10 +54,10 @@ def zbuffer(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
             ).sum()
         )
     else:
+        depth = np.full((height, width), DEPTH_EMPTY, dtype=np.float64)
+        tri = np.full((height, width), NO_FACE, dtype=np.int64)
         tests = _fill_numpy(screen, depth, tri)
-    frags = resolve(screen, tri, backend, reuse=(tri, depth))
-    frags.stats.update({"depth_tests": tests, "fragments": tests, "triangles": len(screen)})
-    return frags
+    return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen)}
 
 
 def pixel_edges(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row: np.ndarray):
