@@ -150,6 +150,8 @@ def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shad
     settings = scene.render
     nm = view[:3, :3]  # rigid: its own inverse transpose
     face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
+    # Face centroids and plane normals are lit only by flat shading.
+    face_rows = slice(None) if settings.shading == "flat" else slice(0, 0)
     return ShadingInputs(
         triangles=packed.triangles,
         triangle_face=packed.triangle_face,
@@ -157,8 +159,8 @@ def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shad
         positions=np.ascontiguousarray(apply_points(view, packed.positions)),
         normals=np.ascontiguousarray(apply_directions(nm, packed.normals)),
         vertex_material=packed.vertex_material,
-        face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids)),
-        face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals)),
+        face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids[face_rows])),
+        face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals[face_rows])),
         face_material=packed.face_material,
         materials=material_table(_planned_materials(packed.materials, render_plan)),
         lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),

@@ -11,7 +11,7 @@ import pytest
 import rasterizer as rz
 from rasterizer.geometry.transforms import view_from_world
 from rasterizer.pack import pack_scene
-from rasterizer.pipeline import _shading_inputs, screen_triangles
+from rasterizer.pipeline import _shading_inputs, _with_overrides, screen_triangles
 from rasterizer.plan import plan
 from rasterizer.shading.shade import shade, shade_visible
 from rasterizer.visibility.scanline import scanline_visible
@@ -27,7 +27,8 @@ NAMES = ["teapot", "two_sided", "fog", "spotlight", "antialias", "metal_vs_plast
 def test_fused_pass_equals_resolve_then_shade(name, shading, visibility):
     scene = rz.load_scene(SCENES / f"{name}.toml")
     w, h = scene.render.width // 4, scene.render.height // 4
-    screen = screen_triangles(scene, width=w, height=h)
+    scene = _with_overrides(scene, {"shading": shading, "width": w, "height": h})
+    screen = screen_triangles(scene)
     packed = pack_scene(scene)
     inputs = _shading_inputs(scene, packed, view_from_world(scene.camera), plan(scene, screen=screen))
     if visibility == "zbuffer":

@@ -49,8 +49,8 @@ class ShadingInputs:
     positions: np.ndarray  # (V, 3) view space
     normals: np.ndarray  # (V, 3) view space, unit
     vertex_material: np.ndarray  # (V,)
-    face_centroids: np.ndarray  # (F, 3) view space
-    face_normals: np.ndarray  # (F, 3) view space
+    face_centroids: np.ndarray  # (F, 3) view space (the pipeline fills it for flat shading only)
+    face_normals: np.ndarray  # (F, 3) view space (flat shading only, as face_centroids)
     face_material: np.ndarray  # (F,)
     materials: np.ndarray  # material table (shading.tables)
     lights: np.ndarray  # light table, view space
@@ -188,6 +188,8 @@ def _vertex_colours(s: ShadingInputs, backend: str, two_sided: bool):
 
 def _face_colours(s: ShadingInputs, backend: str, two_sided: bool):
     """Flat shading's lit face centroids: front colours, back colours, points lit."""
+    if len(s.face_centroids) != len(s.face_material):
+        raise ValueError("flat shading needs ShadingInputs with face centroids and normals (built for shading='flat')")
     face_rgb = shade_points(s.face_centroids, s.face_normals, s.face_material, s, backend)
     face_back = _back_colours(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), face_rgb, s,
                               backend, two_sided)
