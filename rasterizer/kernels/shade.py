@@ -57,12 +57,16 @@ def phong_pixel(w0, w1, w2, t, front, triangles, p, n, tri_material, tri_back, m
 
 
 @jit
-def gouraud_pixel(w0, w1, w2, t, front, triangles, tri_back, vertex_rgb, vertex_rgb_back, c):
-    """Channel `c` of the interpolated vertex colour (the back colours where a
-    two-sided triangle shows its back)."""
+def gouraud_pixel(w0, w1, w2, t, front, triangles, tri_back, vertex_rgb, vertex_rgb_back):
+    """The interpolated vertex colour (the back colours where a two-sided
+    triangle shows its back)."""
     sign, _ = facing(front, 0, tri_back[t])
     rgb = vertex_rgb_back if sign < 0 else vertex_rgb
-    return w0 * rgb[triangles[t, 0], c] + w1 * rgb[triangles[t, 1], c] + w2 * rgb[triangles[t, 2], c]
+    i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+    r = w0 * rgb[i0, 0] + w1 * rgb[i1, 0] + w2 * rgb[i2, 0]
+    g = w0 * rgb[i0, 1] + w1 * rgb[i1, 1] + w2 * rgb[i2, 1]
+    b = w0 * rgb[i0, 2] + w1 * rgb[i1, 2] + w2 * rgb[i2, 2]
+    return r, g, b
 
 
 @jit(parallel=True)
@@ -142,9 +146,10 @@ def resolve_shade_gouraud(ids, x, y, z, area, inv_w, corner_bary, source, screen
                 depth[row, col] = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
             b0, b1, b2 = source_barycentrics(e0, e1, e2, inv_w, corner_bary, t)
             s = source[t]
-            for c in range(3):
-                rgb[row, col, c] = gouraud_pixel(b0, b1, b2, s, screen_front[t], triangles, tri_back, vertex_rgb,
-                                                 vertex_rgb_back, c)
+            r, g, b = gouraud_pixel(b0, b1, b2, s, screen_front[t], triangles, tri_back, vertex_rgb, vertex_rgb_back)
+            rgb[row, col, 0] = r
+            rgb[row, col, 1] = g
+            rgb[row, col, 2] = b
             face[row, col] = triangle_face[s]
 
 
@@ -183,9 +188,11 @@ def interpolate_vertex_colors(tri, front, bary, triangles, tri_back, vertex_rgb,
                 for c in range(3):
                     out[row, col, c] = background[c]
                 continue
-            for c in range(3):
-                out[row, col, c] = gouraud_pixel(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t,
-                                                 front[row, col], triangles, tri_back, vertex_rgb, vertex_rgb_back, c)
+            r, g, b = gouraud_pixel(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t, front[row, col],
+                                    triangles, tri_back, vertex_rgb, vertex_rgb_back)
+            out[row, col, 0] = r
+            out[row, col, 1] = g
+            out[row, col, 2] = b
 
 
 @jit(parallel=True)
