@@ -1,23 +1,38 @@
 """rasterizer: a software rasterizer in Python (NumPy + Numba).
 
-The public surface (DESIGN section 5). Heavy modules (the pipeline and its
-Numba kernels) load on first use, so `import rasterizer`, `--help` and scene
-validation never import Numba.
+The public surface (DESIGN section 5). Everything loads on first use: the
+scene package (NumPy) when a scene is loaded, the pipeline and its Numba
+kernels when something is rendered. So `import rasterizer` costs nothing,
+`--help` imports neither NumPy nor Numba, and scene validation never
+imports Numba.
 """
-
-from rasterizer.scene import SceneError, load_scene, scene_from_dict
 
 __all__ = ["load_scene", "scene_from_dict", "render", "Result", "SceneError"]
 __version__ = "0.1.0"
 
+# Public name -> the module that defines it.
+_LAZY = {
+    "load_scene": "rasterizer.scene",
+    "scene_from_dict": "rasterizer.scene",
+    "SceneError": "rasterizer.scene",
+    "render": "rasterizer.pipeline",
+    "Result": "rasterizer.result",
+}
+
 
 def __getattr__(name):
-    if name == "render":
-        from rasterizer.pipeline import render
+    module_name = _LAZY.get(name)
+    if module_name is None:
+        raise AttributeError(f"module 'rasterizer' has no attribute {name!r}")
+    import importlib
 
-        return render
-    if name == "Result":
-        from rasterizer.result import Result
+    value = getattr(importlib.import_module(module_name), name)
+    if name != "render":
+        # Cache it (later lookups skip __getattr__). `render` is not cached, as
+        # before, so tests that swap `rasterizer.pipeline.render` are seen.
+        globals()[name] = value
+    return value
 
-        return Result
-    raise AttributeError(f"module 'rasterizer' has no attribute {name!r}")
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

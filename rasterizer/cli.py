@@ -456,6 +456,7 @@ def cmd_render(args) -> int:
 
     from rasterizer.pipeline import render
 
+    _modules_loaded()
     if args.explain:
         from rasterizer.plan import plan
 
@@ -520,8 +521,68 @@ def cmd_render(args) -> int:
 # --------------------------------------------------------------------------
 
 
+class _ShortLivedGC:
+    """Garbage-collector settings for one command run as its own process.
+
+    Importing NumPy and Numba and loading the cached kernels allocate
+    hundreds of thousands of long-lived objects, and CPython's collector
+    traverses them again and again as they pile up (about 0.1 s of a warm
+    render), then once more at interpreter shutdown (about 0.15 s). So, as
+    the process entry point: no collections while the modules load, the
+    loaded modules frozen out of every later collection (`gc.freeze`), a
+    higher threshold for the render (a cold-cache compile still collects,
+    so its memory stays bounded), and everything frozen before exit so
+    shutdown has nothing left to traverse. Called with an explicit `argv`
+    (tests, other programs) nothing changes; settings are restored at the
+    end in any case.
+    """
+
+    THRESHOLD = (50_000, 20, 20)
+
+    def __init__(self, active: bool):
+        import gc
+
+        self.gc = gc
+        self.active = active
+        if active:
+            self.enabled = gc.isenabled()
+            self.threshold = gc.get_threshold()
+            gc.disable()
+
+    def loaded(self) -> None:
+        """The modules a render needs are imported: freeze them, collect again."""
+        if self.active:
+            self.gc.freeze()
+            self.gc.set_threshold(*self.THRESHOLD)
+            if self.enabled:
+                self.gc.enable()
+
+    def finish(self) -> None:
+        if self.active:
+            self.gc.freeze()
+            self.gc.set_threshold(*self.threshold)
+            if self.enabled:
+                self.gc.enable()
+            self.active = False
+
+
+_gc: _ShortLivedGC | None = None
+
+
+def _modules_loaded() -> None:
+    if _gc is not None:
+        _gc.loaded()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status instead of exiting."""
+    """Run the command line; returns the exit status instead of exiting.
+
+    Without `argv` (the `rasterizer` script, `python -m rasterizer`) this is
+    the process entry point and tunes the garbage collector for a short-lived
+    process (`_ShortLivedGC`); with an explicit `argv` it changes nothing global.
+    """
+    global _gc
+    outer, _gc = _gc, _ShortLivedGC(argv is None and _gc is None)
     try:
         parser = build_parser()
         try:
@@ -536,6 +597,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EX_INTERRUPTED
+    finally:
+        _gc.finish()
+        _gc = outer
 
 
 if __name__ == "__main__":

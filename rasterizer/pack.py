@@ -47,6 +47,116 @@ def material_rows(scene: Scene) -> dict[str, int]:
     return rows
 
 
+# Faces of up to this many corners get their centroids from one vectorized
+# pass per face size; larger polygons (rare, and possibly huge) go through
+# `np.add.at`, which is the reference order itself.
+_CENTROID_FAST_MAX = 8
+
+
+def face_centroids(points: np.ndarray, face_indices: np.ndarray, face_offsets: np.ndarray) -> np.ndarray:
+    """(F, 3) vertex mean of each polygon of (V, 3) `points`.
+
+    Bit for bit the straightforward formula, `np.add.at` into zeros in
+    index order, then a division by the corner count:
+    ``((0.0 + p0) + p1 + ... + p(k-1)) / k``. The sums are written out in that
+    order, one face size at a time, corner by corner, each corner one row
+    `take` (several times faster than `np.add.at`).
+    """
+    n_faces = len(face_offsets) - 1
+    if n_faces <= 0:
+        return np.zeros((0, 3))
+    counts = np.diff(face_offsets)
+    if len(face_indices) and (int(face_indices.min()) < 0 or int(face_indices.max()) >= len(points)):
+        # Not a valid mesh (`mesh_from_packed` rejects these): the plain
+        # formula, with NumPy's own indexing rules and errors.
+        out = np.zeros((n_faces, 3))
+        np.add.at(out, np.repeat(np.arange(n_faces), counts), points[face_indices])
+        out /= np.maximum(counts, 1)[:, None]
+        return out
+    out = np.empty((n_faces, 3))
+    k_min, k_max = int(counts.min()), int(counts.max())
+    if k_min == k_max:
+        sizes = [k_min] if k_max <= _CENTROID_FAST_MAX else []
+    else:
+        hist = np.bincount(np.minimum(counts, _CENTROID_FAST_MAX + 1), minlength=_CENTROID_FAST_MAX + 2)
+        sizes = [k for k in range(_CENTROID_FAST_MAX + 1) if hist[k]]
+    for k in sizes:
+        if k_min == k_max:
+            faces, first, n_k = None, 0, n_faces
+        else:
+            faces = np.flatnonzero(counts == k)
+            first, n_k = int(faces[0]), len(faces)
+            if int(faces[-1]) - first + 1 == n_k:
+                faces = None  # one contiguous run of faces: slices, no scatter
+        if faces is None:
+            corners = face_indices[face_offsets[first] : face_offsets[first + n_k]].reshape(n_k, k)
+            dest = out[first : first + n_k]
+        else:
+            corners = face_indices[face_offsets[faces][:, None] + np.arange(k)]
+            dest = np.empty((n_k, 3))
+        if k == 0:
+            dest[...] = 0.0
+        else:
+            # One index and one row buffer for all corners (fewer fresh pages).
+            corner = np.empty(n_k, dtype=np.int64)
+            rows = np.empty((n_k, 3), dtype=points.dtype)
+            for j in range(k):
+                np.copyto(corner, corners[:, j])
+                np.take(points, corner, axis=0, out=rows, mode="clip")  # indices checked above: no clipping
+                if j == 0:
+                    # 0.0 + p0 first, as add.at into zeros does (it turns -0.0 into 0.0).
+                    np.add(0.0, rows, out=dest)
+                else:
+                    dest += rows
+            dest /= k
+        if faces is not None:
+            out[faces] = dest
+    if k_max > _CENTROID_FAST_MAX:
+        big = counts > _CENTROID_FAST_MAX
+        faces = np.flatnonzero(big)
+        big_counts = counts[faces]
+        sums = np.zeros((len(faces), 3))
+        np.add.at(sums, np.repeat(np.arange(len(faces)), big_counts), points[face_indices[np.repeat(big, counts)]])
+        sums /= big_counts[:, None]
+        out[faces] = sums
+    return out
+
+
+def _apply_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """`transforms.apply_points`, bit for bit: the same product and sum, the
+    translation added in place instead of into a second new array."""
+    out = p @ m[:3, :3].T
+    if not out.flags.c_contiguous or out.dtype != np.float64 or out.ndim != 2 or out.shape[1] != 3:
+        return apply_points(m, p)
+    out += m[:3, 3]
+    return out
+
+
+def _apply_directions(m3: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """`transforms.apply_directions`, bit for bit, without its slow parts.
+
+    The same BLAS product; the length is the same sum of squares in the same
+    order (``np.linalg.norm`` reduces the 3 squares left to right) without the
+    (N, 3) temporary and the strided reduction, and the division runs in place
+    when no length is zero (a masked division into zeros otherwise, as there)."""
+    out = v @ m3.T
+    if not out.flags.c_contiguous or out.dtype != np.float64 or out.ndim != 2 or out.shape[1] != 3:
+        return apply_directions(m3, v)
+    x, y, z = out[:, 0], out[:, 1], out[:, 2]
+    length = x * x
+    square = y * y
+    length += square
+    np.multiply(z, z, out=square)
+    length += square
+    np.sqrt(length, out=length)
+    positive = length > 0
+    length = length[:, None]
+    if positive.all():
+        out /= length
+        return out
+    return np.divide(out, length, out=np.zeros_like(out), where=positive[:, None])
+
+
 def pack_scene(scene: Scene) -> PackedScene:
     names = sorted(scene.materials)
     materials = [DEFAULT_MATERIAL] + [scene.materials[n] for n in names]
@@ -59,26 +169,26 @@ def pack_scene(scene: Scene) -> PackedScene:
         m = world_from_object(obj.transform)
         mat = material_row.get(obj.material, 0)
         nm = normal_matrix(m)
-        tris = mesh.triangles
+        # Every part below is a new array (never a view of the mesh, which
+        # may be a cached, shared primitive), so the packed arrays can be
+        # used without a further copy.
         if np.linalg.det(m[:3, :3]) < 0:
             # A mirror flips the winding: reorder corners so faces stay
             # counter-clockwise seen from outside.
-            tris = tris[:, [0, 2, 1]]
-        counts = np.diff(mesh.face_offsets)
-        face_of_index = np.repeat(np.arange(mesh.n_faces), counts)
-        p_world = apply_points(m, mesh.positions)
-        centroids = np.zeros((mesh.n_faces, 3))
-        np.add.at(centroids, face_of_index, p_world[mesh.face_indices])
-        centroids /= np.maximum(counts, 1)[:, None]
+            tris = mesh.triangles.take([0, 2, 1], axis=1)
+            tris += v_base
+        else:
+            tris = mesh.triangles + v_base
+        p_world = _apply_points(m, mesh.positions)
 
         parts["p"].append(p_world)
-        parts["n"].append(apply_directions(nm, mesh.normals))
-        parts["tri"].append(tris + v_base)
+        parts["n"].append(_apply_directions(nm, mesh.normals))
+        parts["tri"].append(tris)
         parts["tface"].append(mesh.triangle_face + f_base)
         parts["tmat"].append(np.full(len(tris), mat, dtype=np.int64))
         parts["tcull"].append(np.full(len(tris), obj.cull_backfaces, dtype=bool))
-        parts["fn"].append(apply_directions(nm, mesh.face_normals))
-        parts["fc"].append(centroids)
+        parts["fn"].append(_apply_directions(nm, mesh.face_normals))
+        parts["fc"].append(face_centroids(p_world, mesh.face_indices, mesh.face_offsets))
         parts["fmat"].append(np.full(mesh.n_faces, mat, dtype=np.int64))
         parts["fobj"].append(np.full(mesh.n_faces, obj_id, dtype=np.int64))
         parts["vmat"].append(np.full(mesh.n_vertices, mat, dtype=np.int64))
@@ -86,9 +196,16 @@ def pack_scene(scene: Scene) -> PackedScene:
         f_base += mesh.n_faces
 
     def cat(key, shape, dtype):
-        if not parts[key]:
+        arrays = parts[key]
+        if not arrays:
             return np.zeros(shape, dtype=dtype)
-        return np.ascontiguousarray(np.concatenate(parts[key]).astype(dtype, copy=False))
+        if len(arrays) == 1:
+            # One object: its part is already a new array (see above); skip
+            # the copy when it has the packed layout.
+            (a,) = arrays
+            if a.dtype == dtype and a.flags.c_contiguous and a.flags.writeable:
+                return a
+        return np.ascontiguousarray(np.concatenate(arrays).astype(dtype, copy=False))
 
     return PackedScene(
         positions=cat("p", (0, 3), np.float64),

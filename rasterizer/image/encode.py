@@ -37,12 +37,23 @@ def srgb_encode(x):
 
     Values below 0 are treated as 0 so the power never sees a negative base.
     """
-    x = np.maximum(np.asarray(x, dtype=np.float64), 0.0)
-    low = SRGB_SLOPE * x
-    # The power is evaluated everywhere (np.where is not lazy); clamping the
-    # base keeps it finite and silent for the low branch.
-    high = (1.0 + SRGB_A) * np.power(np.maximum(x, SRGB_LINEAR_KNEE), 1.0 / SRGB_EXPONENT) - SRGB_A
-    return np.where(x < SRGB_LINEAR_KNEE, low, high)
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim == 0:
+        return _srgb_encode_array(x.reshape(1)).reshape(())
+    return _srgb_encode_array(x)
+
+
+def _srgb_encode_array(x: np.ndarray) -> np.ndarray:
+    # The same operations as ``np.where(x < knee, slope * x, (1 + a) *
+    # max(x, knee) ** (1 / exponent) - a)``, in place in one new array (a
+    # display image is millions of values; each temporary costs page faults).
+    x = np.maximum(x, 0.0)
+    out = np.maximum(x, SRGB_LINEAR_KNEE)  # the power is evaluated everywhere: keep its base finite
+    np.power(out, 1.0 / SRGB_EXPONENT, out=out)
+    np.multiply(1.0 + SRGB_A, out, out=out)
+    np.subtract(out, SRGB_A, out=out)
+    np.multiply(SRGB_SLOPE, x, out=out, where=x < SRGB_LINEAR_KNEE)
+    return out
 
 
 def srgb_decode(y):
@@ -56,6 +67,8 @@ def srgb_decode(y):
 def gamma_encode(x, gamma: float):
     """Linear [0, 1] -> x ** (1 / gamma)."""
     x = np.maximum(np.asarray(x, dtype=np.float64), 0.0)
+    if isinstance(x, np.ndarray):
+        return np.power(x, 1.0 / float(gamma), out=x)  # x is already a new array
     return np.power(x, 1.0 / float(gamma))
 
 
@@ -93,10 +106,13 @@ def apply_encoding(x, encoding: str, gamma: float = 2.2) -> np.ndarray:
     elif encoding == "gamma":
         out = gamma_encode(x, gamma)
     elif encoding == "linear":
-        out = np.asarray(x, dtype=np.float64)
+        # Possibly the caller's own array: clipped into a new one below.
+        return np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
     else:
         raise ValueError(f"unknown output encoding {encoding!r}; expected 'srgb', 'gamma' or 'linear'")
     # Curve round-off can step a hair outside [0, 1]; quantizers rely on it.
+    if isinstance(out, np.ndarray) and out.ndim > 0:
+        return np.clip(out, 0.0, 1.0, out=out)  # the curves return new arrays
     return np.clip(out, 0.0, 1.0)
 
 

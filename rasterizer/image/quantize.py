@@ -83,15 +83,19 @@ def _quantize(display, levels: int, dither, dtype, seed: int = 0) -> np.ndarray:
     method = dither_method(dither)
     # Callers should hand us [0, 1] already; NaN or stray values are a bug
     # upstream, but must never become arbitrary bytes.
-    x = np.clip(np.nan_to_num(x, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
-    scaled = x * levels
+    # One new array (nan_to_num copies), then every step in place: the same
+    # values as clip, scale, add threshold, floor, clip one temporary at a time.
+    q = np.nan_to_num(x, nan=0.0, posinf=1.0, neginf=0.0)
+    np.clip(q, 0.0, 1.0, out=q)
+    np.multiply(q, levels, out=q)
     if method == "ordered":
-        q = np.floor(scaled + _thresholds(x.shape))
+        np.add(q, _thresholds(x.shape), out=q)
     elif method == "noise":
-        q = np.floor(scaled + noise_thresholds(x.shape, seed))
+        np.add(q, noise_thresholds(x.shape, seed), out=q)
     else:
-        q = np.floor(scaled + 0.5)
-    return np.clip(q, 0, levels).astype(dtype)
+        np.add(q, 0.5, out=q)
+    np.floor(q, out=q)
+    return np.clip(q, 0, levels, out=q).astype(dtype)
 
 
 def to_uint8(display, dither: bool | str = False, seed: int = 0) -> np.ndarray:
