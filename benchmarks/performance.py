@@ -296,7 +296,7 @@ def plot_scaling(runs: list[dict], quick: bool, img_dir: Path) -> dict:
             cs = sorted((c for c in run["cases"] if c["kind"] == "sphere" and c["shading"] == shading
                          and (c["width"], c["height"]) == big and "pixel-sweep" not in c["tags"]),
                         key=lambda c: c["triangles"])
-            if not cs:
+            if len(cs) < 2:  # no line to fit (an --only run)
                 continue
             x = [c["triangles"] for c in cs]
             for who in ("ours", "peer"):
@@ -329,7 +329,7 @@ def plot_scaling(runs: list[dict], quick: bool, img_dir: Path) -> dict:
         cs = sorted((c for c in run["cases"] if c["kind"] == "sphere" and c["shading"] == "phong"
                      and c["params"]["triangles"] == PIXEL_SWEEP_TRIANGLES and (c["width"], c["height"]) in sweep),
                     key=lambda c: c["pixels"])
-        if not cs:
+        if len(cs) < 2:  # no line to fit (an --only run)
             continue
         x = [c["pixels"] for c in cs]
         for who in ("ours", "peer"):

@@ -130,14 +130,63 @@ def pixel_edges(x, y, t, col, row):
 
 
 @jit
+def mix3(w0, w1, w2, a0, a1, a2):
+    """w0 a0 + w1 a1 + w2 a2, in that order: every barycentric interpolation."""
+    return w0 * a0 + w1 * a1 + w2 * a2
+
+
+@jit
 def source_barycentrics(e0, e1, e2, inv_w, corner_bary, t):
     """Perspective-correct barycentrics with respect to the source
     (unclipped) triangle of screen triangle `t`, from its edge functions."""
     w0, w1, w2 = perspective_weights(e0, e1, e2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
-    b0 = w0 * corner_bary[t, 0, 0] + w1 * corner_bary[t, 1, 0] + w2 * corner_bary[t, 2, 0]
-    b1 = w0 * corner_bary[t, 0, 1] + w1 * corner_bary[t, 1, 1] + w2 * corner_bary[t, 2, 1]
-    b2 = w0 * corner_bary[t, 0, 2] + w1 * corner_bary[t, 1, 2] + w2 * corner_bary[t, 2, 2]
+    b0 = mix3(w0, w1, w2, corner_bary[t, 0, 0], corner_bary[t, 1, 0], corner_bary[t, 2, 0])
+    b1 = mix3(w0, w1, w2, corner_bary[t, 0, 1], corner_bary[t, 1, 1], corner_bary[t, 2, 1])
+    b2 = mix3(w0, w1, w2, corner_bary[t, 0, 2], corner_bary[t, 1, 2], corner_bary[t, 2, 2])
     return b0, b1, b2
+
+
+@jit
+def run_end(ids, row, col):
+    """End (exclusive) of the run of pixels from (col, row) rightward that
+    show the same screen triangle: one triangle's data is loaded per run."""
+    t = ids[row, col]
+    end = col + 1
+    while end < ids.shape[1] and ids[row, end] == t:
+        end += 1
+    return end
+
+
+@jit
+def run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row):
+    """Everything the resolve needs of screen triangle `t` along a run of a
+    row starting at (col, row): edge functions there and their exact integer
+    steps per pixel to the right (E_k(col + k) = E_k(col) + k step_k, the
+    same int64 values as evaluating each pixel), depths, 1 / w and corner
+    barycentrics. Consumed by `run_pixel`."""
+    e0, e1, e2 = pixel_edges(x, y, t, col, row)
+    step0 = -(y[t, 2] - y[t, 1]) * SUBPIXEL_SCALE
+    step1 = -(y[t, 0] - y[t, 2]) * SUBPIXEL_SCALE
+    step2 = -(y[t, 1] - y[t, 0]) * SUBPIXEL_SCALE
+    c = corner_bary
+    return (e0, e1, e2, step0, step1, step2, z[t, 0], z[t, 1], z[t, 2], area[t],
+            inv_w[t, 0], inv_w[t, 1], inv_w[t, 2],
+            c[t, 0, 0], c[t, 1, 0], c[t, 2, 0], c[t, 0, 1], c[t, 1, 1], c[t, 2, 1], c[t, 0, 2], c[t, 1, 2], c[t, 2, 2])
+
+
+@jit
+def run_pixel(g, k):
+    """Window depth and source barycentrics at pixel k of a run
+    (`run_geometry`): bit for bit `resolve_pixel` at that pixel."""
+    e0 = g[0] + k * g[3]
+    e1 = g[1] + k * g[4]
+    e2 = g[2] + k * g[5]
+    d = screen_depth(e0, e1, e2, g[6], g[7], g[8], g[9])
+    w0, w1, w2 = perspective_weights(e0, e1, e2, g[10], g[11], g[12])
+    b0 = mix3(w0, w1, w2, g[13], g[14], g[15])
+    b1 = mix3(w0, w1, w2, g[16], g[17], g[18])
+    b2 = mix3(w0, w1, w2, g[19], g[20], g[21])
+    return d, b0, b1, b2
 
 
 @jit

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from rasterizer.kernels.jit import jit
-from rasterizer.kernels.raster import pixel_edges, source_barycentrics
+from rasterizer.kernels.raster import mix3, pixel_edges, run_end, run_geometry, run_pixel
 from rasterizer.visibility.edges import screen_depth
 from rasterizer.shading.illumination import facing, illuminate
 
@@ -46,13 +46,22 @@ def phong_pixel(w0, w1, w2, t, front, triangles, p, n, tri_material, tri_back, m
     (w0, w1, w2): position and normal interpolated, lit (a back face of a
     two-sided triangle with the negated normal and its back material)."""
     i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-    px = w0 * p[i0, 0] + w1 * p[i1, 0] + w2 * p[i2, 0]
-    py = w0 * p[i0, 1] + w1 * p[i1, 1] + w2 * p[i2, 1]
-    pz = w0 * p[i0, 2] + w1 * p[i1, 2] + w2 * p[i2, 2]
-    nx = w0 * n[i0, 0] + w1 * n[i1, 0] + w2 * n[i2, 0]
-    ny = w0 * n[i0, 1] + w1 * n[i1, 1] + w2 * n[i2, 1]
-    nz = w0 * n[i0, 2] + w1 * n[i1, 2] + w2 * n[i2, 2]
     sign, m = facing(front, tri_material[t], tri_back[t])
+    return phong_lit(w0, w1, w2, p[i0, 0], p[i0, 1], p[i0, 2], p[i1, 0], p[i1, 1], p[i1, 2], p[i2, 0], p[i2, 1],
+                     p[i2, 2], n[i0, 0], n[i0, 1], n[i0, 2], n[i1, 0], n[i1, 1], n[i1, 2], n[i2, 0], n[i2, 1], n[i2, 2],
+                     sign, m, mats, lights, ga, env, variant)
+
+
+@jit
+def phong_lit(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y, n2z,
+              sign, m, mats, lights, ga, env, variant):
+    """Interpolate the corners' view-space position and normal, light it."""
+    px = mix3(w0, w1, w2, p0x, p1x, p2x)
+    py = mix3(w0, w1, w2, p0y, p1y, p2y)
+    pz = mix3(w0, w1, w2, p0z, p1z, p2z)
+    nx = mix3(w0, w1, w2, n0x, n1x, n2x)
+    ny = mix3(w0, w1, w2, n0y, n1y, n2y)
+    nz = mix3(w0, w1, w2, n0z, n1z, n2z)
     return illuminate(px, py, pz, nx * sign, ny * sign, nz * sign, mats, m, lights, ga[0], ga[1], ga[2], env, variant)
 
 
@@ -63,9 +72,9 @@ def gouraud_pixel(w0, w1, w2, t, front, triangles, tri_back, vertex_rgb, vertex_
     sign, _ = facing(front, 0, tri_back[t])
     rgb = vertex_rgb_back if sign < 0 else vertex_rgb
     i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-    r = w0 * rgb[i0, 0] + w1 * rgb[i1, 0] + w2 * rgb[i2, 0]
-    g = w0 * rgb[i0, 1] + w1 * rgb[i1, 1] + w2 * rgb[i2, 1]
-    b = w0 * rgb[i0, 2] + w1 * rgb[i1, 2] + w2 * rgb[i2, 2]
+    r = mix3(w0, w1, w2, rgb[i0, 0], rgb[i1, 0], rgb[i2, 0])
+    g = mix3(w0, w1, w2, rgb[i0, 1], rgb[i1, 1], rgb[i2, 1])
+    b = mix3(w0, w1, w2, rgb[i0, 2], rgb[i1, 2], rgb[i2, 2])
     return r, g, b
 
 
@@ -106,51 +115,78 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
     """Resolve and Phong-shade each pixel in one pass (screen-triangle `ids`
     from the fill): radiance, window depth and face id, written for every
     pixel, with no (H, W, 3) barycentric buffer in between. The same leaf
-    math as `raster.resolve_fragments` then `shade_pixels_phong`.
+    math as `raster.resolve_fragments` then `shade_pixels_phong`, walked in
+    runs of one triangle along each row so its data is loaded once per run.
     `depth_known`: `depth` already holds the fill's depths (the z-buffer's,
     the same values the resolve computes), so they are not computed again."""
     numba.literally(variant)
     height, width = ids.shape
     for row in numba.prange(height):
-        for col in range(width):
+        col = 0
+        while col < width:
             t = ids[row, col]
+            end = run_end(ids, row, col)
             if t < 0:
-                _empty_pixel(row, col, background, rgb, depth, face)
+                for c in range(col, end):
+                    _empty_pixel(row, c, background, rgb, depth, face)
+                col = end
                 continue
-            e0, e1, e2 = pixel_edges(x, y, t, col, row)
-            if not depth_known:
-                depth[row, col] = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
-            b0, b1, b2 = source_barycentrics(e0, e1, e2, inv_w, corner_bary, t)
+            g = run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row)
             s = source[t]
-            r, g, b = phong_pixel(b0, b1, b2, s, screen_front[t], triangles, p, n, tri_material, tri_back, mats,
-                                  lights, ga, env, variant)
-            rgb[row, col, 0] = r
-            rgb[row, col, 1] = g
-            rgb[row, col, 2] = b
-            face[row, col] = triangle_face[s]
+            i0, i1, i2 = triangles[s, 0], triangles[s, 1], triangles[s, 2]
+            p0x, p0y, p0z, p1x, p1y, p1z = p[i0, 0], p[i0, 1], p[i0, 2], p[i1, 0], p[i1, 1], p[i1, 2]
+            p2x, p2y, p2z = p[i2, 0], p[i2, 1], p[i2, 2]
+            n0x, n0y, n0z, n1x, n1y, n1z = n[i0, 0], n[i0, 1], n[i0, 2], n[i1, 0], n[i1, 1], n[i1, 2]
+            n2x, n2y, n2z = n[i2, 0], n[i2, 1], n[i2, 2]
+            sign, m = facing(screen_front[t], tri_material[s], tri_back[s])
+            f = triangle_face[s]
+            for c in range(col, end):
+                d, b0, b1, b2 = run_pixel(g, c - col)
+                if not depth_known:
+                    depth[row, c] = d
+                r, gr, b = phong_lit(b0, b1, b2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z,
+                                     n1x, n1y, n1z, n2x, n2y, n2z, sign, m, mats, lights, ga, env, variant)
+                rgb[row, c, 0] = r
+                rgb[row, c, 1] = gr
+                rgb[row, c, 2] = b
+                face[row, c] = f
+            col = end
 
 
 @jit(parallel=True)
 def resolve_shade_gouraud(ids, x, y, z, area, inv_w, corner_bary, source, screen_front, triangles, triangle_face,
                           tri_back, vertex_rgb, vertex_rgb_back, background, depth_known, rgb, depth, face):
-    """Resolve and interpolate vertex colours in one pass (Gouraud shading)."""
+    """Resolve and interpolate vertex colours in one pass (Gouraud shading),
+    in runs of one triangle along each row as `resolve_shade_phong`."""
     height, width = ids.shape
     for row in numba.prange(height):
-        for col in range(width):
+        col = 0
+        while col < width:
             t = ids[row, col]
+            end = run_end(ids, row, col)
             if t < 0:
-                _empty_pixel(row, col, background, rgb, depth, face)
+                for c in range(col, end):
+                    _empty_pixel(row, c, background, rgb, depth, face)
+                col = end
                 continue
-            e0, e1, e2 = pixel_edges(x, y, t, col, row)
-            if not depth_known:
-                depth[row, col] = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
-            b0, b1, b2 = source_barycentrics(e0, e1, e2, inv_w, corner_bary, t)
+            g = run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row)
             s = source[t]
-            r, g, b = gouraud_pixel(b0, b1, b2, s, screen_front[t], triangles, tri_back, vertex_rgb, vertex_rgb_back)
-            rgb[row, col, 0] = r
-            rgb[row, col, 1] = g
-            rgb[row, col, 2] = b
-            face[row, col] = triangle_face[s]
+            sign, _ = facing(screen_front[t], 0, tri_back[s])
+            colours = vertex_rgb_back if sign < 0 else vertex_rgb
+            i0, i1, i2 = triangles[s, 0], triangles[s, 1], triangles[s, 2]
+            r0, g0, b0 = colours[i0, 0], colours[i0, 1], colours[i0, 2]
+            r1, g1, b1 = colours[i1, 0], colours[i1, 1], colours[i1, 2]
+            r2, g2, b2 = colours[i2, 0], colours[i2, 1], colours[i2, 2]
+            f = triangle_face[s]
+            for c in range(col, end):
+                d, w0, w1, w2 = run_pixel(g, c - col)
+                if not depth_known:
+                    depth[row, c] = d
+                rgb[row, c, 0] = mix3(w0, w1, w2, r0, r1, r2)
+                rgb[row, c, 1] = mix3(w0, w1, w2, g0, g1, g2)
+                rgb[row, c, 2] = mix3(w0, w1, w2, b0, b1, b2)
+                face[row, c] = f
+            col = end
 
 
 @jit(parallel=True)
