@@ -102,7 +102,7 @@ def run_worker(threads: int, quick: bool, frames: int, json_path: Path, only: st
                          "(start it with NUMBA_NUM_THREADS set)")
     out = {"threads": threads, "machine": machine_line(), "frames": frames, "quick": quick,
            "loadavg_start": os.getloadavg(), "cases": []}
-    out["compile_s"] = warm_up()
+    out["compile_s"] = warm_up(fused=True)
 
     peer = None
     try:
@@ -229,7 +229,7 @@ scene = S.scene(case)
 if sys.argv[1] == "ours":
     import rasterizer as rz
     from rasterizer.kernels.warmup import warm_up
-    warm_up()
+    warm_up(fused=True)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     rz.render(scene)
 else:
@@ -536,10 +536,24 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
                                                           "of which peer fbo.read"], rows))
     L.append("")
     L.append(
-        "pack: mesh generation (UV sphere tessellation and normals) and concatenation into world-space arrays; "
-        "transform: view/clip transform and near-plane clipping; setup: perspective divide, viewport, 1/256 "
-        "snapping, edge set-up; visibility: the z-buffer or scanline fill; shade: view-space attribute transform "
-        "and per-pixel (or per-vertex) lighting; resolve: face ids and depth of the output.\n")
+        "pack: the mesh (cached UV sphere tessellation) and its concatenation into world-space arrays; "
+        "transform: one Numba pass per vertex (clip coordinates, outcodes against the clip planes, divide, "
+        "viewport, 1/256 snapping); setup: one Numba pass per triangle (culling, orientation, bounds, top-left "
+        "bias; the rare triangles crossing a clip plane are clipped and fanned); visibility: the z-buffer or "
+        "scanline fill, which keeps only a screen-triangle id and depth per pixel; shade: the view-space "
+        "attribute transform, per-vertex lighting for Gouraud, and one fused pass per pixel that resolves the "
+        "barycentrics of the visible triangle, shades and writes colour and face id (runs of one triangle along "
+        "a row share its loads and step its edge functions exactly); resolve: only what the fused pass does not "
+        "do (supersample filter, AOVs), so near zero here.\n")
+    L.append(
+        "How the time went down (docs/architecture.md has the designs): the front end (transform, setup) moved "
+        "from whole-array NumPy passes over every triangle corner to two Numba passes, per vertex then per "
+        "triangle; shading resolves each pixel itself instead of reading an (H, W, 3) barycentric buffer; the "
+        "lighting leaves lost divisions and a pow from their critical path (`shading.models.unit` takes one "
+        "square root and one division for vectors of moderate size, whole specular exponents are raised by "
+        "repeated squaring). Per-pixel lighting is what remains: at 1080p, Phong shading is most of the "
+        "frame, and it is scalar code (one pixel at a time, no SIMD across pixels), where llvmpipe shades "
+        "8 pixels per instruction in float32.\n")
     path.write_text("\n".join(L) + "\n")
 
 
@@ -554,6 +568,8 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "performance.md")
     ap.add_argument("--only", default=None, help="only cases whose name contains this (development)")
     ap.add_argument("--no-process", action="store_true", help="skip the teapot process and peak memory runs")
+    ap.add_argument("--report-from", type=Path, default=None,
+                    help="re-write the report from a previous run's raw results (docs/performance.json)")
     ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", type=Path, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -561,6 +577,14 @@ def main(argv=None):
 
     if args.worker is not None:
         run_worker(args.worker, args.quick, frames, args.json, args.only)
+        return
+
+    if args.report_from is not None:
+        raw = json.loads(args.report_from.read_text())
+        scaling = plot_scaling(raw["runs"], raw["quick"], args.out.parent / "img")
+        write_report(args.out, raw["runs"], raw["teapot"], raw["memory"], scaling, raw["quick"], raw["command"],
+                     raw["elapsed_s"])
+        print(f"re-wrote {args.out} from {args.report_from}")
         return
 
     start = time.perf_counter()
@@ -590,10 +614,15 @@ def main(argv=None):
                   "peer": peak_memory(mc, tmax, "peer")}
         print(f"  {memory}", flush=True)
 
-    scaling = plot_scaling(runs, args.quick, args.out.parent / "img")
     command = "python -m benchmarks.performance" + (" --quick" if args.quick else "") + (
         f" --threads {args.threads}" if args.threads != "1,2" else "") + (f" --frames {args.frames}" if args.frames else "")
-    write_report(args.out, runs, teapot, memory, scaling, args.quick, command, time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
+    # The raw numbers, next to the report: `--report-from` re-writes it without measuring again.
+    args.out.with_suffix(".json").write_text(json.dumps(
+        {"runs": runs, "teapot": teapot, "memory": memory, "quick": args.quick, "command": command,
+         "elapsed_s": elapsed}, indent=1) + "\n")
+    scaling = plot_scaling(runs, args.quick, args.out.parent / "img")
+    write_report(args.out, runs, teapot, memory, scaling, args.quick, command, elapsed)
     print(f"wrote {args.out} and {', '.join(str(p) for p in scaling['images'])} in "
           f"{time.perf_counter() - start:.0f} s")
 

@@ -122,41 +122,6 @@ def face_centroids(points: np.ndarray, face_indices: np.ndarray, face_offsets: n
     return out
 
 
-def _apply_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """`transforms.apply_points`, bit for bit: the same product and sum, the
-    translation added in place instead of into a second new array."""
-    out = p @ m[:3, :3].T
-    if not out.flags.c_contiguous or out.dtype != np.float64 or out.ndim != 2 or out.shape[1] != 3:
-        return apply_points(m, p)
-    out += m[:3, 3]
-    return out
-
-
-def _apply_directions(m3: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """`transforms.apply_directions`, bit for bit, without its slow parts.
-
-    The same BLAS product; the length is the same sum of squares in the same
-    order (``np.linalg.norm`` reduces the 3 squares left to right) without the
-    (N, 3) temporary and the strided reduction, and the division runs in place
-    when no length is zero (a masked division into zeros otherwise, as there)."""
-    out = v @ m3.T
-    if not out.flags.c_contiguous or out.dtype != np.float64 or out.ndim != 2 or out.shape[1] != 3:
-        return apply_directions(m3, v)
-    x, y, z = out[:, 0], out[:, 1], out[:, 2]
-    length = x * x
-    square = y * y
-    length += square
-    np.multiply(z, z, out=square)
-    length += square
-    np.sqrt(length, out=length)
-    positive = length > 0
-    length = length[:, None]
-    if positive.all():
-        out /= length
-        return out
-    return np.divide(out, length, out=np.zeros_like(out), where=positive[:, None])
-
-
 def pack_scene(scene: Scene) -> PackedScene:
     names = sorted(scene.materials)
     materials = [DEFAULT_MATERIAL] + [scene.materials[n] for n in names]
@@ -179,15 +144,15 @@ def pack_scene(scene: Scene) -> PackedScene:
             tris += v_base
         else:
             tris = mesh.triangles + v_base
-        p_world = _apply_points(m, mesh.positions)
+        p_world = apply_points(m, mesh.positions)
 
         parts["p"].append(p_world)
-        parts["n"].append(_apply_directions(nm, mesh.normals))
+        parts["n"].append(apply_directions(nm, mesh.normals))
         parts["tri"].append(tris)
         parts["tface"].append(mesh.triangle_face + f_base)
         parts["tmat"].append(np.full(len(tris), mat, dtype=np.int64))
         parts["tcull"].append(np.full(len(tris), obj.cull_backfaces, dtype=bool))
-        parts["fn"].append(_apply_directions(nm, mesh.face_normals))
+        parts["fn"].append(apply_directions(nm, mesh.face_normals))
         parts["fc"].append(face_centroids(p_world, mesh.face_indices, mesh.face_offsets))
         parts["fmat"].append(np.full(mesh.n_faces, mat, dtype=np.int64))
         parts["fobj"].append(np.full(mesh.n_faces, obj_id, dtype=np.int64))

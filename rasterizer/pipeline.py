@@ -83,12 +83,10 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
         from rasterizer.kernels.warmup import warm_up
 
         t_compile = time.perf_counter()
-        warm_up(method, settings.shading, render_plan.variant)
+        warm_up(method, settings.shading, render_plan.variant, fused=_fused(method, aovs))
         stats["time"]["compile"] += time.perf_counter() - t_compile
 
-    # Opaque paths on Numba resolve each pixel inside the shading pass
-    # (`shade_visible`); the normal AOV needs the resolved barycentrics.
-    fused = numba_backend and method != "abuffer" and "normal" not in aovs
+    fused = numba_backend and _fused(method, aovs)
     with clock("visibility"):
         if method == "abuffer":
             lists = _fragment_lists(screen, packed, settings)
@@ -291,6 +289,13 @@ def _visible(screen, method: str, backend: str) -> Fragments:
     from rasterizer.visibility.zbuffer import zbuffer
 
     return zbuffer(screen, backend)
+
+
+def _fused(method: str, aovs) -> bool:
+    """Whether the Numba backend resolves each pixel inside the shading pass
+    (`shade_visible`): the opaque paths, unless the normal AOV needs the
+    resolved barycentrics."""
+    return method != "abuffer" and "normal" not in aovs
 
 
 def _visible_ids(screen, method: str):

@@ -18,7 +18,7 @@ import pytest
 
 import rasterizer as rz
 from rasterizer.geometry.build import mesh_from_spec
-from rasterizer.geometry.transforms import apply_directions, apply_points, normal_matrix, world_from_object
+from rasterizer.geometry.transforms import apply_directions, normal_matrix, world_from_object
 from rasterizer.pack import PackedScene, face_centroids, material_rows, pack_scene
 from rasterizer.scene.schema import DEFAULT_MATERIAL
 
@@ -42,17 +42,17 @@ def reference_pack(scene) -> dict:
             tris = tris[:, [0, 2, 1]]
         counts = np.diff(mesh.face_offsets)
         face_of_index = np.repeat(np.arange(mesh.n_faces), counts)
-        p_world = apply_points(m, mesh.positions)
+        p_world = mesh.positions @ m[:3, :3].T + m[:3, 3]  # the straightforward apply_points
         centroids = np.zeros((mesh.n_faces, 3))
         np.add.at(centroids, face_of_index, p_world[mesh.face_indices])
         centroids /= np.maximum(counts, 1)[:, None]
         parts["p"].append(p_world)
-        parts["n"].append(apply_directions(nm, mesh.normals))
+        parts["n"].append(_apply_directions_reference(nm, mesh.normals))
         parts["tri"].append(tris + v_base)
         parts["tface"].append(mesh.triangle_face + f_base)
         parts["tmat"].append(np.full(len(tris), mat, dtype=np.int64))
         parts["tcull"].append(np.full(len(tris), obj.cull_backfaces, dtype=bool))
-        parts["fn"].append(apply_directions(nm, mesh.face_normals))
+        parts["fn"].append(_apply_directions_reference(nm, mesh.face_normals))
         parts["fc"].append(centroids)
         parts["fmat"].append(np.full(mesh.n_faces, mat, dtype=np.int64))
         parts["fobj"].append(np.full(mesh.n_faces, obj_id, dtype=np.int64))
@@ -213,11 +213,17 @@ def test_packed_arrays_never_alias_the_cached_primitive_meshes():
     assert_bitwise_equal(pack_scene(scene), {f.name: getattr(before, f.name) for f in dataclasses.fields(PackedScene)})
 
 
-def test_fast_apply_directions_equals_transforms_apply_directions():
+def _apply_directions_reference(m3, v):
+    """The straightforward formula `transforms.apply_directions` replaced."""
+    out = v @ m3.T
+    length = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
+
+
+def test_fast_apply_directions_equals_the_straightforward_formula():
     """Random matrices (mirrors, shears, huge and tiny scales) on random
-    directions, zero vectors and signed zeros: the same bytes as
-    `transforms.apply_directions` (including its zeros for zero lengths)."""
-    from rasterizer.pack import _apply_directions
+    directions, zero vectors and signed zeros: `transforms.apply_directions`
+    gives the same bytes as norm-and-divide (including zeros for zero lengths)."""
 
     rng = np.random.default_rng(11)
     v = rng.standard_normal((5000, 3)) * 10.0 ** rng.integers(-150, 150, size=(5000, 1))
@@ -229,8 +235,8 @@ def test_fast_apply_directions_equals_transforms_apply_directions():
         m[:3, :3] = m3
         nm = normal_matrix(m)
         for mat in (m3, nm):
-            assert _apply_directions(mat, v).tobytes() == apply_directions(mat, v).tobytes()
-    assert _apply_directions(np.eye(3), v[:0]).shape == (0, 3)
+            assert apply_directions(mat, v).tobytes() == _apply_directions_reference(mat, v).tobytes()
+    assert apply_directions(np.eye(3), v[:0]).shape == (0, 3)
 
 
 # --------------------------------------------------------------------------- the display image, in place

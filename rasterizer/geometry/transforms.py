@@ -105,8 +105,13 @@ def normal_matrix(m: np.ndarray) -> np.ndarray:
 
 
 def apply_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(N, 3) points through a 4x4 affine matrix."""
-    return p @ m[:3, :3].T + m[:3, 3]
+    """(N, 3) points through a 4x4 affine matrix (the translation added in
+    place: one new array, not two)."""
+    out = p @ m[:3, :3].T
+    if out.dtype != np.float64 or out.ndim != 2 or not out.flags.c_contiguous:
+        return out + m[:3, 3]
+    out += m[:3, 3]
+    return out
 
 
 def apply_homogeneous(m: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -122,7 +127,25 @@ def apply_homogeneous(m: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def apply_directions(m3: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(N, 3) directions through a 3x3 matrix, renormalized (zero stays zero)."""
+    """(N, 3) directions through a 3x3 matrix, renormalized (zero stays zero).
+
+    The length is the sum of squares left to right, as `np.linalg.norm`
+    reduces three components, without its (N, 3) temporary; the division
+    runs in place unless some length is zero."""
     out = v @ m3.T
-    length = np.linalg.norm(out, axis=1, keepdims=True)
-    return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
+    if out.dtype != np.float64 or out.ndim != 2 or out.shape[1] != 3 or not out.flags.c_contiguous:
+        length = np.linalg.norm(out, axis=1, keepdims=True)
+        return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
+    x, y, z = out[:, 0], out[:, 1], out[:, 2]
+    length = x * x
+    square = y * y
+    length += square
+    np.multiply(z, z, out=square)
+    length += square
+    np.sqrt(length, out=length)
+    positive = length > 0
+    length = length[:, None]
+    if positive.all():
+        out /= length
+        return out
+    return np.divide(out, length, out=np.zeros_like(out), where=positive[:, None])

@@ -1,6 +1,6 @@
 """Compile (or load from Numba's cache) the kernels a render needs, on a tiny input.
 
-The pipeline calls `warm_up(method, mode, variant)` before its timed
+The pipeline calls `warm_up(method, mode, variant, fused)` before its timed
 stages, so the first-call cost is reported as `stats["time"]["compile"]`
 and never mixed into render time. Only the kernels that render will run
 are loaded: the visibility path the plan chose and the shading kernels of
@@ -45,11 +45,20 @@ def warm_front_end() -> float:
     return time.perf_counter() - start
 
 
-def _warm_visibility(method: str):
-    from rasterizer.visibility.zbuffer import zbuffer
+def _warm_visibility(method: str, fused: bool):
+    """The fill of `method`; with `fused` false also the shared resolve (its Fragments returned)."""
+    from rasterizer.visibility.zbuffer import zbuffer, zbuffer_visible
 
     screen = _tiny_screen()
-    frags = zbuffer(screen, "numba")  # the shared resolve runs on every path
+    if fused:
+        if method == "scanline":
+            from rasterizer.visibility.scanline import scanline_visible
+
+            scanline_visible(screen, "numba")
+        else:
+            zbuffer_visible(screen, "numba")
+        return None
+    frags = zbuffer(screen, "numba")  # the shared resolve runs on every unfused path
     if method == "scanline":
         from rasterizer.visibility.scanline import scanline
 
@@ -66,6 +75,8 @@ def _warm_visibility(method: str):
 
 
 def _warm_shading(mode: str, variant: int, frags):
+    """The shading kernels of `mode`: on `frags` (unfused), or the fused
+    resolve-and-shade pass when `frags` is None."""
     from rasterizer.kernels import shade
     from rasterizer.kernels.jit import call_variant
     from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
@@ -78,20 +89,22 @@ def _warm_shading(mode: str, variant: int, frags):
     ga = np.zeros(3)
     out_pts = np.empty((3, 3))
     env = np.zeros(ENV_COLUMNS)
-    tri, bary, front = frags.triangle, frags.bary, frags.front
     triangles = np.array([[0, 1, 2]], dtype=np.int64)
     img = np.empty((2, 2, 3))
     tmat = np.zeros(1, dtype=np.int64)
     tback = np.full(1, -1, dtype=np.int64)
-    if mode == "phong":
-        call_variant(shade.shade_pixels_phong, variant, tri, front, bary, triangles, p, n, tmat, tback, mats, lights,
-                     ga, env, ga, img)
-    else:
+    if mode != "phong":  # per-vertex or per-face lighting
         call_variant(shade.shade_points, variant, p, n, mat, mats, lights, ga, env, out_pts)
-    if mode == "gouraud":
-        shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, ga, img)
-    if mode == "flat":
-        shade.lookup_face_colors(tri, front, tmat, tback, out_pts, out_pts, ga, img)
+    if frags is not None:
+        tri, bary, front = frags.triangle, frags.bary, frags.front
+        if mode == "phong":
+            call_variant(shade.shade_pixels_phong, variant, tri, front, bary, triangles, p, n, tmat, tback, mats,
+                         lights, ga, env, ga, img)
+        elif mode == "gouraud":
+            shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, ga, img)
+        else:
+            shade.lookup_face_colors(tri, front, tmat, tback, out_pts, out_pts, ga, img)
+        return
     # The fused resolve-and-shade of the opaque paths (`shading.shade.shade_visible`).
     screen = _tiny_screen()
     ids = np.zeros((2, 2), dtype=np.int64)
@@ -106,24 +119,27 @@ def _warm_shading(mode: str, variant: int, frags):
         shade.resolve_shade_flat(*geometry, tmat, tback, out_pts, out_pts, ga, False, img, depth, face)
 
 
-def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL) -> float:
-    """Seconds spent compiling or loading the kernels of (method, mode, variant);
-    0 when this process already has them."""
-    key = (method, mode, variant)
+def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fused: bool = False) -> float:
+    """Seconds spent compiling or loading the kernels of (method, mode,
+    variant), for the fused resolve-and-shade pass (`fused`, the pipeline's
+    opaque Numba paths) or the resolve then shade; 0 when this process
+    already has them."""
+    key = (method, mode, variant, fused)
     if key in _done:
         return 0.0
     start = time.perf_counter()
     warm_front_end()
-    frags = _warm_visibility(method)
+    frags = _warm_visibility(method, fused and method != "abuffer")
     _warm_shading(mode, variant, frags)
     _done.add(key)
     return time.perf_counter() - start
 
 
 def warm_everything() -> float:
-    """Every visibility path and shading mode with the full variant (tests, benchmarks)."""
+    """Every visibility path and shading mode with the full variant, fused and not (tests, benchmarks)."""
     total = 0.0
     for method in ("zbuffer", "scanline", "abuffer"):
         for mode in ("phong", "gouraud", "flat"):
-            total += warm_up(method, mode, ALL)
+            for fused in (False, True):
+                total += warm_up(method, mode, ALL, fused and method != "abuffer")
     return total

@@ -133,6 +133,10 @@ def back_material_rows(scene, packed) -> tuple[np.ndarray, np.ndarray, np.ndarra
             obj_back[i] = rows.get(back, 0)
             obj_two_sided[i] = True
     material_two_sided = np.array([bool(getattr(m, "two_sided", False)) for m in packed.materials], dtype=bool)
+    if not (scene.render.two_sided or material_two_sided.any() or obj_two_sided.any()):
+        # Nothing is two-sided (the common case): no per-face work.
+        return (np.full(len(packed.face_material), -1, dtype=np.int64), np.full(len(packed.triangles), -1, dtype=np.int64),
+                np.full(len(packed.positions), -1, dtype=np.int64))
     fmat = packed.face_material
     fobj = packed.face_object
     two_sided = scene.render.two_sided | material_two_sided[fmat] | obj_two_sided[fobj]
