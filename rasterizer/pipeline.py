@@ -17,7 +17,7 @@ import numpy as np
 
 from rasterizer.geometry.clipping import clip_triangles
 from rasterizer.geometry.transforms import apply_directions, apply_homogeneous, apply_points, clip_from_view, view_from_world
-from rasterizer.pack import material_rows, pack_scene
+from rasterizer.pack import material_rows, pack_scene, packed_scene
 from rasterizer.plan import plan
 from rasterizer.result import Result
 from rasterizer.scene.errors import SceneError
@@ -48,7 +48,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     clock = _StageClock(stats["time"], progress)
 
     with clock("pack"):
-        packed = pack_scene(scene)
+        packed = packed_scene(scene)
     if settings.visibility == "raycast":
         return _render_raycast(scene, packed, stats, clock, prune)
     s = settings.samples
