@@ -392,8 +392,9 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "- **Ours**: `rasterizer.render(scene)` with `visibility = \"auto\"` (the plan picks scanline or z-buffer; "
         "column *vis*); frame time = `result.stats[\"time\"][\"render\"]`, the sum of the stages pack, transform, "
         "setup, visibility, shade and resolve, compile excluded. The scene is validated once per case, outside the "
-        "timing; **pack regenerates the mesh every frame** (the UV sphere or teapot tessellation, normals), which "
-        "the peer does not do, so the table also shows ours without pack.")
+        "timing. Pack (meshes to world-space arrays) runs on the warm-up frame; later frames of the same scene "
+        "reuse its read-only arrays (`pack.packed_scene`), as the peer uploads its vertex buffers once per case, "
+        "so *ours w/o pack* now differs from *ours* only by that lookup.")
     L.append(
         "- **Peer** (`benchmarks/peers/opengl.py`): moderngl on Mesa llvmpipe through EGL, GLSL 330 shaders with the "
         "same lighting formulas, the same packed world-space triangles and normals (float32), the same view and "
@@ -536,7 +537,7 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
                                                           "of which peer fbo.read"], rows))
     L.append("")
     L.append(
-        "pack: the mesh (cached UV sphere tessellation) and its concatenation into world-space arrays; "
+        "pack: the meshes as world-space arrays, reused from the first frame (near zero); "
         "transform: one Numba pass per vertex (clip coordinates, outcodes against the clip planes, divide, "
         "viewport, 1/256 snapping); setup: one Numba pass per triangle (culling, orientation, bounds, top-left "
         "bias; the rare triangles crossing a clip plane are clipped and fanned); visibility: the z-buffer or "
