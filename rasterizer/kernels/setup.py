@@ -107,6 +107,14 @@ def _write(o, x0, y0, z0, w0, x1, y1, z1, w1, x2, y2, z2, w2, corner_bary, sourc
     front[o] = is_front
 
 
+@jit
+def _screen_arrays(n):
+    """Uninitialized arrays for n screen triangles, in `ScreenTriangles` field order."""
+    return (np.empty((n, 3), np.int64), np.empty((n, 3), np.int64), np.empty((n, 3)), np.empty((n, 3)),
+            np.empty(n, np.int64), np.empty((n, 3), np.int64), np.empty((n, 4), np.int64), np.empty((n, 3, 3)),
+            np.empty(n, np.int64), np.empty(n, np.bool_))
+
+
 @jit(parallel=True)
 def _classify(triangles, outcode, sx, sy, cull, width, height, status):
     for t in numba.prange(triangles.shape[0]):
@@ -126,17 +134,7 @@ def _clip_straddlers(ids, triangles, clip, cull, guard, width, height):
     """Clip, fan and set up the straddling triangles `ids` (serially: they are
     few). Returns the pieces as arrays plus, per straddler, its first piece
     and its number of kept pieces."""
-    cap = len(ids) * (MAX_POLYGON - 2)
-    x = np.empty((cap, 3), np.int64)
-    y = np.empty((cap, 3), np.int64)
-    z = np.empty((cap, 3))
-    iw = np.empty((cap, 3))
-    area = np.empty(cap, np.int64)
-    bias = np.empty((cap, 3), np.int64)
-    bbox = np.empty((cap, 4), np.int64)
-    bary = np.empty((cap, 3, 3))
-    src = np.empty(cap, np.int64)
-    front = np.empty(cap, np.bool_)
+    x, y, z, iw, area, bias, bbox, bary, src, front = _screen_arrays(len(ids) * (MAX_POLYGON - 2))
     first = np.empty(len(ids), np.int64)
     count = np.zeros(len(ids), np.int64)
     corners = np.empty((3, 4))
@@ -189,17 +187,7 @@ def setup_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard, wi
             s += 1
         else:
             offset[t + 1] = offset[t] + (status[t] == KEPT)
-    total = offset[n]
-    x = np.empty((total, 3), np.int64)
-    y = np.empty((total, 3), np.int64)
-    z = np.empty((total, 3))
-    iw = np.empty((total, 3))
-    area = np.empty(total, np.int64)
-    bias = np.empty((total, 3), np.int64)
-    bbox = np.empty((total, 4), np.int64)
-    bary = np.empty((total, 3, 3))
-    src = np.empty(total, np.int64)
-    front = np.empty(total, np.bool_)
+    x, y, z, iw, area, bias, bbox, bary, src, front = _screen_arrays(offset[n])
     # Which straddler each straddling triangle is (for the parallel copy).
     straddler_of = np.full(n, -1, np.int64)
     for i in range(len(straddlers)):

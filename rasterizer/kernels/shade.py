@@ -108,6 +108,20 @@ def _empty_pixel(row, col, background, rgb, depth, face):
     face[row, col] = -1
 
 
+@jit
+def next_run(ids, row, col, background, rgb, depth, face):
+    """From `col` on, write the empty pixels of the row (background, inf, -1)
+    and return (start, end) of the next run of one screen triangle, or
+    (width, width) at the end of the row."""
+    width = ids.shape[1]
+    while col < width and ids[row, col] < 0:
+        _empty_pixel(row, col, background, rgb, depth, face)
+        col += 1
+    if col == width:
+        return col, col
+    return col, run_end(ids, row, col)
+
+
 @jit(parallel=True)
 def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_front, triangles, triangle_face, p, n,
                         tri_material, tri_back, mats, lights, ga, env, background, depth_known, rgb, depth, face,
@@ -122,15 +136,9 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
     numba.literally(variant)
     height, width = ids.shape
     for row in numba.prange(height):
-        col = 0
+        col, end = next_run(ids, row, 0, background, rgb, depth, face)
         while col < width:
             t = ids[row, col]
-            end = run_end(ids, row, col)
-            if t < 0:
-                for c in range(col, end):
-                    _empty_pixel(row, c, background, rgb, depth, face)
-                col = end
-                continue
             g = run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row)
             s = source[t]
             i0, i1, i2 = triangles[s, 0], triangles[s, 1], triangles[s, 2]
@@ -150,7 +158,7 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
                 rgb[row, c, 1] = gr
                 rgb[row, c, 2] = b
                 face[row, c] = f
-            col = end
+            col, end = next_run(ids, row, end, background, rgb, depth, face)
 
 
 @jit(parallel=True)
@@ -160,15 +168,9 @@ def resolve_shade_gouraud(ids, x, y, z, area, inv_w, corner_bary, source, screen
     in runs of one triangle along each row as `resolve_shade_phong`."""
     height, width = ids.shape
     for row in numba.prange(height):
-        col = 0
+        col, end = next_run(ids, row, 0, background, rgb, depth, face)
         while col < width:
             t = ids[row, col]
-            end = run_end(ids, row, col)
-            if t < 0:
-                for c in range(col, end):
-                    _empty_pixel(row, c, background, rgb, depth, face)
-                col = end
-                continue
             g = run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row)
             s = source[t]
             sign, _ = facing(screen_front[t], 0, tri_back[s])
@@ -186,7 +188,7 @@ def resolve_shade_gouraud(ids, x, y, z, area, inv_w, corner_bary, source, screen
                 rgb[row, c, 1] = mix3(w0, w1, w2, g0, g1, g2)
                 rgb[row, c, 2] = mix3(w0, w1, w2, b0, b1, b2)
                 face[row, c] = f
-            col = end
+            col, end = next_run(ids, row, end, background, rgb, depth, face)
 
 
 @jit(parallel=True)
