@@ -117,6 +117,8 @@ def _screen_arrays(n):
 
 @jit(parallel=True)
 def _classify(triangles, outcode, sx, sy, cull, width, height, status):
+    """Per triangle: KEPT (all corners inside, and it covers a pixel centre
+    once oriented and culled), DROPPED, or STRADDLING a clip plane."""
     for t in numba.prange(triangles.shape[0]):
         a, b, c = triangles[t, 0], triangles[t, 1], triangles[t, 2]
         ca, cb, cc = outcode[a], outcode[b], outcode[c]
