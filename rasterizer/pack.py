@@ -199,17 +199,16 @@ def packed_scene(scene: Scene) -> PackedScene:
     rendered again (another frame, another camera, other render settings):
     the retained-mode analogue of uploading vertex buffers once. Scenes are
     immutable values (frozen dataclasses, read-only mappings), so the key is
-    the identity of `scene.objects` and `scene.materials`; the cached
-    arrays are made read-only, so no stage can change them for the next
-    frame. A mesh file edited on disk is read again only by a new Scene."""
+    the identity of `scene.objects` and `scene.materials`. No stage writes
+    into packed arrays (a test renders every path twice and compares them);
+    they stay writeable because Numba compiles a separate kernel for
+    read-only arrays, which the warm-up would then have to match. A mesh
+    file edited on disk is read again only by a new Scene."""
     for i, (objects, materials, packed) in enumerate(_packed_cache):
         if objects is scene.objects and materials is scene.materials:
             _packed_cache.append(_packed_cache.pop(i))  # by position: entries hold arrays, never compare them
             return packed
     packed = pack_scene(scene)
-    for value in vars(packed).values():
-        if isinstance(value, np.ndarray):
-            value.flags.writeable = False
     _packed_cache.append((scene.objects, scene.materials, packed))
     del _packed_cache[:-PACKED_CACHE_SIZE]
     return packed

@@ -13,7 +13,7 @@ from rasterizer.pack import PACKED_CACHE_SIZE, pack_scene, packed_scene
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 
-def test_same_scene_reuses_read_only_arrays_equal_to_a_fresh_pack():
+def test_same_scene_reuses_arrays_equal_to_a_fresh_pack():
     scene = rz.load_scene(SCENES / "spheres.toml")
     a = packed_scene(scene)
     assert packed_scene(scene) is a
@@ -24,10 +24,25 @@ def test_same_scene_reuses_read_only_arrays_equal_to_a_fresh_pack():
     for f in dataclasses.fields(fresh):
         value = getattr(a, f.name)
         if isinstance(value, np.ndarray):
-            assert not value.flags.writeable, f.name
             np.testing.assert_array_equal(value, getattr(fresh, f.name))
-    with pytest.raises(ValueError):
-        a.positions[0, 0] = 1.0
+
+
+@pytest.mark.parametrize("name", ["two_sided", "transparency", "antialias", "fog"])
+@pytest.mark.parametrize("visibility", ["zbuffer", "scanline", "abuffer", "raycast"])
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
+def test_rendering_never_writes_into_the_reused_packed_arrays(name, visibility, shading):
+    scene = rz.load_scene(SCENES / f"{name}.toml")
+    w, h = max(scene.render.width // 8, 4), max(scene.render.height // 8, 4)
+    packed = packed_scene(scene)
+    before = {f.name: getattr(packed, f.name).copy() for f in dataclasses.fields(packed)
+              if isinstance(getattr(packed, f.name), np.ndarray)}
+    for backend in ("numba", "numpy"):
+        first = rz.render(scene, visibility=visibility, shading=shading, backend=backend, width=w, height=h)
+        again = rz.render(scene, visibility=visibility, shading=shading, backend=backend, width=w, height=h)
+        np.testing.assert_array_equal(first.rgb, again.rgb)
+    assert packed_scene(scene) is packed
+    for field, value in before.items():
+        np.testing.assert_array_equal(getattr(packed, field), value, err_msg=field)
 
 
 def test_other_objects_or_materials_are_packed_anew():

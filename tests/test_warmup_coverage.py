@@ -1,0 +1,65 @@
+"""The warm-up loads every kernel a render runs: nothing compiles (or loads
+from the cache) inside the timed stages, so `stats["time"]` never hides a
+compile. Checked in a fresh process, where no earlier test has loaded the
+kernels: the Numba dispatchers' signature lists may grow only inside the
+warm-up calls, never between them or after them."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SCRIPT = r"""
+import json, sys
+import rasterizer as rz
+from rasterizer.kernels import warmup
+import rasterizer.kernels.abuffer, rasterizer.kernels.raster, rasterizer.kernels.scanline
+import rasterizer.kernels.setup, rasterizer.kernels.shade
+modules = [rasterizer.kernels.abuffer, rasterizer.kernels.raster, rasterizer.kernels.scanline,
+           rasterizer.kernels.setup, rasterizer.kernels.shade]
+
+def signatures():
+    return {f"{m.__name__}.{k}": len(v.signatures) for m in modules for k, v in vars(m).items()
+            if hasattr(v, "signatures")}
+
+leaks = []
+state = {"snapshot": None, "where": "before the render"}
+
+def check(where):
+    now = signatures()
+    if state["snapshot"] is not None:
+        grew = sorted(k for k in now if now[k] != state["snapshot"].get(k, 0))
+        if grew:
+            leaks.append([case, state["where"], grew])
+    state["snapshot"], state["where"] = now, where
+
+def wrap(fn, label):
+    def wrapped(*a, **k):
+        check("inside warm-up")  # what ran since the last warm-up call must not have compiled
+        out = fn(*a, **k)
+        state["snapshot"], state["where"] = signatures(), f"the stages after {label}"
+        return out
+    return wrapped
+
+warmup.warm_front_end = wrap(warmup.warm_front_end, "warm_front_end")
+warmup.warm_up = wrap(warmup.warm_up, "warm_up")
+for case in json.loads(sys.argv[1]):
+    name, visibility, shading = case
+    scene = rz.load_scene(f"scenes/{name}.toml")
+    state["snapshot"] = None
+    rz.render(scene, visibility=visibility, shading=shading, width=24, height=16)
+    check("end")
+print(json.dumps(leaks))
+"""
+
+CASES = [[name, vis, mode] for name in ("teapot", "two_sided") for vis in ("zbuffer", "scanline")
+         for mode in ("phong", "gouraud", "flat")] + [["transparency", "abuffer", "phong"]]
+
+
+def test_no_kernel_is_loaded_or_compiled_inside_the_timed_stages():
+    proc = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(CASES)], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    leaks = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert leaks == [], leaks
