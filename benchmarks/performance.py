@@ -393,7 +393,7 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "column *vis*); frame time = `result.stats[\"time\"][\"render\"]`, the sum of the stages pack, transform, "
         "setup, visibility, shade and resolve, compile excluded. The scene is validated once per case, outside the "
         "timing. Pack (meshes to world-space arrays) runs on the warm-up frame; later frames of the same scene "
-        "reuse its read-only arrays (`pack.packed_scene`), as the peer uploads its vertex buffers once per case, "
+        "reuse its arrays (`pack.packed_scene`), as the peer uploads its vertex buffers once per case, "
         "so *ours w/o pack* now differs from *ours* only by that lookup.")
     L.append(
         "- **Peer** (`benchmarks/peers/opengl.py`): moderngl on Mesa llvmpipe through EGL, GLSL 330 shaders with the "
