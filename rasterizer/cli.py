@@ -178,6 +178,7 @@ def _positive_int(text: str) -> int:
 SHADING_CHOICES = ("flat", "gouraud", "phong")
 VISIBILITY_CHOICES = ("auto", "scanline", "zbuffer", "abuffer", "raycast")
 BACKEND_CHOICES = ("numba", "numpy")
+PRECISION_CHOICES = ("float64", "float32")  # schema.SHADING_PRECISIONS
 TONE_CHOICES = ("none", "reinhard")  # schema.TONES
 AOV_CHOICES = ("depth", "normal", "face")  # shading.aov.AOV_NAMES
 
@@ -250,6 +251,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--shading", choices=SHADING_CHOICES)
     r.add_argument("--visibility", choices=VISIBILITY_CHOICES)
     r.add_argument("--backend", choices=BACKEND_CHOICES)
+    r.add_argument("--shading-precision", choices=PRECISION_CHOICES,
+                   help="float type of the lighting arithmetic (geometry and depth stay float64)")
     r.add_argument("--samples", metavar="N", type=_positive_int, help="supersampling per axis")
     r.add_argument(
         "--aov",
@@ -437,7 +440,7 @@ def cmd_render(args) -> int:
     settings: list[tuple[str, Any]] = []
     if args.size is not None:
         settings += [("render.width", args.size[0]), ("render.height", args.size[1])]
-    for name in ("shading", "visibility", "backend", "samples"):
+    for name in ("shading", "visibility", "backend", "samples", "shading_precision"):
         value = getattr(args, name)
         if value is not None:
             settings.append((f"render.{name}", value))

@@ -33,7 +33,7 @@ Progress = Callable[[str, int, int], None]
 STAGES = ("pack", "transform", "setup", "plan", "visibility", "shade", "resolve")
 
 _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage",
-                     "two_sided", "viewer"}
+                     "two_sided", "viewer", "shading_precision"}
 
 
 def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, **overrides) -> Result:
@@ -83,7 +83,8 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
         from rasterizer.kernels.warmup import warm_up
 
         t_compile = time.perf_counter()
-        warm_up(method, settings.shading, render_plan.variant, fused=_fused(method, aovs))
+        warm_up(method, settings.shading, render_plan.variant, fused=_fused(method, aovs),
+                precision=settings.shading_precision)
         stats["time"]["compile"] += time.perf_counter() - t_compile
 
     fused = numba_backend and _fused(method, aovs)
@@ -150,7 +151,7 @@ def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shad
     face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
     # Face centroids and plane normals are lit only by flat shading.
     face_rows = slice(None) if settings.shading == "flat" else slice(0, 0)
-    return ShadingInputs(
+    inputs = ShadingInputs(
         triangles=packed.triangles,
         triangle_face=packed.triangle_face,
         triangle_material=packed.triangle_material,
@@ -170,6 +171,9 @@ def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shad
         vertex_back_material=vertex_back,
         variant=render_plan.variant,
     )
+    if settings.shading_precision != "float64":
+        inputs = inputs.in_precision(settings.shading_precision)
+    return inputs
 
 
 def _render_raycast(scene: Scene, packed, stats: dict, clock, prune: bool) -> Result:

@@ -84,6 +84,7 @@ class RenderPlan:
     pruned: bool = True
     variant: int = ALL_TERMS  # shading kernel variant bits (`shading.variants`)
     options: tuple[str, ...] = ()  # scene-wide lighting options that run (fog, two-sided, viewer)
+    shading_precision: str = "float64"  # the float type of the lighting kernels (`kernels.float32`)
 
     @property
     def kept_lights(self) -> tuple[int, ...]:
@@ -107,7 +108,8 @@ class RenderPlan:
 
     def __str__(self) -> str:
         lines = [f"visibility: {self.visibility} ({self.visibility_reason})"]
-        lines.append(f"shading: {self.shading}, kernel {self.kernel_variant}")
+        precision = "" if self.shading_precision == "float64" else f", lit in {self.shading_precision}"
+        lines.append(f"shading: {self.shading}, kernel {self.kernel_variant}{precision}")
         if self.options:
             lines.append("options: " + ", ".join(self.options))
         if self.supersampling > 1:
@@ -254,6 +256,7 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         pruned=prune,
         variant=_variant(mat_plans, materials, light_plans, scene) if prune else ALL_TERMS,
         options=tuple(options),
+        shading_precision=settings.shading_precision,
     )
 
 

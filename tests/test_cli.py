@@ -142,6 +142,7 @@ def test_cli_choices_match_schema():
     assert cli.SHADING_CHOICES == schema.SHADING_MODES
     assert cli.VISIBILITY_CHOICES == schema.VISIBILITY_METHODS
     assert cli.BACKEND_CHOICES == schema.BACKENDS
+    assert cli.PRECISION_CHOICES == schema.SHADING_PRECISIONS
 
 
 # --------------------------------------------------------------------------- check

@@ -20,9 +20,15 @@ import rasterizer.kernels.setup, rasterizer.kernels.shade
 modules = [rasterizer.kernels.abuffer, rasterizer.kernels.raster, rasterizer.kernels.scanline,
            rasterizer.kernels.setup, rasterizer.kernels.shade]
 
+from rasterizer.kernels import float32
+
 def signatures():
-    return {f"{m.__name__}.{k}": len(v.signatures) for m in modules for k, v in vars(m).items()
-            if hasattr(v, "signatures")}
+    found = {f"{m.__name__}.{k}": len(v.signatures) for m in modules for k, v in vars(m).items()
+             if hasattr(v, "signatures")}
+    # The float32 twins (`kernels.float32`), made on first use.
+    found.update({f"{b.__module__}.{b.__qualname__}_float32": len(t.signatures)
+                  for b, t in float32._twins.items() if hasattr(t, "signatures")})
+    return found
 
 leaks = []
 state = {"snapshot": None, "where": "before the render"}
@@ -46,16 +52,17 @@ def wrap(fn, label):
 warmup.warm_front_end = wrap(warmup.warm_front_end, "warm_front_end")
 warmup.warm_up = wrap(warmup.warm_up, "warm_up")
 for case in json.loads(sys.argv[1]):
-    name, visibility, shading = case
+    name, visibility, shading, precision = case
     scene = rz.load_scene(f"scenes/{name}.toml")
     state["snapshot"] = None
-    rz.render(scene, visibility=visibility, shading=shading, width=24, height=16)
+    rz.render(scene, visibility=visibility, shading=shading, width=24, height=16, shading_precision=precision)
     check("end")
 print(json.dumps(leaks))
 """
 
-CASES = [[name, vis, mode] for name in ("teapot", "two_sided") for vis in ("zbuffer", "scanline")
-         for mode in ("phong", "gouraud", "flat")] + [["transparency", "abuffer", "phong"]]
+CASES = [[name, vis, mode, precision] for precision in ("float64", "float32") for name in ("teapot", "two_sided")
+         for vis in ("zbuffer", "scanline") for mode in ("phong", "gouraud", "flat")]
+CASES += [["transparency", "abuffer", "phong", precision] for precision in ("float64", "float32")]
 
 
 def test_no_kernel_is_loaded_or_compiled_inside_the_timed_stages():

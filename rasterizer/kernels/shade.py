@@ -25,6 +25,10 @@ from rasterizer.kernels.raster import mix3, pixel_edges, run_end, run_geometry, 
 from rasterizer.visibility.edges import screen_depth
 from rasterizer.shading.illumination import facing, illuminate
 
+#: The float type per-pixel lighting runs in, and its float32 twins' value.
+SHADING_FLOAT = np.float64
+FLOAT32_VALUES = {"SHADING_FLOAT": np.float32}
+
 
 @jit(parallel=True)
 def shade_points(p, n, material, mats, lights, ga, env, out, variant):
@@ -55,7 +59,10 @@ def phong_pixel(w0, w1, w2, t, front, triangles, p, n, tri_material, tri_back, m
 @jit
 def phong_lit(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y, n2z,
               sign, m, mats, lights, ga, env, variant):
-    """Interpolate the corners' view-space position and normal, light it."""
+    """Interpolate the corners' view-space position and normal, light it.
+    The barycentrics come from the resolve in float64; lighting starts here,
+    in SHADING_FLOAT (np.float32 in the float32 twins, `kernels.float32`)."""
+    w0, w1, w2 = SHADING_FLOAT(w0), SHADING_FLOAT(w1), SHADING_FLOAT(w2)
     px = mix3(w0, w1, w2, p0x, p1x, p2x)
     py = mix3(w0, w1, w2, p0y, p1y, p2y)
     pz = mix3(w0, w1, w2, p0z, p1z, p2z)

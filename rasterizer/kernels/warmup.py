@@ -74,36 +74,41 @@ def _warm_visibility(method: str, fused: bool):
     return frags
 
 
-def _warm_shading(mode: str, variant: int, frags):
-    """The shading kernels of `mode`: on `frags` (unfused), or the fused
-    resolve-and-shade pass when `frags` is None."""
+def _warm_shading(mode: str, variant: int, frags, precision: str):
+    """The shading kernels of `mode`, lighting in `precision`: on `frags`
+    (unfused), or the fused resolve-and-shade pass when `frags` is None."""
     from rasterizer.kernels import shade
+    from rasterizer.kernels.float32 import for_precision, shading_dtype
     from rasterizer.kernels.jit import call_variant
     from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
 
-    p = np.zeros((3, 3))
-    n = np.tile([0.0, 0.0, 1.0], (3, 1))
+    # The lighting inputs in the shading dtype (`ShadingInputs.in_precision`),
+    # everything else as the pipeline passes it.
+    dtype = shading_dtype(precision)
+    p = np.zeros((3, 3), dtype=dtype)
+    n = np.tile(np.array([0.0, 0.0, 1.0], dtype=dtype), (3, 1))
     mat = np.zeros(3, dtype=np.int64)
-    mats = np.zeros((1, MATERIAL_COLUMNS))
-    lights = np.zeros((1, LIGHT_COLUMNS))
-    ga = np.zeros(3)
+    mats = np.zeros((1, MATERIAL_COLUMNS), dtype=dtype)
+    lights = np.zeros((1, LIGHT_COLUMNS), dtype=dtype)
+    ga = np.zeros(3, dtype=dtype)
+    bg = np.zeros(3)
     out_pts = np.empty((3, 3))
-    env = np.zeros(ENV_COLUMNS)
+    env = np.zeros(ENV_COLUMNS, dtype=dtype)
     triangles = np.array([[0, 1, 2]], dtype=np.int64)
     img = np.empty((2, 2, 3))
     tmat = np.zeros(1, dtype=np.int64)
     tback = np.full(1, -1, dtype=np.int64)
     if mode != "phong":  # per-vertex or per-face lighting
-        call_variant(shade.shade_points, variant, p, n, mat, mats, lights, ga, env, out_pts)
+        call_variant(for_precision(shade.shade_points, precision), variant, p, n, mat, mats, lights, ga, env, out_pts)
     if frags is not None:
         tri, bary, front = frags.triangle, frags.bary, frags.front
         if mode == "phong":
-            call_variant(shade.shade_pixels_phong, variant, tri, front, bary, triangles, p, n, tmat, tback, mats,
-                         lights, ga, env, ga, img)
+            call_variant(for_precision(shade.shade_pixels_phong, precision), variant, tri, front, bary, triangles, p,
+                         n, tmat, tback, mats, lights, ga, env, bg, img)
         elif mode == "gouraud":
-            shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, ga, img)
+            shade.interpolate_vertex_colors(tri, front, bary, triangles, tback, out_pts, out_pts, bg, img)
         else:
-            shade.lookup_face_colors(tri, front, tmat, tback, out_pts, out_pts, ga, img)
+            shade.lookup_face_colors(tri, front, tmat, tback, out_pts, out_pts, bg, img)
         return
     # The fused resolve-and-shade of the opaque paths (`shading.shade.shade_visible`).
     screen = _tiny_screen()
@@ -111,26 +116,27 @@ def _warm_shading(mode: str, variant: int, frags):
     geometry = (ids, screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source, screen.front)
     depth, face = np.empty((2, 2)), np.empty((2, 2), dtype=np.int64)
     if mode == "phong":
-        call_variant(shade.resolve_shade_phong, variant, *geometry, triangles, tmat, p, n, tmat, tback, mats, lights,
-                     ga, env, ga, False, img, depth, face)
+        call_variant(for_precision(shade.resolve_shade_phong, precision), variant, *geometry, triangles, tmat, p, n,
+                     tmat, tback, mats, lights, ga, env, bg, False, img, depth, face)
     elif mode == "gouraud":
-        shade.resolve_shade_gouraud(*geometry, triangles, tmat, tback, out_pts, out_pts, ga, False, img, depth, face)
+        shade.resolve_shade_gouraud(*geometry, triangles, tmat, tback, out_pts, out_pts, bg, False, img, depth, face)
     else:
-        shade.resolve_shade_flat(*geometry, tmat, tback, out_pts, out_pts, ga, False, img, depth, face)
+        shade.resolve_shade_flat(*geometry, tmat, tback, out_pts, out_pts, bg, False, img, depth, face)
 
 
-def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fused: bool = False) -> float:
+def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fused: bool = False,
+            precision: str = "float64") -> float:
     """Seconds spent compiling or loading the kernels of (method, mode,
     variant), for the fused resolve-and-shade pass (`fused`, the pipeline's
-    opaque Numba paths) or the resolve then shade; 0 when this process
-    already has them."""
-    key = (method, mode, variant, fused)
+    opaque Numba paths) or the resolve then shade, lighting in `precision`
+    (`kernels.float32`); 0 when this process already has them."""
+    key = (method, mode, variant, fused, precision)
     if key in _done:
         return 0.0
     start = time.perf_counter()
     warm_front_end()
     frags = _warm_visibility(method, fused and method != "abuffer")
-    _warm_shading(mode, variant, frags)
+    _warm_shading(mode, variant, frags, precision)
     _done.add(key)
     return time.perf_counter() - start
 

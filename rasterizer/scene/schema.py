@@ -35,6 +35,8 @@ TONES = ("none", "reinhard")
 DITHERS = ("ordered", "noise")  # dither = true means "ordered"; false means none
 BITS = (8, 16)
 BACKENDS = ("numba", "numpy")
+#: The float type lighting is computed in (geometry, coverage and depth stay int64 / float64).
+SHADING_PRECISIONS = ("float64", "float32")
 PROJECTIONS = ("perspective", "orthographic")
 PRIMITIVES = ("sphere", "uv-sphere", "cube", "plane", "teapot")
 # Lighting options (docs/scene-format.md, "Lighting options").
@@ -77,6 +79,7 @@ class RenderSettings:
     output: OutputSettings = field(default_factory=OutputSettings)
     two_sided: bool = False  # OpenGL's GL_LIGHT_MODEL_TWO_SIDE: back faces lit with -N
     viewer: str = "local"  # one of VIEWERS; infinite: V = (0, 0, 1) in view space
+    shading_precision: str = "float64"  # one of SHADING_PRECISIONS (`kernels.float32`)
 
 
 @dataclass(frozen=True)

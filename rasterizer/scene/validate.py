@@ -35,6 +35,7 @@ from rasterizer.scene.schema import (
     RANGES,
     REFLECTION_MODELS,
     SHADING_MODES,
+    SHADING_PRECISIONS,
     VISIBILITY_METHODS,
     Camera,
     Light,
@@ -73,7 +74,7 @@ UNSUPPORTED_LIGHT_TYPES = {
 
 TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects", "fog")
 RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output", "layers", "coverage",
-               "two_sided", "viewer")
+               "two_sided", "viewer", "shading_precision")
 #: [fog] (seed 000 depth cueing, OpenGL fog); docs/scene-format.md "Lighting options".
 FOG_KEYS = ("mode", "front", "back", "density", "color", "apply")
 OUTPUT_KEYS = ("encoding", "gamma", "dither", "range", "exposure", "tone", "bits", "dither_seed")
@@ -591,7 +592,8 @@ class _Validator:
                 kw[key] = self.number(t[key], path + (key,), integer=True, lo=1, hi=MAX_IMAGE_SIDE)
         if "background" in t:
             kw["background"] = self.vec3(t["background"], path + ("background",), nonneg=True)
-        for key, choices in (("visibility", VISIBILITY_METHODS), ("shading", SHADING_MODES), ("backend", BACKENDS)):
+        for key, choices in (("visibility", VISIBILITY_METHODS), ("shading", SHADING_MODES), ("backend", BACKENDS),
+                             ("shading_precision", SHADING_PRECISIONS)):
             if key in t:
                 kw[key] = self.enum(t[key], path + (key,), choices)
         if "samples" in t:

@@ -40,6 +40,10 @@ FOG_MODE_TAGS = {"linear": FOG_LINEAR, "exp": FOG_EXP, "exp2": FOG_EXP2}
 #: How the factor is applied.
 FOG_BLEND, FOG_CUE = 0, 1
 FOG_APPLY_TAGS = {"blend": FOG_BLEND, "cue": FOG_CUE}
+#: `fog_linear`'s floor on back - front (front == back would divide by 0),
+#: and its value in float32 shading (`kernels.float32`), where 1e-300 is 0.
+SPAN_FLOOR = 1e-300
+FLOAT32_VALUES = {"SPAN_FLOOR": np.finfo(np.float32).tiny}
 
 
 @jit
@@ -52,7 +56,7 @@ def eye_distance(px, py, pz):
 def fog_linear(d, front, back):
     """Seed 000's linear fade, OpenGL's GL_LINEAR: (back - d) / (back - front)
     clamped to [0, 1]. The span is floored so front == back cannot divide by 0."""
-    f = (back - d) / np.maximum(back - front, 1e-300)
+    f = (back - d) / np.maximum(back - front, SPAN_FLOOR)
     return np.minimum(np.maximum(f, 0.0), 1.0)
 
 

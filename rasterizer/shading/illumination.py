@@ -68,7 +68,9 @@ def facing(front, front_row, back_row):
     material (GL_LIGHT_MODEL_TWO_SIDE false lights back faces like front
     ones). Arithmetic only, so `front` and the rows may be arrays."""
     flip = (1 - front) * (back_row >= 0)
-    return 1.0 - 2.0 * flip, front_row + (back_row - front_row) * flip
+    # The sign from a boolean, so it takes the float type of the literals
+    # (float32 in float32 shading; an integer times float32 is float64).
+    return 1.0 - 2.0 * (flip > 0), front_row + (back_row - front_row) * flip
 
 
 @jit
@@ -101,7 +103,7 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
 
     # Fog factor of the eye distance (seed 000, 003; OpenGL fog).
     dist = fg.eye_distance(px, py, pz)
-    fog_mode = env[tb.E_FOG_MODE] if variant & vr.FOG else fg.FOG_NONE
+    fog_mode = int(env[tb.E_FOG_MODE]) if variant & vr.FOG else fg.FOG_NONE  # a tag: int either way
     blend = fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_BLEND
     if fog_mode != fg.FOG_NONE:
         f = fg.fog_factor(dist, fog_mode, env[tb.E_FOG_FRONT], env[tb.E_FOG_BACK], env[tb.E_FOG_DENSITY])

@@ -69,6 +69,22 @@ ALPHA_MIN = 1e-3
 UNIT_DIRECT_MIN, UNIT_DIRECT_MAX = 2.0**-500, 2.0**500
 #: `lobe_power` squares repeatedly for whole exponents up to this.
 SQUARING_MAX_EXPONENT = 1024
+#: Floors that keep a division by a quantity that may be 0 finite (0 / 0
+#: would be NaN): a tiny denominator, far below anything a scene produces.
+DIVISION_FLOOR = 1e-300
+#: The smallest subnormal: `unit_scaled` divides by max(m, it), so 0 / it stays 0.
+SMALLEST_SUBNORMAL = 5e-324
+PI = np.pi
+#: Their values in float32 shading (`kernels.float32`), where 1e-300 and
+#: 5e-324 are 0: the smallest normal float32 as the division floor and
+#: float32's own smallest subnormal; and the range where `unit`'s squares
+#: and their sum stay normal float32 numbers (2^-126 .. 2^128).
+FLOAT32_VALUES = {
+    "UNIT_DIRECT_MIN": np.float32(2.0**-60),
+    "UNIT_DIRECT_MAX": np.float32(2.0**60),
+    "DIVISION_FLOOR": np.finfo(np.float32).tiny,
+    "SMALLEST_SUBNORMAL": np.float32(np.finfo(np.float32).smallest_subnormal),
+}
 
 
 @jit
@@ -86,7 +102,7 @@ def unit_scaled(x, y, z, m):
     first, so squaring can neither underflow (a 1e-200 normal would square to
     0 and be blown up by any floor on the length) nor overflow; a zero vector
     stays zero."""
-    d = np.maximum(m, 5e-324)  # the smallest denormal: 0 / d stays 0
+    d = np.maximum(m, SMALLEST_SUBNORMAL)  # 0 / d stays 0
     sx = x / d
     sy = y / d
     sz = z / d
@@ -105,7 +121,7 @@ def unit(x, y, z):
     path. A scalar (Numba) branches; arrays (NumPy) pick per element the
     branch that element would take as a scalar, so both give the same bits."""
     m = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
-    if isinstance(m, float):
+    if isinstance(m, (float, np.float32)):
         if UNIT_DIRECT_MIN <= m <= UNIT_DIRECT_MAX:
             return unit_direct(x, y, z)
         return unit_scaled(x, y, z, m)
@@ -221,7 +237,7 @@ def ggx_d(n_dot_h, alpha):
     nh = clamp01(n_dot_h)
     a2 = a * a
     denom = nh * nh * (a2 - 1.0) + 1.0
-    return a2 / np.maximum(np.pi * denom * denom, 1e-300)
+    return a2 / np.maximum(PI * denom * denom, DIVISION_FLOOR)
 
 
 @jit
@@ -231,7 +247,7 @@ def ggx_g1(n_dot_x, alpha):
     a = np.maximum(alpha, ALPHA_MIN)
     x = clamp01(n_dot_x)
     a2 = a * a
-    return 2.0 * x / np.maximum(x + np.sqrt(a2 + (1.0 - a2) * x * x), 1e-300)
+    return 2.0 * x / np.maximum(x + np.sqrt(a2 + (1.0 - a2) * x * x), DIVISION_FLOOR)
 
 
 @jit
@@ -244,8 +260,8 @@ def beckmann_d(n_dot_h, alpha):
     c = clamp01(n_dot_h)
     a2 = a * a
     c2 = c * c
-    e = np.exp((c2 - 1.0) / np.maximum(a2 * c2, 1e-300))
-    return e / np.maximum(np.pi * a2 * c2 * c2, 1e-300)
+    e = np.exp((c2 - 1.0) / np.maximum(a2 * c2, DIVISION_FLOOR))
+    return e / np.maximum(PI * a2 * c2 * c2, DIVISION_FLOOR)
 
 
 @jit
@@ -259,7 +275,7 @@ def beckmann_g1(n_dot_x, alpha):
     a = np.maximum(alpha, ALPHA_MIN)
     x = clamp01(n_dot_x)
     s = np.sqrt(np.maximum(1.0 - x * x, 0.0))
-    b = np.minimum(x / np.maximum(a * s, 1e-300), 1.6)
+    b = np.minimum(x / np.maximum(a * s, DIVISION_FLOOR), 1.6)
     g = (3.535 * b + 2.181 * b * b) / (1.0 + 2.276 * b + 2.577 * b * b)
     return np.minimum(g, 1.0)
 
@@ -276,7 +292,7 @@ def ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha):
     g1l = ggx_g1(n_dot_l, alpha)
     g1v = ggx_g1(n_dot_v, alpha)
     # pi * f * cos(theta_l) with f = D G / (4 nl nv): one nl cancels.
-    lobe = np.pi * d * g1l * g1v / np.maximum(4.0 * nv, 1e-300)
+    lobe = PI * d * g1l * g1v / np.maximum(4.0 * nv, DIVISION_FLOOR)
     return lobe * (n_dot_l > 0.0) * (n_dot_v > 0.0)
 
 
@@ -287,7 +303,7 @@ def beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha):
     d = beckmann_d(n_dot_h, alpha)
     g1l = beckmann_g1(n_dot_l, alpha)
     g1v = beckmann_g1(n_dot_v, alpha)
-    lobe = np.pi * d * g1l * g1v / np.maximum(4.0 * nv, 1e-300)
+    lobe = PI * d * g1l * g1v / np.maximum(4.0 * nv, DIVISION_FLOOR)
     return lobe * (n_dot_l > 0.0) * (n_dot_v > 0.0)
 
 
@@ -321,7 +337,7 @@ def roughness_from_shininess(shininess):
 @jit
 def lambert_brdf(kd):
     """f = kd / pi (seed 002, "Lambertian BRDF"): reciprocal, albedo kd."""
-    return kd / np.pi
+    return kd / PI
 
 
 @jit
@@ -332,7 +348,7 @@ def phong_normalized_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, ks, shininess):
     n_dot_l = nx * lx + ny * ly + nz * lz
     n_dot_v = nx * vx + ny * vy + nz * vz
     lobe = phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
-    return ks * lobe * phong_normalization(shininess) / np.pi * (n_dot_v > 0.0)
+    return ks * lobe * phong_normalization(shininess) / PI * (n_dot_v > 0.0)
 
 
 @jit
@@ -342,7 +358,7 @@ def blinn_phong_normalized_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, ks, shinines
     n_dot_l = nx * lx + ny * ly + nz * lz
     n_dot_v = nx * vx + ny * vy + nz * vz
     lobe = blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
-    return ks * lobe * blinn_phong_normalization(shininess) / np.pi * (n_dot_v > 0.0)
+    return ks * lobe * blinn_phong_normalization(shininess) / PI * (n_dot_v > 0.0)
 
 
 @jit
@@ -352,7 +368,7 @@ def cook_torrance_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, f0, alpha, distributi
     checked against it). Zero unless both L and V are above the surface.
     Every factor is symmetric in L and V (V.H = L.H), so f is reciprocal."""
     hx, hy, hz = lx + vx, ly + vy, lz + vz
-    inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), 1e-300)
+    inv_h = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy + hz * hz), DIVISION_FLOOR)
     n_dot_h = (nx * hx + ny * hy + nz * hz) * inv_h
     v_dot_h = (vx * hx + vy * hy + vz * hz) * inv_h
     n_dot_l = nx * lx + ny * ly + nz * lz
@@ -361,5 +377,5 @@ def cook_torrance_brdf(nx, ny, nz, lx, ly, lz, vx, vy, vz, f0, alpha, distributi
         dg = beckmann_d(n_dot_h, alpha) * beckmann_g1(n_dot_l, alpha) * beckmann_g1(n_dot_v, alpha)
     else:
         dg = ggx_d(n_dot_h, alpha) * ggx_g1(n_dot_l, alpha) * ggx_g1(n_dot_v, alpha)
-    f = schlick_fresnel(f0, v_dot_h) * dg / np.maximum(4.0 * clamp01(n_dot_l) * clamp01(n_dot_v), 1e-300)
+    f = schlick_fresnel(f0, v_dot_h) * dg / np.maximum(4.0 * clamp01(n_dot_l) * clamp01(n_dot_v), DIVISION_FLOOR)
     return f * (n_dot_l > 0.0) * (n_dot_v > 0.0)

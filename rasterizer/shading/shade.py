@@ -25,18 +25,27 @@ front and back vertex colours and selects by the primitive's facing.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from rasterizer.kernels.float32 import for_precision, shading_dtype
 from rasterizer.kernels.jit import call_variant, python_function
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.visibility.fragments import Fragments
 
-_illuminate = python_function(illuminate)
-_facing = python_function(facing)
+_numpy_bodies: dict = {}
+
+
+def _numpy_body(fn, precision: str):
+    """The NumPy path's plain Python `fn`, in the lighting precision."""
+    key = (fn, precision)
+    if key not in _numpy_bodies:
+        _numpy_bodies[key] = python_function(for_precision(fn, precision))
+    return _numpy_bodies[key]
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,10 +74,37 @@ class ShadingInputs:
     vertex_back_material: np.ndarray | None = None  # (V,) int64
     # The plan's kernel variant (`shading.variants`): the terms compiled in.
     variant: int = ALL_TERMS
+    # The float type of the lighting (`kernels.float32`); the view-space
+    # geometry and the tables above are in it (`in_precision`).
+    precision: str = "float64"
+
+    @property
+    def dtype(self):
+        return shading_dtype(self.precision)
 
     def env(self) -> np.ndarray:
         e = DEFAULT_ENVIRONMENT if self.environment is None else self.environment
-        return np.ascontiguousarray(e, dtype=np.float64)
+        return np.ascontiguousarray(e, dtype=self.dtype)
+
+    def ambient(self) -> np.ndarray:
+        return np.ascontiguousarray(self.global_ambient, dtype=self.dtype)
+
+    def in_precision(self, precision: str) -> "ShadingInputs":
+        """These inputs for lighting in `precision`: the float arrays lighting
+        reads (view-space points and normals, material, light and environment
+        tables, ambient) cast to its dtype. Indices, the background and the
+        resolve's geometry are unchanged."""
+        dtype = shading_dtype(precision)
+
+        def cast(a):
+            return None if a is None else np.ascontiguousarray(a, dtype=dtype)
+
+        return dataclasses.replace(
+            self, precision=precision, positions=cast(self.positions), normals=cast(self.normals),
+            face_centroids=cast(self.face_centroids), face_normals=cast(self.face_normals),
+            materials=cast(self.materials), lights=cast(self.lights), global_ambient=cast(self.global_ambient),
+            environment=cast(self.env()),
+        )
 
     def back_rows(self, which: str) -> np.ndarray:
         """Back material rows of 'triangle', 'face' or 'vertex'; -1 (one-sided) when not given."""
@@ -84,7 +120,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     height, width = frags.triangle.shape
     out = np.empty((height, width, 3), dtype=np.float64)
     s = inputs
-    ga = np.ascontiguousarray(s.global_ambient, dtype=np.float64)
+    ga = s.ambient()
     bg = np.ascontiguousarray(s.background, dtype=np.float64)
     env = s.env()
     front = np.ascontiguousarray(frags.front, dtype=np.bool_)
@@ -96,7 +132,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             from rasterizer.kernels import shade as k
 
             call_variant(
-                k.shade_pixels_phong, s.variant,
+                for_precision(k.shade_pixels_phong, s.precision), s.variant,
                 frags.triangle, front, frags.bary, s.triangles, s.positions, s.normals, s.triangle_material,
                 tri_back, s.materials, s.lights, ga, env, bg, out,
             )
@@ -114,7 +150,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             t = frags.triangle[cov]
             corners = s.triangles[t]
             w = frags.bary[cov]
-            sign, _ = _facing(front[cov], 0, tri_back[t])
+            sign, _ = _numpy_body(facing, "float64")(front[cov], 0, tri_back[t])
             back = (sign < 0)[:, None]
             for c in range(3):
                 rgb = np.where(back, vertex_back[corners[:, c]], vertex_rgb[corners[:, c]])
@@ -131,7 +167,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             out[...] = bg
             cov = frags.covered
             t = frags.triangle[cov]
-            sign, _ = _facing(front[cov], 0, tri_back[t])
+            sign, _ = _numpy_body(facing, "float64")(front[cov], 0, tri_back[t])
             f = s.triangle_face[t]
             out[cov] = np.where((sign < 0)[:, None], face_back[f], face_rgb[f])
     else:
@@ -160,9 +196,9 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
     two_sided = bool((tri_back >= 0).any())
     geometry = (ids, screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source, screen.front)
     if mode == "phong":
-        ga = np.ascontiguousarray(s.global_ambient, dtype=np.float64)
-        call_variant(k.resolve_shade_phong, s.variant, *geometry, s.triangles, s.triangle_face, s.positions, s.normals,
-                     s.triangle_material, tri_back, s.materials, s.lights, ga, s.env(), bg, depth_known, rgb, depth, face)
+        call_variant(for_precision(k.resolve_shade_phong, s.precision), s.variant, *geometry, s.triangles, s.triangle_face, s.positions, s.normals,
+                     s.triangle_material, tri_back, s.materials, s.lights, s.ambient(), s.env(), bg, depth_known, rgb, depth,
+                     face)
         lit = -1  # counted below, from the face ids
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
@@ -205,14 +241,19 @@ def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backen
 
 
 def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingInputs, backend: str) -> np.ndarray:
+    """Radiance (N, 3) float64 at N view-space points, lit in `s.precision`."""
     out = np.empty((len(p), 3), dtype=np.float64)
-    ga = np.ascontiguousarray(s.global_ambient, dtype=np.float64)
+    ga = s.ambient()
     env = s.env()
+    p = np.ascontiguousarray(p, dtype=s.dtype)
+    n = np.ascontiguousarray(n, dtype=s.dtype)
     if backend == "numba":
         from rasterizer.kernels import shade as k
 
-        call_variant(k.shade_points, s.variant, p, n, material, s.materials, s.lights, ga, env, out)
+        call_variant(for_precision(k.shade_points, s.precision), s.variant, p, n, material, s.materials, s.lights, ga,
+                     env, out)
         return out
+    _illuminate = _numpy_body(illuminate, s.precision)
     for m in np.unique(material):
         sel = material == m
         q, v = p[sel], n[sel]
@@ -225,15 +266,16 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     out[...] = bg
     rows, cols = np.nonzero(frags.covered)
     t = frags.triangle[rows, cols]
-    w = frags.bary[rows, cols]
+    w = frags.bary[rows, cols].astype(s.dtype)  # lighting starts here, as in `kernels.shade.phong_lit`
     corners = s.triangles[t]
     p = s.positions
     n = s.normals
     # Same summation order as the Numba driver: w0 a0 + w1 a1 + w2 a2.
     pos = w[:, 0:1] * p[corners[:, 0]] + w[:, 1:2] * p[corners[:, 1]] + w[:, 2:3] * p[corners[:, 2]]
     nrm = w[:, 0:1] * n[corners[:, 0]] + w[:, 1:2] * n[corners[:, 1]] + w[:, 2:3] * n[corners[:, 2]]
-    sign, mat = _facing(front[rows, cols], s.triangle_material[t], tri_back[t])
+    sign, mat = _numpy_body(facing, s.precision)(front[rows, cols], s.triangle_material[t], tri_back[t])
     nrm = nrm * sign[:, None]
+    _illuminate = _numpy_body(illuminate, s.precision)
     for m in np.unique(mat):
         sel = mat == m
         q, v = pos[sel], nrm[sel]

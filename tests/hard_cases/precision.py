@@ -3,9 +3,11 @@
     python -m tests.hard_cases.precision
 
 The renderer decides coverage with exact int64 edge functions, depth in
-float64 and shading in float64. This script replays the catalogue's cases
-with each stage simulated in lower precision and counts what goes wrong,
-against the exact oracle or the float64 result:
+float64 and shading in float64 (or float32 on request). This script replays
+the catalogue's cases with each stage in lower precision (simulated for
+coverage, stepping and depth; the renderer's own float32 shading for
+shading) and counts what goes wrong, against the exact oracle or the
+float64 result:
 
   coverage  snap32: coordinates and 1/256 snapping in float32, then exact
             edge functions; edge32: snapping and edge functions in float32;
@@ -19,9 +21,10 @@ against the exact oracle or the float64 result:
             depths, edge values and the division) vs float64: pixels whose
             nearest triangle differs from the oracle's (for the translucent
             case: pixels whose front layer differs).
-  shading   `shade_point`'s Python body (`kernels.jit.python_function`) and
-            the reflection-model leaves on float32 arrays: max relative error
-            against the same body in float64, and NaN/inf counts.
+  shading   `shade_point` and the reflection-model leaves in the renderer's
+            float32 shading (their `kernels.float32` twins, on the NumPy
+            path) against float64: max relative error, NaN/inf counts, and
+            whether float32 flushes one of the case's inputs to 0 or inf.
 """
 
 from __future__ import annotations
@@ -211,8 +214,20 @@ def _rel(a, b):
     return float(np.nanmax(np.where(np.isfinite(a), r, np.inf))) if r.size else 0.0
 
 
+def _flushed(values) -> bool:
+    """Whether float32 turns some non-zero input into 0 (or a finite one into inf)."""
+    v = np.concatenate([np.asarray(x, dtype=np.float64).ravel() for x in values])
+    with np.errstate(over="ignore"):
+        v32 = v.astype(np.float32).astype(np.float64)
+    return bool(((v != 0) & (v32 == 0)).any() or (np.isfinite(v) & ~np.isfinite(v32)).any())
+
+
 def shading_errors(case):
-    """Per model: (max relative error of float32 vs float64, non-finite float32 values)."""
+    """Per model: (max relative error of the renderer's float32 shading vs
+    its float64 shading, non-finite float32 values, whether float32 flushes
+    an input to 0 or inf). float32 is `kernels.float32`'s twin of the same
+    code, on the NumPy path (the Numba twin gives the same values)."""
+    from rasterizer.kernels.float32 import float32_twin
     from rasterizer.kernels.jit import python_function
     from rasterizer.shading import models as md
     from rasterizer.shading.illumination import shade_point
@@ -221,19 +236,20 @@ def shading_errors(case):
     d = case.data
     rows = []
     if case.kind == "lobe":
-        fn = python_function(getattr(md, d["function"]))
+        fn = getattr(md, d["function"])
+        fn64, fn32 = python_function(fn), python_function(float32_twin(fn))
         calls = d["args"] if isinstance(d["args"], list) else [d["args"]]
         worst, bad = 0.0, 0
         for args in calls:
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                f64 = fn(*[np.array([a], dtype=np.float64) for a in args])
-                f32 = fn(*[np.array([a], dtype=np.float32) for a in args])
+                f64 = fn64(*[np.array([a], dtype=np.float64) for a in args])
+                f32 = fn32(*[np.array([a], dtype=np.float32) for a in args])
             bad += int((~np.isfinite(np.asarray(f32, dtype=np.float64))).sum())
             worst = max(worst, _rel(f32, f64))
-        rows.append((d["function"], worst, bad))
+        rows.append((d["function"], worst, bad, _flushed([np.ravel(a) for a in calls])))
         return rows
-    plain = python_function(shade_point)
+    plain = {np.float64: python_function(shade_point), np.float32: python_function(float32_twin(shade_point))}
     for model in d["models"]:
         mats, lights = shading_tables(case, model)
         P_, N_ = np.asarray(d["points"], float), np.asarray(d["normals"], float)
@@ -242,10 +258,11 @@ def shading_errors(case):
         for dtype in (np.float64, np.float32):
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                res[dtype] = np.stack(plain(*P_.astype(dtype).T, *N_.astype(dtype).T, mats.astype(dtype), 0,
-                                            lights.astype(dtype), dtype(ga), dtype(ga), dtype(ga)), axis=1)
+                res[dtype] = np.stack(plain[dtype](*P_.astype(dtype).T, *N_.astype(dtype).T, mats.astype(dtype), 0,
+                                                   lights.astype(dtype), dtype(ga), dtype(ga), dtype(ga)), axis=1)
         bad = int((~np.isfinite(res[np.float32].astype(np.float64))).sum())
-        rows.append((model, _rel(res[np.float32], res[np.float64]), bad))
+        flushed = _flushed([P_, N_, lights])
+        rows.append((model, _rel(res[np.float32], res[np.float64]), bad, flushed))
     return rows
 
 
@@ -307,17 +324,18 @@ def tables(results=None) -> str:
     clean = [name for name, w in depth if not (w["depth32"] or w["depth64"])]
     out.append(f"\n{len(clean)} of {len(depth)} depth cases are decided like the oracle in both: "
                + ", ".join(f"`{n}`" for n in clean) + ".\n")
-    out.append("Shading (`shade_point` / model leaves on float32 arrays vs the same body in float64)\n")
-    out.append("| case | model | max rel. error | non-finite |")
-    out.append("| --- | --- | --- | --- |")
+    out.append("Shading (the renderer's float32 shading, `shading_precision = \"float32\"`, vs its float64 shading:"
+               " `shade_point` and the model leaves)\n")
+    out.append("| case | model | max rel. error | non-finite | float32 flushes an input |")
+    out.append("| --- | --- | --- | --- | --- |")
     total = same = 0
     for name, rows in shade:
-        for model, err, bad in rows:
+        for model, err, bad, flushed in rows:
             total += 1
             if err == 0 and bad == 0:
                 same += 1
                 continue
-            out.append(f"| `{name}` | {model} | {_fmt(err)} | {bad} |")
+            out.append(f"| `{name}` | {model} | {_fmt(err)} | {bad} | {'yes' if flushed else ''} |")
     out.append(f"\nThe other {same} of {total} (case, model) evaluations give float64's values exactly.")
     return "\n".join(out) + "\n"
 
@@ -343,26 +361,28 @@ Per stage, what the renderer uses and what breaks in float32 (the tables above):
   depth (the wrong front layer everywhere), and z-fights on exactly coplanar large triangles whose
   depth numerators need ~40 bits. The small cases (exact ties, interpenetration, cyclic overlap)
   survive float32 only because their numerators fit in 24 bits.
-- **Shading: float64.** The leaves guard every division with floors such as `max(|v|, 1e-300)`;
-  1e-300 is 0 in float32, so each 0/0 the guards remove in float64 comes back as NaN on float32
-  arrays: zero normals, the halfway vector of L = -V (Blinn-Phong, Cook-Torrance), a light at the
-  surface, the point at the eye, Cook-Torrance at N.V = 0, Beckmann at N.H = 0. Where nothing is
-  degenerate the error is float32 rounding (about 2e-8 relative), except where it decides or
-  cancels: the spot-cone test 1e-7 rad from the cutoff comes out on the wrong side (light where
-  there is none), and GGX's 1 + (a^2 - 1) near the mirror limit loses 2.6e-2 (float64: 6e-11).
-  float64 has the same weakness further out: a non-zero vector shorter than about 2e-162 has a
-  squared length that underflows to 0, and the 1e-300 floor then scales it to length ~1e100
-  (`tiny_normal_1e-200`, `light_1e-200_from_point`: radiance 5e99; `spot_1e-200_from_point`: inf).
-  Those three cases fail on the renderer today (open bug, see the catalogue).
+- **Shading: float64 by default, float32 on request** (`[render] shading_precision`,
+  `kernels.float32`). The leaves guard every division with floors such as `max(|v|, 1e-300)`; 1e-300
+  and 5e-324 are 0 in float32, so the float32 twins take their own values (the smallest normal
+  float32 as the floor, float32's smallest subnormal, and 2^-60 .. 2^60 as the range where `unit`
+  squares directly): no case gives NaN or inf in float32 either (zero normals, the halfway vector
+  of L = -V, a light at the surface, the point at the eye, Cook-Torrance at N.V = 0, Beckmann at
+  N.H = 0). Where nothing is degenerate the error is float32 rounding (about 2e-8 relative, times
+  the exponent in a specular lobe), except where it decides or cancels: the spot-cone test 1e-7 rad
+  from the cutoff comes out on the wrong side (light where there is none), and GGX's
+  1 + (a^2 - 1) near the mirror limit loses 2.6e-2 (float64: 6e-11). The 1e-200 inputs of three
+  cases do not exist in float32: they flush to 0, so the tiny normal becomes a zero normal and the
+  light 1e-200 away sits on the point.
 """
 
 
 def markdown_section(results=None) -> str:
     return (
         "## Float32 vs float64\n\n"
-        "The renderer's precision per stage: coverage int64 (exact), depth float64, shading float64.\n"
-        "Measured with `python -m tests.hard_cases.precision`: each stage simulated in lower precision\n"
-        "on the catalogue's cases (the renderer itself is unchanged).\n\n"
+        "The renderer's precision per stage: coverage int64 (exact), depth float64, shading float64\n"
+        "(float32 on request). Measured with `python -m tests.hard_cases.precision` on the catalogue's\n"
+        "cases: coverage, stepping and depth simulated in lower precision (the renderer is unchanged),\n"
+        "shading in the renderer's own float32 shading.\n\n"
         + tables(results) + "\n" + SUMMARY
     )
 

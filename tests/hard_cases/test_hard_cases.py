@@ -315,6 +315,50 @@ def test_shade_case(case, model):
     np.testing.assert_allclose(arr, expected, **tol)
 
 
+#: Shading cases float32 cannot decide (docs/hard-cases.md, "Float32 vs
+#: float64"): two cosines 5e-8 apart are one float32 number.
+FLOAT32_LIMITS = {"spot_cutoff_just_inside_outside"}
+EPS32 = float(np.finfo(np.float32).eps)
+
+
+def _float32_holds(case) -> bool:
+    """Whether float32 keeps every input of a `shade` case (none flushed to 0)."""
+    from tests.hard_cases.precision import _flushed
+
+    d = case.data
+    positions = [l.get(k, [0.0]) for l in d["lights"] for k in ("position", "direction")]
+    return not _flushed([d["points"], d["normals"], *positions])
+
+
+SHADE32_PARAMS = [p for p in SHADE_PARAMS if _float32_holds(p.values[0])]
+
+
+@pytest.mark.parametrize("case, model", SHADE32_PARAMS)
+def test_shade_case_in_float32(case, model):
+    """The catalogue's shading cases in float32 shading (`kernels.float32`),
+    both backends: finite everywhere (the float32 guard values), and the
+    case's value up to float32 rounding (16 ulps), except where float32
+    cannot decide the case at all (FLOAT32_LIMITS: asserted to differ, so
+    the list cannot go stale)."""
+    from rasterizer.kernels.float32 import float32_twin
+    from rasterizer.kernels.jit import python_function
+    from rasterizer.shading.illumination import shade_point
+
+    d = case.data
+    mats, lights = (t.astype(np.float32) for t in shading_tables(case, model))
+    ga = np.float32(d["ambient"])
+    jitted, plain = float32_twin(shade_point), python_function(float32_twin(shade_point))
+    P, N = np.asarray(d["points"], np.float32), np.asarray(d["normals"], np.float32)
+    with np.errstate(divide="raise", invalid="raise", over="raise"):
+        arr = np.stack(plain(*P.T, *N.T, mats, 0, lights, ga, ga, ga), axis=1)
+    scalar = np.array([jitted(*p, *n, mats, 0, lights, ga, ga, ga) for p, n in zip(P, N)])
+    assert arr.dtype == np.float32 and np.isfinite(arr).all() and np.isfinite(scalar).all()
+    np.testing.assert_allclose(scalar, arr, rtol=4 * EPS32, atol=4 * EPS32)
+    expected = np.asarray(d["expected"], dtype=np.float64)
+    close = np.allclose(arr, expected, rtol=16 * EPS32, atol=16 * EPS32)
+    assert close != (case.name in FLOAT32_LIMITS), (case.name, arr, expected)
+
+
 LOBE = of_kind("lobe")
 
 
