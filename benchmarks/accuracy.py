@@ -16,8 +16,9 @@ From one base setting (Phong shading, moderate tessellation, 1 sample,
 z-buffer, Numba, the scene's Blinn-Phong material, float64) one knob at a
 time is swept while the others stay fixed (`KNOBS`): shading mode,
 tessellation (per shading mode), supersampling, A-buffer coverage masks,
-visibility path, output precision, reflection model (each model against its
-own reference: the models differ in look, not in accuracy), backend.
+visibility path, shading precision (float64, float32), reflection model
+(each model against its own reference: the models differ in look, not in
+accuracy), backend.
 
 Every setting is measured by `result.stats["time"]["render"]` (the sum of
 the pipeline's stages, Numba compile excluded; the compile or cache load of
@@ -65,12 +66,11 @@ COVERAGES = (1, 2, 4, 8)
 VISIBILITIES = ("scanline", "zbuffer", "abuffer", "raycast")
 MODELS = ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized", "cook-torrance")
 BACKENDS = ("numba", "numpy")
-PRECISIONS = ("float64", "float32 image")
+PRECISIONS = ("float64", "float32")  # [render] shading_precision
 KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "model", "backend",
          "reference")
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
-#: (Precision is left out: its rows are the same renders as the float64 ones.)
-PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "backend")
+PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
 CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
                "dropped_fragments", "time_spread", "settings")
 
@@ -194,7 +194,7 @@ def _render(scene_dict: dict, cfg: Config, width: int, height: int):
 
     scene = rz.scene_from_dict(scene_dict, source="benchmarks.accuracy")
     kw = dict(visibility=cfg.visibility, shading=cfg.shading, samples=cfg.samples, backend=cfg.backend,
-              width=width, height=height)  # width/height with samples: overrides are validated together
+              width=width, height=height, shading_precision=cfg.precision)  # width/height with samples: overrides are validated together
     if cfg.visibility == "abuffer":
         kw["coverage"] = cfg.coverage
     return rz.render(scene, **kw)
@@ -215,12 +215,18 @@ def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int
                     (max(times) - min(times)) / med if med > 0 else 0.0, stages)
 
 
-def with_precision(m: Measured, precision: str) -> Measured:
-    """float32 shading is not implemented: "float32 image" is the float64
-    render's final linear image stored in float32 and read back (same time)."""
-    if precision == "float64":
-        return m
-    return dataclasses.replace(m, rgb=m.rgb.astype(np.float32).astype(np.float64))
+def _precision_change(rgb: np.ndarray, rgb64: np.ndarray) -> dict:
+    """How far an image is from the float64-shaded one: the largest absolute
+    and relative (to max(|float64|, 1)) differences of linear RGB, and the
+    fraction of pixels whose 8-bit sRGB encoding differs."""
+    from rasterizer.image.encode import to_display
+    from rasterizer.image.quantize import to_uint8
+
+    diff = np.abs(rgb - rgb64)
+    changed = (to_uint8(to_display(rgb)) != to_uint8(to_display(rgb64))).any(axis=-1)
+    return {"vs_float64_max": float(diff.max()),
+            "vs_float64_rel": float((diff / np.maximum(np.abs(rgb64), 1.0)).max()),
+            "vs_float64_8bit": float(changed.mean())}
 
 
 def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[tuple[str, str, Config]]:
@@ -296,14 +302,13 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     cfg = rcfg
                 else:
                     truth = reference(cfg.model)
-                    key = dataclasses.replace(cfg, precision="float64")  # one render serves both precisions
-                    if key not in cache:
+                    if cfg not in cache:
                         # Ray casting a mesh is brute force (every triangle against every ray):
                         # seconds per frame, so it is timed once, without a warm-up (no compile).
                         slow = cfg.visibility == "raycast" and not sc.analytic
-                        cache[key] = measure(sc.build(width, height, cfg.level, cfg.model), key, width, height,
+                        cache[cfg] = measure(sc.build(width, height, cfg.level, cfg.model), cfg, width, height,
                                              1 if slow else repeats, warmup=not slow)
-                    m = with_precision(cache[key], cfg.precision)
+                    m = cache[cfg]
                 from rasterizer.image.compare import image_errors
 
                 err = image_errors(m.rgb, truth)
@@ -315,6 +320,11 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     "stages_ms": {k: v * 1e3 for k, v in m.stages.items()},
                     "base": cfg == base,
                 }
+                if knob == "precision":
+                    # Against the float64 render of the same setting: what float32 lighting itself changes.
+                    m64 = cache.get(dataclasses.replace(cfg, precision="float64"))
+                    if m64 is not None:
+                        row.update(_precision_change(m.rgb, m64.rgb))
                 study.rows.append(row)
                 if keep_images:
                     study.images[sc.name, knob, value, series] = m.rgb
@@ -450,14 +460,19 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             else:
                 txt += f" (brute-force triangles, timed once) -- the same tessellated surface as the z-buffer's"
             out.append(txt + ".")
-        p64, p32 = pick(rows, name, "precision", "float64"), pick(rows, name, "precision", "float32 image")
+        p64, p32 = pick(rows, name, "precision", "float64"), pick(rows, name, "precision", "float32")
         if p64 and p32:
             d = p32["rmse"] - p64["rmse"]
-            out.append(
-                f"**{name}, precision**: storing the final image in float32 changes the RMSE by {d:+.2e} "
-                f"({p64['rmse']:.6f} -> {p32['rmse']:.6f}) and the PSNR by {p32['psnr'] - p64['psnr']:+.3f} dB: "
-                f"float32 rounding (relative 6e-8) is far below one 8-bit step (1/255). Float32 shading itself is "
-                f"not implemented, so its cost and error are not measured.")
+            txt = (f"**{name}, precision**: float32 shading changes the RMSE against the reference by {d:+.2e} "
+                   f"({p64['rmse']:.6f} -> {p32['rmse']:.6f}) and the PSNR by {p32['psnr'] - p64['psnr']:+.3f} dB")
+            if "vs_float64_max" in p32:
+                txt += (f"; against the float64-shaded image its largest difference is {p32['vs_float64_max']:.1e} "
+                        f"(relative {p32['vs_float64_rel']:.1e}), and {100 * p32['vs_float64_8bit']:.3f}% of pixels "
+                        "change their 8-bit sRGB value (by one step)")
+            txt += (f". It takes {p32['time_ms']:.1f} ms against {p64['time_ms']:.1f} ms "
+                    f"({p32['time_ms'] / p64['time_ms']:.2f}x): the scalar per-pixel lighting costs about the same "
+                    "in float32 as in float64 (docs/performance.md, \"Float32 shading\").")
+            out.append(txt)
         mods = {m: pick(rows, name, "model", m) for m in MODELS}
         if all(mods.values()):
             fastest = min(mods.values(), key=lambda r: r["time_ms"])
@@ -564,7 +579,7 @@ def write_error_png(path: Path, rgb: np.ndarray, reference: np.ndarray, gain: fl
 KNOB_TITLES = {
     "shading": "shading mode", "tessellation": "tessellation level (one line per shading mode)",
     "supersampling": "supersampling per axis", "coverage": "A-buffer coverage samples per axis",
-    "visibility": "visibility path", "precision": "output precision", "model": "reflection model (own reference)",
+    "visibility": "visibility path", "precision": "shading precision", "model": "reflection model (own reference)",
     "backend": "backend",
 }
 MARKERS = {"shading": "o", "tessellation": ".", "supersampling": "s", "coverage": "D", "visibility": "^",
@@ -766,9 +781,9 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "- **Error** (`rasterizer.image.compare.image_errors`): RMSE and maximum absolute error of linear RGB "
         "against the reference, and PSNR of the two images' 8-bit sRGB encodings. The maximum error is "
         "nearly always an edge pixel, so it moves little until edges are anti-aliased.",
-        "- **Precision**: the renderer shades in float64 only; float32 shading is not implemented. The "
-        "\"float32 image\" row is the float64 render's final linear RGB cast to float32 and back (the "
-        "precision of storing the result), with the same render time.",
+        "- **Precision**: `[render] shading_precision`: float64 (the default) or float32 lighting "
+        "(`rasterizer/kernels/float32.py`); geometry, coverage and depth stay int64 / float64, so only colours "
+        "change.",
         "- **Knobs**: shading (flat, Gouraud, Phong); tessellation (sphere subdivisions / teapot level, swept "
         "for each shading mode); supersampling 1, 2, 4, 8 per axis (box filter); A-buffer coverage masks 1, 2, "
         "4, 8 per axis (`visibility=\"abuffer\"`: edge coverage only, one shade per fragment); visibility "

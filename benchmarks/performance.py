@@ -57,6 +57,13 @@ PIXEL_SWEEP_TRIANGLES = 10_000
 #: "Where time goes" and the peak-memory case.
 STAGE_CASE = S.sphere(100_000, shading="phong", width=1920, height=1080)
 MEMORY_CASE = S.sphere(1_000_000, shading="phong", width=1920, height=1080)
+#: Float32 against float64 shading (`[render] shading_precision`), side by side.
+PRECISION_CASES = (
+    S.sphere(100_000, shading="phong", width=1920, height=1080),
+    S.sphere(1_000_000, shading="gouraud", width=1920, height=1080),
+    S.quads(1, "f2n", shading="phong", width=1920, height=1080),
+    S.teapot(shading="phong", width=1920, height=1080),
+)
 
 
 def plan_cases(quick: bool) -> list[S.Case]:
@@ -77,6 +84,13 @@ def stage_case(quick: bool) -> S.Case:
         w, h = QUICK_SIZES[-1]
         return STAGE_CASE.at(w, h)
     return STAGE_CASE
+
+
+def precision_cases(quick: bool) -> list[S.Case]:
+    if quick:
+        w, h = QUICK_SIZES[-1]
+        return [c.at(w, h) for c in PRECISION_CASES[::2]]
+    return list(PRECISION_CASES)
 
 
 def memory_case(quick: bool) -> S.Case:
@@ -125,8 +139,39 @@ def run_worker(threads: int, quick: bool, frames: int, json_path: Path, only: st
               f"  peer {peer_ms} ms  mad {rec.get('mad', float('nan')):.2g}", flush=True)
         json_path.write_text(json.dumps(out))  # partial results survive a crash
         gc.collect()
+    if not only:
+        out["precision"] = []
+        for case in precision_cases(quick):
+            rec = measure_precision(rz, case, frames)
+            out["precision"].append(rec)
+            print(f"[{threads} threads] {case.name:36s} float64 {rec['float64_ms']:8.1f} ms  float32 "
+                  f"{rec['float32_ms']:8.1f} ms  (shade {rec['float64_shade_ms']:.1f} / {rec['float32_shade_ms']:.1f})",
+                  flush=True)
+            json_path.write_text(json.dumps(out))
+            gc.collect()
     out["loadavg_end"] = os.getloadavg()
     json_path.write_text(json.dumps(out))
+
+
+def measure_precision(rz, case: S.Case, frames: int) -> dict:
+    """Our render with float64 and float32 shading, alternating frame by
+    frame after one warm-up frame of each: medians of render and shade time,
+    and the largest difference between the two images."""
+    scene = S.scene(case)
+    rec = {"name": case.name, "shading": case.shading}
+    images = {p: rz.render(scene, shading_precision=p).rgb for p in ("float64", "float32")}
+    times = {p: [] for p in images}
+    shade = {p: [] for p in images}
+    for _ in range(frames):
+        for p in images:
+            r = rz.render(scene, shading_precision=p)
+            times[p].append(r.stats["time"]["render"])
+            shade[p].append(r.stats["time"]["shade"])
+    for p in images:
+        rec[f"{p}_ms"] = statistics.median(times[p]) * 1e3
+        rec[f"{p}_shade_ms"] = statistics.median(shade[p]) * 1e3
+    rec["max_diff"] = float(np.abs(images["float32"] - images["float64"]).max())
+    return rec
 
 
 def measure_case(rz, peer, case: S.Case, frames: int) -> dict:
@@ -555,7 +600,48 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "repeated squaring). Per-pixel lighting is what remains: at 1080p, Phong shading is most of the "
         "frame, and it is scalar code (one pixel at a time, no SIMD across pixels), where llvmpipe shades "
         "8 pixels per instruction in float32.\n")
+    _precision_section(L, runs)
     path.write_text("\n".join(L) + "\n")
+
+
+def _precision_section(L: list, runs) -> None:
+    """Float32 against float64 shading, from the workers' side-by-side runs."""
+    from benchmarks.common import markdown_table
+
+    rows = []
+    for run in runs:
+        peer = {c["name"]: c.get("peer_ms") for c in run["cases"]}
+        for c in run.get("precision", []):
+            p = peer.get(c["name"])
+            rows.append([run["threads"], c["name"], _f(c["float64_ms"]), _f(c["float32_ms"]),
+                         f"{c['float32_ms'] / c['float64_ms']:.2f}", _f(c["float64_shade_ms"]),
+                         _f(c["float32_shade_ms"]), f"{c['float32_shade_ms'] / c['float64_shade_ms']:.2f}",
+                         "n/a" if p is None else f"{c['float32_ms'] / p:.2f}", f"{c['max_diff']:.1e}"])
+    if not rows:
+        return
+    L.append("## Float32 shading\n")
+    L.append("`[render] shading_precision = \"float32\"` (`rasterizer/kernels/float32.py`) lights in float32; "
+             "geometry, coverage and depth stay int64 / float64. Measured in the same worker processes, our "
+             "render with float64 and with float32 shading alternating frame by frame (medians, ms); the last "
+             "column is the largest difference of linear RGB between the two images (its effect on accuracy: "
+             "docs/accuracy.md, \"precision\").\n")
+    L.append(markdown_table(["threads", "case", "float64 ms", "float32 ms", "ratio", "float64 shade", "float32 shade",
+                             "shade ratio", "float32 / peer", "max diff"], rows))
+    ratios = [float(r[7]) for r in rows]
+    lo, hi = min(ratios), max(ratios)
+    if hi < 0.9:
+        verdict = f"Float32 shading is faster: the shade stage takes {lo:.2f} to {hi:.2f} of its float64 time."
+    elif lo > 1.1:
+        verdict = f"Float32 shading is slower: the shade stage takes {lo:.2f} to {hi:.2f} of its float64 time."
+    else:
+        verdict = (f"Float32 shading buys no reliable speed: the shade stage takes {lo:.2f} to {hi:.2f} of its "
+                   "float64 time.")
+    L.append("")
+    L.append(verdict + " The per-pixel lighting is scalar code (one pixel at a time): a float32 division, square "
+             "root or multiply costs about what a float64 one does, and float32 would pay where one instruction "
+             "works on 8 lanes instead of 4, which this loop does not do. The shade stage also casts the "
+             "view-space vertices and normals to float32 once per frame. Float32 shading computes what a float32 "
+             "shader (the peer's) computes, with its error measured.\n")
 
 
 # --------------------------------------------------------------------------

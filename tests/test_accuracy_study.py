@@ -78,9 +78,18 @@ def test_scanline_and_zbuffer_agree(study):
     assert rmse(study, "visibility", "scanline") == pytest.approx(rmse(study, "visibility", "zbuffer"), abs=1e-12)
 
 
-def test_float32_image_changes_the_error_below_an_8bit_step(study):
-    e64, e32 = rmse(study, "precision", "float64"), rmse(study, "precision", "float32 image")
-    assert abs(e32 - e64) < 1e-6
+def test_float32_shading_is_measured_against_the_float64_render(study):
+    """The precision rows are real renders: float32 lighting differs from
+    float64 (by float32 rounding, far below one 8-bit step in RMSE) and the
+    row says by how much."""
+    e64, e32 = rmse(study, "precision", "float64"), rmse(study, "precision", "float32")
+    assert abs(e32 - e64) < 1e-5
+    row = acc.pick(study.rows, "spheres", "precision", "float32")
+    assert 0 < row["vs_float64_max"] < 1e-4
+    assert 0 <= row["vs_float64_8bit"] < 0.01
+    assert "float32" in row["settings"]
+    assert not np.array_equal(study.images["spheres", "precision", "float32", ""],
+                              study.images["spheres", "precision", "float64", ""])
 
 
 def test_pareto_front_is_monotone(study):
