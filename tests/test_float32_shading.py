@@ -185,10 +185,16 @@ def test_float32_unit_is_finite_and_unit_length_or_zero(x, y, z):
 
 @given(st.floats(0, 1, width=32), st.integers(0, 1024) | st.floats(0, 5000, width=32))
 def test_float32_lobe_power_is_in_the_unit_interval(x, n):
+    """Within about n ulps of x^n; whole exponents flush what would fall
+    below LOBE_FLOOR (2^-62) to 0, so no subnormal float32 is ever formed
+    (they cost ~100x on x86); pow (other exponents) is not flushed."""
     r = lobe32(np.array([x], dtype=np.float32), np.float32(n))
     assert r.dtype == np.float32 and 0.0 <= r[0] <= 1.0
+    floor = float(md.FLOAT32_VALUES["LOBE_FLOOR"])
     exact = float(x) ** float(n) if float(n) > 0 or float(x) > 0 else 1.0
-    assert abs(float(r[0]) - exact) <= 2 * EPS32 * (float(n) + 2) * max(exact, 1e-38) + 1e-37
+    assert abs(float(r[0]) - exact) <= 2 * EPS32 * (float(n) + 2) * max(exact, 1e-38) + floor + 1e-37
+    if float(n) == int(n) and float(n) <= md.SQUARING_MAX_EXPONENT:
+        assert r[0] == 0 or r[0] >= floor
 
 
 cosines = st.floats(-1, 1, width=32)

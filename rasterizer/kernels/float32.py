@@ -43,7 +43,8 @@ import types
 
 import numpy as np
 
-LIGHTING_MODULES = ("rasterizer.shading.illumination", "rasterizer.shading.models", "rasterizer.shading.fog")
+LIGHTING_MODULES = ("rasterizer.shading.illumination", "rasterizer.shading.models", "rasterizer.shading.fog",
+                    "rasterizer.kernels.lighting")
 DRIVER_MODULES = ("rasterizer.kernels.shade",)
 PRECISIONS = ("float64", "float32")
 SUFFIX = "_float32"

@@ -21,6 +21,7 @@ import numba
 import numpy as np
 
 from rasterizer.kernels.jit import jit
+from rasterizer.kernels.lighting import CHUNK, N_SCRATCH, light_points
 from rasterizer.kernels.raster import mix3, pixel_edges, run_end, run_geometry, run_pixel
 from rasterizer.visibility.edges import screen_depth
 from rasterizer.shading.illumination import facing, illuminate
@@ -129,20 +130,37 @@ def next_run(ids, row, col, background, rgb, depth, face):
     return col, run_end(ids, row, col)
 
 
+# The batch of one row's pixels handed to `lighting.light_points`: view-space
+# position and signed normal per pixel, and the radiance coming back.
+B_PX, B_PY, B_PZ, B_NX, B_NY, B_NZ, B_R, B_G, B_B = range(9)
+BATCH_ROWS = 9
+
+
 @jit(parallel=True)
 def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_front, triangles, triangle_face, p, n,
                         tri_material, tri_back, mats, lights, ga, env, background, depth_known, rgb, depth, face,
                         variant):
-    """Resolve and Phong-shade each pixel in one pass (screen-triangle `ids`
-    from the fill): radiance, window depth and face id, written for every
-    pixel, with no (H, W, 3) barycentric buffer in between. The same leaf
-    math as `raster.resolve_fragments` then `shade_pixels_phong`, walked in
-    runs of one triangle along each row so its data is loaded once per run.
-    `depth_known`: `depth` already holds the fill's depths (the z-buffer's,
-    the same values the resolve computes), so they are not computed again."""
+    """Resolve and Phong-shade each pixel (screen-triangle `ids` from the
+    fill): radiance, window depth and face id, written for every pixel, with
+    no (H, W, 3) barycentric buffer in between. The same values as
+    `raster.resolve_fragments` then `shade_pixels_phong`, bit for bit.
+
+    Each row is walked in runs of one triangle (its data loaded once per
+    run); each covered pixel's interpolated position and normal go into a
+    batch of up to `lighting.CHUNK` pixels, lit together by
+    `lighting.light_points` (vectorized passes) when the batch is full and
+    at the end of the row. `depth_known`: `depth` already holds the fill's
+    depths (the z-buffer's, the same values the resolve computes)."""
     numba.literally(variant)
     height, width = ids.shape
     for row in numba.prange(height):
+        batch = np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT)
+        group = np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT)
+        scratch = np.empty((N_SCRATCH, CHUNK), dtype=SHADING_FLOAT)
+        cols = np.empty(CHUNK, dtype=np.int64)
+        rows_m = np.empty(CHUNK, dtype=np.int64)
+        picked = np.empty(CHUNK, dtype=np.int64)
+        count = 0
         col, end = next_run(ids, row, 0, background, rgb, depth, face)
         while col < width:
             t = ids[row, col]
@@ -159,13 +177,67 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
                 d, b0, b1, b2 = run_pixel(g, c - col)
                 if not depth_known:
                     depth[row, c] = d
-                r, gr, b = phong_lit(b0, b1, b2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z,
-                                     n1x, n1y, n1z, n2x, n2y, n2z, sign, m, mats, lights, ga, env, variant)
-                rgb[row, c, 0] = r
-                rgb[row, c, 1] = gr
-                rgb[row, c, 2] = b
                 face[row, c] = f
+                # `phong_lit`'s interpolation: lighting starts in SHADING_FLOAT.
+                w0, w1, w2 = SHADING_FLOAT(b0), SHADING_FLOAT(b1), SHADING_FLOAT(b2)
+                batch[B_PX, count] = mix3(w0, w1, w2, p0x, p1x, p2x)
+                batch[B_PY, count] = mix3(w0, w1, w2, p0y, p1y, p2y)
+                batch[B_PZ, count] = mix3(w0, w1, w2, p0z, p1z, p2z)
+                batch[B_NX, count] = mix3(w0, w1, w2, n0x, n1x, n2x) * sign
+                batch[B_NY, count] = mix3(w0, w1, w2, n0y, n1y, n2y) * sign
+                batch[B_NZ, count] = mix3(w0, w1, w2, n0z, n1z, n2z) * sign
+                cols[count] = c
+                rows_m[count] = m
+                count += 1
+                if count == CHUNK:
+                    light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant,
+                                rgb, row)
+                    count = 0
             col, end = next_run(ids, row, end, background, rgb, depth, face)
+        if count > 0:
+            light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant, rgb, row)
+
+
+@jit
+def light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant, rgb, row):
+    """Light the batch's pixels and write their radiance into row `row` of
+    rgb: all at once when they share one material row (the common case),
+    else one material at a time, gathered into `group`."""
+    m0 = rows_m[0]
+    uniform = True
+    for k in range(count):
+        if rows_m[k] != m0:
+            uniform = False
+            break
+    if uniform:
+        light_points(count, batch[B_PX], batch[B_PY], batch[B_PZ], batch[B_NX], batch[B_NY], batch[B_NZ], mats, m0,
+                     lights, ga, env, variant, batch[B_R], batch[B_G], batch[B_B], scratch)
+        for k in range(count):
+            c = cols[k]
+            rgb[row, c, 0] = batch[B_R, k]
+            rgb[row, c, 1] = batch[B_G, k]
+            rgb[row, c, 2] = batch[B_B, k]
+        return
+    left = count
+    while left > 0:
+        m = -1
+        taken = 0
+        for k in range(count):
+            if rows_m[k] >= 0 and (m < 0 or rows_m[k] == m):
+                m = rows_m[k]
+                for q in range(B_NZ + 1):
+                    group[q, taken] = batch[q, k]
+                picked[taken] = k
+                rows_m[k] = -1
+                taken += 1
+        light_points(taken, group[B_PX], group[B_PY], group[B_PZ], group[B_NX], group[B_NY], group[B_NZ], mats, m,
+                     lights, ga, env, variant, group[B_R], group[B_G], group[B_B], scratch)
+        for j in range(taken):
+            c = cols[picked[j]]
+            rgb[row, c, 0] = group[B_R, j]
+            rgb[row, c, 1] = group[B_G, j]
+            rgb[row, c, 2] = group[B_B, j]
+        left -= taken
 
 
 @jit(parallel=True)

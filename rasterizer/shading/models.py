@@ -75,6 +75,13 @@ DIVISION_FLOOR = 1e-300
 #: The smallest subnormal: `unit_scaled` divides by max(m, it), so 0 / it stays 0.
 SMALLEST_SUBNORMAL = 5e-324
 PI = np.pi
+#: `lobe_power` flushes its running product and powers to 0 below this, so
+#: they never become subnormal numbers (x86 computes on subnormals about
+#: 100 times slower): in float64 nothing (0; a float64 lobe is not
+#: subnormal in practice), in float32 2^-62, where the products of two kept
+#: values stay normal float32 (>= 2^-124) and a dropped lobe is below
+#: 2^-62 ~ 2e-19 of the light: invisible.
+LOBE_FLOOR = 0.0
 #: Their values in float32 shading (`kernels.float32`), where 1e-300 and
 #: 5e-324 are 0: the smallest normal float32 as the division floor and
 #: float32's own smallest subnormal; and the range where `unit`'s squares
@@ -84,6 +91,7 @@ FLOAT32_VALUES = {
     "UNIT_DIRECT_MAX": np.float32(2.0**60),
     "DIVISION_FLOOR": np.finfo(np.float32).tiny,
     "SMALLEST_SUBNORMAL": np.float32(np.finfo(np.float32).smallest_subnormal),
+    "LOBE_FLOOR": np.float32(2.0**-62),
 }
 
 
@@ -140,7 +148,8 @@ def lobe_power(x, n):
     of every lit pixel). Each squaring doubles the relative rounding error
     of the base, so the result is within about n ulps of x^n (measured:
     4e-15 relative at n = 48, 8e-14 at n = 1000; far below what a 16-bit
-    image resolves). Other exponents use pow."""
+    image resolves); in float32, values below LOBE_FLOOR become 0. Other
+    exponents use pow."""
     if n == np.floor(n) and 0.0 <= n <= SQUARING_MAX_EXPONENT:
         k = int(n)
         result = x * 0.0 + 1.0
@@ -148,9 +157,13 @@ def lobe_power(x, n):
         while k > 0:
             if k & 1:
                 result = result * base
+                if LOBE_FLOOR > 0.0:
+                    result = result * (result >= LOBE_FLOOR)
             k >>= 1
             if k > 0:
                 base = base * base
+                if LOBE_FLOOR > 0.0:
+                    base = base * (base >= LOBE_FLOOR)
         return result
     return np.power(x, n)
 

@@ -1,0 +1,315 @@
+"""The lighting equation on a batch of surface points, in passes the CPU can vectorize.
+
+`shading.illumination.illuminate` lights one point (a Numba scalar) or an
+array (NumPy). Called once per pixel from a Numba loop it runs one pixel at
+a time: the light loop, the model choice and the specular exponent's
+squaring loop sit inside the pixel loop, so LLVM cannot vectorize it and
+every division and square root waits for the previous pixel's.
+
+`light_points` computes the same thing for up to CHUNK points of one
+material with the loops turned inside out: every decision that is the same
+for all points (the variant's terms, the model, the light's kind, whether
+the exponent is whole, which of its bits are set) is taken once, outside,
+and each pass is a plain loop over the points of a few elementwise leaf
+calls, which LLVM turns into SIMD code (4 float64 or 8 float32 lanes).
+Intermediate values live in a small scratch table (`scratch`, rows named
+below, one column per point), which stays in the L1 cache.
+
+The same bits as `illuminate`, point by point: each pass calls the same
+leaves (`shading.models`, `shading.fog`) with the same operands in the same
+order, and `unit`'s two formulas are split the same way (the direct one for
+every point, then the scaled one again for the rare points outside its
+range). Two shortcuts hold for every finite point, which is what the
+rasterizer hands over: without fog the depth-cue factor is 1 (illuminate's
+`dist * 0 + 1`), and `px * 0.0` terms are 0. `tests/test_batch_lighting.py`
+compares the two on random batches over every variant and model.
+
+The float32 twins (`kernels.float32`) twin this module like the leaves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rasterizer.kernels.jit import jit
+from rasterizer.shading import fog as fg
+from rasterizer.shading import models as md
+from rasterizer.shading import tables as tb
+from rasterizer.shading import variants as vr
+from rasterizer.shading.illumination import ATTENUATION_FLOOR
+
+#: Points per batch: the scratch table (N_SCRATCH x CHUNK) fits in L1.
+CHUNK = 128
+# Scratch rows: unit normal, unit V, N.V, fog factor and depth cue; the
+# current light's unit L, its distance, attenuation, N.L and Lambert term;
+# the specular lobe (its base, then the lobe itself), the halfway vector,
+# and the flag of points outside `unit`'s direct range.
+NX, NY, NZ, VX, VY, VZ, NDV, FOG, CUE = range(9)
+LX, LY, LZ, DL, ATT, NDL, DIFF, BASE, SPEC, HX, HY, HZ, OUT = range(9, 22)
+N_SCRATCH = 22
+
+
+@jit
+def _unit_pass(n, ax, ay, az, ox, oy, oz, olen, scratch):
+    """`models.unit` of (ax, ay, az)[:n] into (ox, oy, oz, olen): the direct
+    formula for all (vectorized), then the scaled one for the points whose
+    largest component is outside [UNIT_DIRECT_MIN, UNIT_DIRECT_MAX]
+    (scalar, rare: tiny, huge or zero vectors)."""
+    flag = scratch[OUT]
+    outside = 0
+    for k in range(n):
+        x, y, z = ax[k], ay[k], az[k]
+        dx, dy, dz, dlen = md.unit_direct(x, y, z)
+        m = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
+        bad = not (md.UNIT_DIRECT_MIN <= m <= md.UNIT_DIRECT_MAX)
+        # A point outside keeps its input (the output may be the input's
+        # own row), for the scaled formula below.
+        ox[k], oy[k], oz[k], olen[k] = (x, y, z, m) if bad else (dx, dy, dz, dlen)
+        flag[k] = bad
+        outside += bad
+    if outside:
+        for k in range(n):
+            if flag[k]:
+                x, y, z = ox[k], oy[k], oz[k]
+                ox[k], oy[k], oz[k], olen[k] = md.unit_scaled(x, y, z, olen[k])
+
+
+@jit
+def _lobe_power_pass(n, base, spec, exponent):
+    """spec[:n] = `models.lobe_power(base, exponent)`: the same squarings,
+    one pass per bit of a whole exponent, or pow."""
+    if exponent == np.floor(exponent) and 0.0 <= exponent <= md.SQUARING_MAX_EXPONENT:
+        e = int(exponent)
+        for k in range(n):
+            spec[k] = base[k] * 0.0 + 1.0
+        while e > 0:
+            if e & 1:
+                for k in range(n):
+                    spec[k] = spec[k] * base[k]
+                    if md.LOBE_FLOOR > 0.0:
+                        spec[k] = spec[k] * (spec[k] >= md.LOBE_FLOOR)
+            e >>= 1
+            if e > 0:
+                for k in range(n):
+                    base[k] = base[k] * base[k]
+                    if md.LOBE_FLOOR > 0.0:
+                        base[k] = base[k] * (base[k] >= md.LOBE_FLOOR)
+    else:
+        for k in range(n):
+            spec[k] = np.power(base[k], exponent)
+
+
+@jit
+def light_points(n, px, py, pz, nx, ny, nz, mats, m, lights, ga, env, variant, out_r, out_g, out_b, scratch):
+    """`illuminate` of points 0 .. n-1 (n <= CHUNK), all of material row m,
+    view space; radiance into out_r, out_g, out_b. `nx, ny, nz` are the
+    normals as `illuminate` receives them (not yet unit); they are read,
+    not changed. `scratch`: (N_SCRATCH, >= n) of the lighting's float type."""
+    model = mats[m, tb.M_MODEL]
+    ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
+    kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
+    ks_r, ks_g, ks_b = mats[m, tb.M_SPECULAR], mats[m, tb.M_SPECULAR + 1], mats[m, tb.M_SPECULAR + 2]
+    shininess = mats[m, tb.M_SHININESS]
+    s = scratch
+
+    # Emission, then the fog factor of the eye distance (seed 000, 003).
+    e_r, e_g, e_b = mats[m, tb.M_EMISSION], mats[m, tb.M_EMISSION + 1], mats[m, tb.M_EMISSION + 2]
+    for k in range(n):
+        if variant & vr.EMISSION:
+            out_r[k], out_g[k], out_b[k] = e_r + px[k] * 0.0, e_g + px[k] * 0.0, e_b + px[k] * 0.0
+        else:
+            out_r[k], out_g[k], out_b[k] = px[k] * 0.0, px[k] * 0.0, px[k] * 0.0
+    fog_mode = int(env[tb.E_FOG_MODE]) if variant & vr.FOG else fg.FOG_NONE
+    blend = fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_BLEND
+    cued = fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_CUE
+    front, back, density = env[tb.E_FOG_FRONT], env[tb.E_FOG_BACK], env[tb.E_FOG_DENSITY]
+    fog_r, fog_g, fog_b = env[tb.E_FOG_COLOR], env[tb.E_FOG_COLOR + 1], env[tb.E_FOG_COLOR + 2]
+    if fog_mode != fg.FOG_NONE:
+        for k in range(n):
+            f = fg.fog_factor(fg.eye_distance(px[k], py[k], pz[k]), fog_mode, front, back, density)
+            s[FOG, k] = f
+            s[CUE, k] = f if cued else f * 0.0 + 1.0
+    else:
+        for k in range(n):
+            s[CUE, k] = px[k] * 0.0 + 1.0
+
+    if model == md.UNLIT:
+        for k in range(n):
+            out_r[k], out_g[k], out_b[k] = out_r[k] + kd_r, out_g[k] + kd_g, out_b[k] + kd_b
+        if blend:
+            _blend_pass(n, out_r, out_g, out_b, s[FOG], fog_r, fog_g, fog_b)
+        return
+    if variant & vr.AMBIENT:
+        ga_r, ga_g, ga_b = ga[0], ga[1], ga[2]
+        for k in range(n):
+            out_r[k] = out_r[k] + ka_r * ga_r
+            out_g[k] = out_g[k] + ka_g * ga_g
+            out_b[k] = out_b[k] + ka_b * ga_b
+    if not variant & vr.LIGHTS:
+        if blend:
+            _blend_pass(n, out_r, out_g, out_b, s[FOG], fog_r, fog_g, fog_b)
+        return
+
+    # Unit normal (zero stays zero) and V, once for all lights.
+    _unit_pass(n, nx, ny, nz, s[NX], s[NY], s[NZ], s[DL], s)
+    if env[tb.E_VIEWER] == tb.VIEWER_INFINITE:
+        for k in range(n):
+            s[VX, k], s[VY, k], s[VZ, k] = px[k] * 0.0, px[k] * 0.0, px[k] * 0.0 + 1.0
+    else:
+        for k in range(n):
+            s[LX, k], s[LY, k], s[LZ, k] = -px[k], -py[k], -pz[k]
+        _unit_pass(n, s[LX], s[LY], s[LZ], s[VX], s[VY], s[VZ], s[DL], s)
+    for k in range(n):
+        s[NDV, k] = s[NX, k] * s[VX, k] + s[NY, k] * s[VY, k] + s[NZ, k] * s[VZ, k]
+    alpha = mats[m, tb.M_ROUGHNESS]
+    beckmann = mats[m, tb.M_DISTRIBUTION] == md.BECKMANN
+    fresnel_weight = mats[m, tb.M_SPECULAR_WEIGHT] == md.WEIGHT_FRESNEL
+    f0_r, f0_g, f0_b = mats[m, tb.M_F0], mats[m, tb.M_F0 + 1], mats[m, tb.M_F0 + 2]
+
+    for i in range(lights.shape[0]):
+        _light_pass(n, px, py, pz, lights, i, variant, s)
+        for k in range(n):
+            ndl = s[NX, k] * s[LX, k] + s[NY, k] * s[LY, k] + s[NZ, k] * s[LZ, k]
+            s[NDL, k] = ndl
+            s[DIFF, k] = md.lambert(ndl)
+        specular = variant & vr.SPECULAR
+        cook_torrance = variant & vr.COOK_TORRANCE and model == md.COOK_TORRANCE
+        if specular and not cook_torrance:
+            _phong_family_pass(n, model, shininess, variant, s)
+        if specular and cook_torrance:
+            _cook_torrance_pass(n, alpha, beckmann, s)
+
+        # The light's sum, in illuminate's order: diffuse, ambient, specular.
+        d_r, d_g, d_b = lights[i, tb.L_DIFFUSE], lights[i, tb.L_DIFFUSE + 1], lights[i, tb.L_DIFFUSE + 2]
+        a_r, a_g, a_b = lights[i, tb.L_AMBIENT], lights[i, tb.L_AMBIENT + 1], lights[i, tb.L_AMBIENT + 2]
+        s_r, s_g, s_b = lights[i, tb.L_SPECULAR], lights[i, tb.L_SPECULAR + 1], lights[i, tb.L_SPECULAR + 2]
+        fresnel = variant & vr.FRESNEL_WEIGHT and fresnel_weight and not cook_torrance
+        for k in range(n):
+            cue, diff, att = s[CUE, k], s[DIFF, k], s[ATT, k]
+            lit_r = cue * (kd_r * diff * d_r)
+            lit_g = cue * (kd_g * diff * d_g)
+            lit_b = cue * (kd_b * diff * d_b)
+            if variant & vr.AMBIENT:
+                lit_r = ka_r * a_r + lit_r
+                lit_g = ka_g * a_g + lit_g
+                lit_b = ka_b * a_b + lit_b
+            if specular:
+                spec = s[SPEC, k]
+                if cook_torrance:
+                    # SPEC holds the lobe, BASE Schlick's weight of V.H.
+                    w = s[BASE, k]
+                    sr = (f0_r + (1.0 - f0_r) * w) * spec
+                    sg = (f0_g + (1.0 - f0_g) * w) * spec
+                    sb = (f0_b + (1.0 - f0_b) * w) * spec
+                elif fresnel:
+                    sr = md.specular_weight_fresnel(ks_r, s[NDL, k]) * spec
+                    sg = md.specular_weight_fresnel(ks_g, s[NDL, k]) * spec
+                    sb = md.specular_weight_fresnel(ks_b, s[NDL, k]) * spec
+                else:
+                    sr, sg, sb = ks_r * spec, ks_g * spec, ks_b * spec
+                lit_r = lit_r + cue * (sr * s_r)
+                lit_g = lit_g + cue * (sg * s_g)
+                lit_b = lit_b + cue * (sb * s_b)
+            out_r[k] = out_r[k] + att * lit_r
+            out_g[k] = out_g[k] + att * lit_g
+            out_b[k] = out_b[k] + att * lit_b
+    if blend:
+        _blend_pass(n, out_r, out_g, out_b, s[FOG], fog_r, fog_g, fog_b)
+
+
+@jit
+def _light_pass(n, px, py, pz, lights, i, variant, s):
+    """Unit L, distance and attenuation times spot factor of light i at every point."""
+    kind = lights[i, tb.L_TYPE]
+    if kind == tb.DIRECTIONAL:
+        dx, dy, dz = lights[i, tb.L_DIRECTION], lights[i, tb.L_DIRECTION + 1], lights[i, tb.L_DIRECTION + 2]
+        for k in range(n):
+            s[LX, k], s[LY, k], s[LZ, k] = -dx + px[k] * 0.0, -dy + px[k] * 0.0, -dz + px[k] * 0.0
+            s[ATT, k] = 1.0 + px[k] * 0.0
+        return
+    qx, qy, qz = lights[i, tb.L_POSITION], lights[i, tb.L_POSITION + 1], lights[i, tb.L_POSITION + 2]
+    for k in range(n):
+        s[HX, k], s[HY, k], s[HZ, k] = qx - px[k], qy - py[k], qz - pz[k]
+    _unit_pass(n, s[HX], s[HY], s[HZ], s[LX], s[LY], s[LZ], s[DL], s)
+    if variant & vr.ATTENUATION:
+        a0, a1, a2 = lights[i, tb.L_ATTENUATION], lights[i, tb.L_ATTENUATION + 1], lights[i, tb.L_ATTENUATION + 2]
+        for k in range(n):
+            d = s[DL, k]
+            s[ATT, k] = 1.0 / np.maximum(a0 + a1 * d + a2 * d * d, ATTENUATION_FLOOR)
+    else:
+        for k in range(n):
+            s[ATT, k] = 1.0 + px[k] * 0.0
+    cos_cut = lights[i, tb.L_COS_CUTOFF]
+    if variant & vr.SPOT and kind == tb.SPOT and cos_cut > -1.0:
+        ex, ey, ez = lights[i, tb.L_DIRECTION], lights[i, tb.L_DIRECTION + 1], lights[i, tb.L_DIRECTION + 2]
+        exponent, cos_inner = lights[i, tb.L_EXPONENT], lights[i, tb.L_COS_INNER]
+        for k in range(n):
+            cos_s = -(s[LX, k] * ex + s[LY, k] * ey + s[LZ, k] * ez)
+            inside = cos_s >= cos_cut
+            att = s[ATT, k] * np.power(np.maximum(cos_s, 0.0), exponent) * inside
+            if cos_inner > cos_cut:
+                ramp = md.clamp01((cos_s - cos_cut) / (cos_inner - cos_cut))
+                att = att * (ramp * ramp * (3.0 - 2.0 * ramp))
+            s[ATT, k] = att
+
+
+@jit
+def _phong_family_pass(n, model, shininess, variant, s):
+    """SPEC = the Phong or Blinn-Phong lobe (times its normalization for the
+    normalized models, `models.phong_specular` and friends), 0 for others."""
+    phong = model == md.PHONG or model == md.PHONG_NORMALIZED
+    blinn = model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED
+    if phong:
+        for k in range(n):
+            ndl = s[NDL, k]
+            rx = 2.0 * ndl * s[NX, k] - s[LX, k]
+            ry = 2.0 * ndl * s[NY, k] - s[LY, k]
+            rz = 2.0 * ndl * s[NZ, k] - s[LZ, k]
+            s[BASE, k] = md.clamp01(rx * s[VX, k] + ry * s[VY, k] + rz * s[VZ, k])
+    elif blinn:
+        for k in range(n):
+            s[HX, k], s[HY, k], s[HZ, k] = s[LX, k] + s[VX, k], s[LY, k] + s[VY, k], s[LZ, k] + s[VZ, k]
+        _unit_pass(n, s[HX], s[HY], s[HZ], s[HX], s[HY], s[HZ], s[SPEC], s)
+        for k in range(n):
+            s[BASE, k] = md.clamp01(s[NX, k] * s[HX, k] + s[NY, k] * s[HY, k] + s[NZ, k] * s[HZ, k])
+    else:
+        for k in range(n):
+            s[SPEC, k] = s[NDL, k] * 0.0
+        return
+    _lobe_power_pass(n, s[BASE], s[SPEC], shininess)
+    for k in range(n):
+        s[SPEC, k] = s[SPEC, k] * (s[NDL, k] > 0.0)
+    if variant & vr.NORMALIZED:
+        if model == md.PHONG_NORMALIZED:
+            factor = md.phong_normalization(shininess)
+            for k in range(n):
+                s[SPEC, k] = s[SPEC, k] * factor * s[DIFF, k]
+        elif model == md.BLINN_PHONG_NORMALIZED:
+            factor = md.blinn_phong_normalization(shininess)
+            for k in range(n):
+                s[SPEC, k] = s[SPEC, k] * factor * s[DIFF, k]
+
+
+@jit
+def _cook_torrance_pass(n, alpha, beckmann, s):
+    """SPEC = Cook-Torrance's lobe without Fresnel, BASE = Schlick's weight of V.H."""
+    for k in range(n):
+        s[HX, k], s[HY, k], s[HZ, k] = s[LX, k] + s[VX, k], s[LY, k] + s[VY, k], s[LZ, k] + s[VZ, k]
+    _unit_pass(n, s[HX], s[HY], s[HZ], s[HX], s[HY], s[HZ], s[SPEC], s)
+    for k in range(n):
+        n_dot_h = s[NX, k] * s[HX, k] + s[NY, k] * s[HY, k] + s[NZ, k] * s[HZ, k]
+        v_dot_h = s[VX, k] * s[HX, k] + s[VY, k] * s[HY, k] + s[VZ, k] * s[HZ, k]
+        if beckmann:
+            s[SPEC, k] = md.beckmann_smith_lobe(s[NDL, k], s[NDV, k], n_dot_h, alpha)
+        else:
+            s[SPEC, k] = md.ggx_smith_lobe(s[NDL, k], s[NDV, k], n_dot_h, alpha)
+        s[BASE, k] = md.schlick_weight(v_dot_h)
+
+
+@jit
+def _blend_pass(n, out_r, out_g, out_b, f, fog_r, fog_g, fog_b):
+    """OpenGL's fog blend of every point (`fog.fog_blend`)."""
+    for k in range(n):
+        out_r[k] = fg.fog_blend(out_r[k], f[k], fog_r)
+        out_g[k] = fg.fog_blend(out_g[k], f[k], fog_g)
+        out_b[k] = fg.fog_blend(out_b[k], f[k], fog_b)
