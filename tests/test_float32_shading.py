@@ -105,6 +105,11 @@ f32.float32_twin(illuminate)(f(0), f(0), f(-1), f(0), f(0), f(1), mats, 0, light
 # The per-pixel driver, from float64 barycentrics (the resolve's).
 p = np.zeros((3, 3), f)
 f32.float32_twin(k.phong_lit)(0.2, 0.3, 0.5, *([f(0)] * 18), f(1), 0, mats, lights, np.zeros(3, f), env, 1023)
+# The batched drivers (Gouraud's per-vertex lighting, the fused Phong pass's batches).
+buffers = f32.float32_twin(k.batch_buffers)()
+rows = np.zeros(k.CHUNK, np.int64)
+f32.float32_twin(k.light_batch)(3, *buffers[:3], rows, rows.copy(), rows, mats, lights, np.zeros(3, f), env, 1023,
+                                np.zeros((k.CHUNK, 3)))
 report = {}
 for body, twin in f32._twins.items():
     for sig, compiled in getattr(twin, "overloads", {}).items():
@@ -125,11 +130,16 @@ def test_no_value_in_the_lighting_twins_is_float64(tmp_path):
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     names = {key.split(" ")[0] for key in report}
     for leaf in ("illumination.illuminate", "models.unit", "models.lobe_power", "models.ggx_smith_lobe",
-                 "models.beckmann_smith_lobe", "fog.fog_factor", "kernels.shade.phong_lit"):
+                 "models.beckmann_smith_lobe", "fog.fog_factor", "kernels.shade.phong_lit",
+                 "kernels.lighting.light_points", "kernels.lighting._unit_pass", "kernels.shade.light_batch",
+                 "kernels.shade.batch_buffers"):
         assert any(n.endswith(leaf) for n in names), (leaf, sorted(names))
     for key, wide in report.items():
         if key.startswith("rasterizer.kernels.shade.phong_lit"):
             assert {w.split(":")[0].removeprefix("arg.") for w in wide} <= {"w0", "w1", "w2"}, (key, wide)
+        elif key.startswith("rasterizer.kernels.shade.light_batch"):
+            # Its output is the caller's float64 image (or vertex colours).
+            assert {w.split(":")[0].removeprefix("arg.") for w in wide} <= {"out"}, (key, wide)
         else:
             assert wide == [], (key, wide)
 

@@ -105,14 +105,19 @@ _reaches: dict = {}
 
 
 def _reaches_lighting(body: types.FunctionType) -> bool:
-    """Whether `body` calls lighting code, directly or through a driver."""
+    """Whether `body` calls lighting code (directly or through a driver) or
+    names one of its module's FLOAT32_VALUES (a driver's SHADING_FLOAT)."""
     if body.__module__ in LIGHTING_MODULES:
         return True
     if body in _reaches:
         return _reaches[body]
     _reaches[body] = False  # a recursive call does not decide it
     found = False
+    own = body.__globals__.get("FLOAT32_VALUES", {})
     for name in body.__code__.co_names:
+        if name in own:
+            found = True
+            break
         value = body.__globals__.get(name)
         if isinstance(value, types.ModuleType) and value.__name__ in LIGHTING_MODULES:
             found = True

@@ -33,16 +33,22 @@ FLOAT32_VALUES = {"SHADING_FLOAT": np.float32}
 
 @jit(parallel=True)
 def shade_points(p, n, material, mats, lights, ga, env, out, variant):
-    """Radiance at each of N points (vertices for Gouraud, face centroids for flat)."""
+    """Radiance at each of N points (vertices for Gouraud, face centroids for
+    flat): `illuminate` of each, computed in batches of `lighting.CHUNK`
+    points (`light_batch`), the batches in parallel."""
     numba.literally(variant)
-    for i in numba.prange(p.shape[0]):
-        r, g, b = illuminate(
-            p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], mats, material[i], lights, ga[0], ga[1], ga[2], env,
-            variant,
-        )
-        out[i, 0] = r
-        out[i, 1] = g
-        out[i, 2] = b
+    count = p.shape[0]
+    for c in numba.prange((count + CHUNK - 1) // CHUNK):
+        batch, group, scratch, index, rows_m, picked = batch_buffers()
+        start = c * CHUNK
+        size = min(CHUNK, count - start)
+        for k in range(size):
+            i = start + k
+            batch[B_PX, k], batch[B_PY, k], batch[B_PZ, k] = p[i, 0], p[i, 1], p[i, 2]
+            batch[B_NX, k], batch[B_NY, k], batch[B_NZ, k] = n[i, 0], n[i, 1], n[i, 2]
+            index[k] = i
+            rows_m[k] = material[i]
+        light_batch(size, batch, group, scratch, index, rows_m, picked, mats, lights, ga, env, variant, out)
 
 
 @jit
@@ -154,12 +160,8 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
     numba.literally(variant)
     height, width = ids.shape
     for row in numba.prange(height):
-        batch = np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT)
-        group = np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT)
-        scratch = np.empty((N_SCRATCH, CHUNK), dtype=SHADING_FLOAT)
-        cols = np.empty(CHUNK, dtype=np.int64)
-        rows_m = np.empty(CHUNK, dtype=np.int64)
-        picked = np.empty(CHUNK, dtype=np.int64)
+        batch, group, scratch, cols, rows_m, picked = batch_buffers()
+        out = rgb[row]
         count = 0
         col, end = next_run(ids, row, 0, background, rgb, depth, face)
         while col < width:
@@ -191,18 +193,29 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
                 count += 1
                 if count == CHUNK:
                     light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant,
-                                rgb, row)
+                                out)
                     count = 0
             col, end = next_run(ids, row, end, background, rgb, depth, face)
         if count > 0:
-            light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant, rgb, row)
+            light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant, out)
 
 
 @jit
-def light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant, rgb, row):
-    """Light the batch's pixels and write their radiance into row `row` of
-    rgb: all at once when they share one material row (the common case),
-    else one material at a time, gathered into `group`."""
+def batch_buffers():
+    """One thread's batch: points and radiance (`B_*` rows), a second one for
+    gathering one material's points, the lighting scratch, and per point its
+    destination, material row and a gather index."""
+    return (np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT), np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT),
+            np.empty((N_SCRATCH, CHUNK), dtype=SHADING_FLOAT), np.empty(CHUNK, dtype=np.int64),
+            np.empty(CHUNK, dtype=np.int64), np.empty(CHUNK, dtype=np.int64))
+
+
+@jit
+def light_batch(count, batch, group, scratch, dest, rows_m, picked, mats, lights, ga, env, variant, out):
+    """Light the batch's points and write their radiance to out[dest[k]]
+    (out: (N, 3)): all at once when they share one material row (the
+    common case), else one material at a time, gathered into `group`.
+    `rows_m` is used up."""
     m0 = rows_m[0]
     uniform = True
     for k in range(count):
@@ -213,10 +226,10 @@ def light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights
         light_points(count, batch[B_PX], batch[B_PY], batch[B_PZ], batch[B_NX], batch[B_NY], batch[B_NZ], mats, m0,
                      lights, ga, env, variant, batch[B_R], batch[B_G], batch[B_B], scratch)
         for k in range(count):
-            c = cols[k]
-            rgb[row, c, 0] = batch[B_R, k]
-            rgb[row, c, 1] = batch[B_G, k]
-            rgb[row, c, 2] = batch[B_B, k]
+            i = dest[k]
+            out[i, 0] = batch[B_R, k]
+            out[i, 1] = batch[B_G, k]
+            out[i, 2] = batch[B_B, k]
         return
     left = count
     while left > 0:
@@ -233,10 +246,10 @@ def light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights
         light_points(taken, group[B_PX], group[B_PY], group[B_PZ], group[B_NX], group[B_NY], group[B_NZ], mats, m,
                      lights, ga, env, variant, group[B_R], group[B_G], group[B_B], scratch)
         for j in range(taken):
-            c = cols[picked[j]]
-            rgb[row, c, 0] = group[B_R, j]
-            rgb[row, c, 1] = group[B_G, j]
-            rgb[row, c, 2] = group[B_B, j]
+            i = dest[picked[j]]
+            out[i, 0] = group[B_R, j]
+            out[i, 1] = group[B_G, j]
+            out[i, 2] = group[B_B, j]
         left -= taken
 
 
