@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 
 from rasterizer.geometry.clipping import clip_triangles
-from rasterizer.geometry.transforms import apply_directions, apply_homogeneous, apply_points, clip_from_view, view_from_world
+from rasterizer.geometry.transforms import apply_homogeneous, clip_from_view, view_from_world
 from rasterizer.pack import material_rows, pack_scene, packed_scene
 from rasterizer.plan import plan
 from rasterizer.result import Result
@@ -147,19 +147,22 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
 def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> ShadingInputs:
     """View-space geometry and the plan's tables, as the shading stage needs them."""
     settings = scene.render
-    nm = view[:3, :3]  # rigid: its own inverse transpose
     face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
     # Face centroids and plane normals are lit only by flat shading.
     face_rows = slice(None) if settings.shading == "flat" else slice(0, 0)
+    dtype = np.float32 if settings.shading_precision == "float32" else np.float64
+    positions, normals = _view_space(view, packed.positions, packed.normals, dtype, settings.backend)
+    centroids, face_normals = _view_space(view, packed.face_centroids[face_rows], packed.face_normals[face_rows], dtype,
+                                          settings.backend)
     inputs = ShadingInputs(
         triangles=packed.triangles,
         triangle_face=packed.triangle_face,
         triangle_material=packed.triangle_material,
-        positions=np.ascontiguousarray(apply_points(view, packed.positions)),
-        normals=np.ascontiguousarray(apply_directions(nm, packed.normals)),
+        positions=positions,
+        normals=normals,
         vertex_material=packed.vertex_material,
-        face_centroids=np.ascontiguousarray(apply_points(view, packed.face_centroids[face_rows])),
-        face_normals=np.ascontiguousarray(apply_directions(nm, packed.face_normals[face_rows])),
+        face_centroids=centroids,
+        face_normals=face_normals,
         face_material=packed.face_material,
         materials=material_table(_planned_materials(packed.materials, render_plan)),
         lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),
@@ -174,6 +177,30 @@ def _shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shad
     if settings.shading_precision != "float64":
         inputs = inputs.in_precision(settings.shading_precision)
     return inputs
+
+
+def _view_space(view: np.ndarray, points: np.ndarray, directions: np.ndarray, dtype, backend: str):
+    """View-space points and unit directions (the camera is rigid, so
+    directions take its 3x3 part) in the shading dtype: one parallel Numba
+    pass, or the same leaves (`kernels.setup.view_point`, `view_direction`)
+    on columns, the same bits."""
+    from rasterizer.kernels import setup as k
+    from rasterizer.kernels.jit import python_function
+
+    m = np.ascontiguousarray(view, dtype=np.float64)
+    p_out = np.empty(points.shape, dtype=dtype)
+    d_out = np.empty(directions.shape, dtype=dtype)
+    if backend == "numba":
+        k.view_attributes(m, np.ascontiguousarray(points, dtype=np.float64),
+                          np.ascontiguousarray(directions, dtype=np.float64), p_out, d_out)
+        return p_out, d_out
+    p = python_function(k.view_point)(m, points[:, 0], points[:, 1], points[:, 2])
+    a, b, c, length = python_function(k.view_direction)(m, directions[:, 0], directions[:, 1], directions[:, 2])
+    positive = length > 0
+    for col in range(3):
+        p_out[:, col] = p[col]
+        d_out[:, col] = np.divide((a, b, c)[col], length, out=np.zeros_like(length), where=positive)
+    return p_out, d_out
 
 
 def _render_raycast(scene: Scene, packed, stats: dict, clock, prune: bool) -> Result:

@@ -214,3 +214,41 @@ def setup_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard, wi
                     bbox[o + p, c] = cbbox[q, c]
                 area[o + p], src[o + p], front[o + p] = carea[q], csrc[q], cfront[q]
     return x, y, z, iw, area, bias, bbox, bary, src, front
+
+
+# -- view-space attributes for shading ----------------------------------------
+
+
+@jit
+def view_point(m, x, y, z):
+    """A point through the affine 4x4 `m`, term by term in a fixed order (no
+    BLAS), so both backends get the same bits: scalars here, columns of an
+    array on the NumPy path (`pipeline._view_space`)."""
+    return (x * m[0, 0] + y * m[0, 1] + z * m[0, 2] + m[0, 3],
+            x * m[1, 0] + y * m[1, 1] + z * m[1, 2] + m[1, 3],
+            x * m[2, 0] + y * m[2, 1] + z * m[2, 2] + m[2, 3])
+
+
+@jit
+def view_direction(m, x, y, z):
+    """A direction through m's 3x3 part (rigid: its own inverse transpose),
+    and its length, the squares summed left to right."""
+    a = x * m[0, 0] + y * m[0, 1] + z * m[0, 2]
+    b = x * m[1, 0] + y * m[1, 1] + z * m[1, 2]
+    c = x * m[2, 0] + y * m[2, 1] + z * m[2, 2]
+    return a, b, c, np.sqrt(a * a + b * b + c * c)
+
+
+@jit(parallel=True)
+def view_attributes(m, points, directions, p_out, d_out):
+    """View-space points and unit directions (zero stays zero) of N
+    vertices or faces, in parallel, stored in the outputs' float type (the
+    shading precision)."""
+    for i in numba.prange(points.shape[0]):
+        x, y, z = view_point(m, points[i, 0], points[i, 1], points[i, 2])
+        p_out[i, 0], p_out[i, 1], p_out[i, 2] = x, y, z
+        a, b, c, length = view_direction(m, directions[i, 0], directions[i, 1], directions[i, 2])
+        if length > 0:
+            d_out[i, 0], d_out[i, 1], d_out[i, 2] = a / length, b / length, c / length
+        else:
+            d_out[i, 0], d_out[i, 1], d_out[i, 2] = 0.0, 0.0, 0.0

@@ -28,11 +28,13 @@ def _tiny_screen():
 
 def warm_front_end() -> float:
     """Seconds to compile or load the Numba transform and setup
-    (`visibility.setup.transform_vertices`, `setup_vertices`), run on one
+    (`visibility.setup.transform_vertices`, `setup_vertices`, and the view-space
+    attribute pass `kernels.setup.view_attributes`), run on one
     triangle inside the view and one crossing the near plane (so the
     clipping path is loaded too); 0 when this process already has them."""
     if "front end" in _done:
         return 0.0
+    from rasterizer.kernels.setup import view_attributes
     from rasterizer.visibility.setup import setup_vertices, transform_vertices
 
     start = time.perf_counter()
@@ -41,6 +43,8 @@ def warm_front_end() -> float:
     clip_from_world[3] = [0.0, 0.0, -1.0, 0.0]
     vertices = transform_vertices(clip_from_world, positions, 2, 2)
     setup_vertices(vertices, np.array([[0, 1, 2], [0, 1, 3]]), np.zeros(2, bool))
+    for dtype in (np.float64, np.float32):  # view-space attributes, in either shading precision
+        view_attributes(clip_from_world, positions, positions, np.empty((4, 3), dtype), np.empty((4, 3), dtype))
     _done.add("front end")
     return time.perf_counter() - start
 
