@@ -469,9 +469,8 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
                 txt += (f"; against the float64-shaded image its largest difference is {p32['vs_float64_max']:.1e} "
                         f"(relative {p32['vs_float64_rel']:.1e}), and {100 * p32['vs_float64_8bit']:.3f}% of pixels "
                         "change their 8-bit sRGB value (by one step)")
-            txt += (f". It takes {p32['time_ms']:.1f} ms against {p64['time_ms']:.1f} ms "
-                    f"({p32['time_ms'] / p64['time_ms']:.2f}x): the scalar per-pixel lighting costs about the same "
-                    "in float32 as in float64 (docs/performance.md, \"Float32 shading\").")
+            txt += (f". It takes {p32['time_ms']:.1f} ms against {p64['time_ms']:.1f} ms here (each setting timed on "
+                    "its own; docs/performance.md, \"Float32 shading\", times the two alternating, at 1080p).")
             out.append(txt)
         mods = {m: pick(rows, name, "model", m) for m in MODELS}
         if all(mods.values()):

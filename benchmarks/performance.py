@@ -597,11 +597,33 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "triangle; shading resolves each pixel itself instead of reading an (H, W, 3) barycentric buffer; the "
         "lighting leaves lost divisions and a pow from their critical path (`shading.models.unit` takes one "
         "square root and one division for vectors of moderate size, whole specular exponents are raised by "
-        "repeated squaring). Per-pixel lighting is what remains: at 1080p, Phong shading is most of the "
-        "frame, and it is scalar code (one pixel at a time, no SIMD across pixels), where llvmpipe shades "
-        "8 pixels per instruction in float32.\n")
+        "repeated squaring); the lighting runs in batches of 128 pixels (or vertices) per material, in "
+        "passes LLVM vectorizes (`kernels/lighting.py`, the same bits as lighting one pixel at a time); the "
+        "view-space positions and normals are one parallel pass." + _resolve_vs_lighting(runs) + "\n")
     _precision_section(L, runs)
     path.write_text("\n".join(L) + "\n")
+
+
+def _resolve_vs_lighting(runs) -> str:
+    """What is left in the shade stage, from one full-screen quad at the
+    largest size and one thread: Gouraud (the same resolve, colours
+    interpolated) against Phong (the resolve plus per-pixel lighting)."""
+    run = next((r for r in runs if r["threads"] == 1), None)
+    if run is None:
+        return ""
+    quads = [c for c in run["cases"] if c["name"].startswith("quads-1-f2n")]
+    if not quads:
+        return ""
+    biggest = max(c["pixels"] for c in quads)
+    shade = {c["shading"]: c["stages_ms"]["shade"] for c in quads if c["pixels"] == biggest}
+    if not {"phong", "gouraud"} <= set(shade):
+        return ""
+    size = next(c["name"].split()[1] for c in quads if c["pixels"] == biggest)
+    return (f" What remains: on one full-screen quad at {size} and 1 thread, the shade stage takes "
+            f"{shade['gouraud']:.1f} ms with Gouraud shading (the per-pixel resolve of edge functions, depth and "
+            f"perspective-correct barycentrics, scalar float64, then colours interpolated) and {shade['phong']:.1f} "
+            f"ms with Phong shading (the same resolve plus per-pixel lighting): lighting is still "
+            f"{100 * (1 - shade['gouraud'] / shade['phong']):.0f}% of it.")
 
 
 def _precision_section(L: list, runs) -> None:
@@ -637,11 +659,12 @@ def _precision_section(L: list, runs) -> None:
         verdict = (f"Float32 shading buys no reliable speed: the shade stage takes {lo:.2f} to {hi:.2f} of its "
                    "float64 time.")
     L.append("")
-    L.append(verdict + " The per-pixel lighting is scalar code (one pixel at a time): a float32 division, square "
-             "root or multiply costs about what a float64 one does, and float32 would pay where one instruction "
-             "works on 8 lanes instead of 4, which this loop does not do. The shade stage also casts the "
-             "view-space vertices and normals to float32 once per frame. Float32 shading computes what a float32 "
-             "shader (the peer's) computes, with its error measured.\n")
+    L.append(verdict + " The lighting runs in vectorized batches (`kernels/lighting.py`), where float32 fills 8 SIMD "
+             "lanes to float64's 4; but the resolve before it (edge functions, depth and perspective-correct "
+             "barycentrics, float64 on purpose), the batch gathering and the image writes do not change, and the "
+             "lighting passes load and store their scratch rows as often in either type, so the frame gains much "
+             "less than the arithmetic. Float32 shading computes what a float32 shader (the peer's) computes, with "
+             "its error measured (docs/accuracy.md).\n")
 
 
 # --------------------------------------------------------------------------
