@@ -9,7 +9,11 @@ written and read back, and depth and face ids come out of the same pass.
 
 Rows run in parallel; each pixel is written by one thread. The lighting
 arithmetic is `shading.illumination.illuminate` and the two-sided choice
-`illumination.facing`, shared with NumPy. The lighting drivers take the
+`illumination.facing`, shared with NumPy; the fused Phong pass and the
+per-vertex / per-face lighting run it in batches (`light_batch`, then
+`kernels.lighting.light_points`: vectorized passes, the same bits), the
+unfused Phong pass one pixel at a time (`phong_pixel`). The lighting
+drivers take the
 plan's `variant` bits as a compile-time literal (`numba.literally`): one
 cached compilation per variant a scene uses, with the terms it switches
 off compiled out (`shading.variants`).
