@@ -43,11 +43,14 @@ def test_float32_image_is_the_float64_one_up_to_float32_rounding(name, shading):
     """The error bound: each lighting step rounds to float32 (relative eps),
     and the specular lobe x^n multiplies the base's relative error by n, so
     the error grows like eps (n + a constant number of steps). Measured on
-    these scenes: at most 0.2 eps (n + 32); asserted: 4 eps (n + 32)."""
+    these scenes: at most 0.2 eps (n + 32); asserted: 4 eps (n + 32).
+    Rendered with every term compiled in (`prune=False`): one kernel per
+    mode and precision serves every scene, instead of one compile per
+    scene's variant (pruning gives the same bits; tests/test_plan.py)."""
     scene = rz.load_scene(ROOT / "scenes" / f"{name}.toml")
     w, h = scene.render.width // 4, scene.render.height // 4
-    a = rz.render(scene, width=w, height=h, shading=shading)
-    b = rz.render(scene, width=w, height=h, shading=shading, shading_precision="float32")
+    a = rz.render(scene, width=w, height=h, shading=shading, prune=False)
+    b = rz.render(scene, width=w, height=h, shading=shading, shading_precision="float32", prune=False)
     assert (a.face >= 0).mean() > 0.05  # something was drawn
     np.testing.assert_array_equal(a.face, b.face)  # geometry, coverage and depth stay float64 / int64
     np.testing.assert_array_equal(a.depth, b.depth)
@@ -63,11 +66,12 @@ def test_float32_image_is_the_float64_one_up_to_float32_rounding(name, shading):
 @pytest.mark.parametrize("shading", ["gouraud", "phong"])
 def test_float32_backends_agree_to_a_few_ulps(name, shading):
     """The same float32 operations in the same order; only libm's powf and
-    expf (Numba) and NumPy's may differ, by an ulp or so per call."""
+    expf (Numba) and NumPy's may differ, by an ulp or so per call. Every
+    term compiled in (`prune=False`), as above."""
     scene = rz.load_scene(ROOT / "scenes" / f"{name}.toml")
     w, h = scene.render.width // 4, scene.render.height // 4
-    a = rz.render(scene, width=w, height=h, shading=shading, shading_precision="float32")
-    b = rz.render(scene, width=w, height=h, shading=shading, shading_precision="float32", backend="numpy")
+    a = rz.render(scene, width=w, height=h, shading=shading, shading_precision="float32", prune=False)
+    b = rz.render(scene, width=w, height=h, shading=shading, shading_precision="float32", backend="numpy", prune=False)
     np.testing.assert_array_equal(a.face, b.face)
     np.testing.assert_allclose(a.rgb, b.rgb, rtol=8 * EPS32, atol=8 * EPS32)
 
