@@ -136,10 +136,10 @@ def test_no_value_in_the_lighting_twins_is_float64(tmp_path):
     for leaf in ("illumination.illuminate", "models.unit", "models.lobe_power", "models.ggx_smith_lobe",
                  "models.beckmann_smith_lobe", "fog.fog_factor", "kernels.shade.phong_lit",
                  "kernels.lighting.light_points", "kernels.lighting._unit_pass", "kernels.shade.light_batch",
-                 "kernels.shade.batch_buffers"):
+                 "kernels.shade.batch_buffers", "kernels.shade.surface_point"):
         assert any(n.endswith(leaf) for n in names), (leaf, sorted(names))
     for key, wide in report.items():
-        if key.startswith("rasterizer.kernels.shade.phong_lit"):
+        if key.startswith(("rasterizer.kernels.shade.phong_lit", "rasterizer.kernels.shade.surface_point")):
             assert {w.split(":")[0].removeprefix("arg.") for w in wide} <= {"w0", "w1", "w2"}, (key, wide)
         elif key.startswith("rasterizer.kernels.shade.light_batch"):
             # Its output is the caller's float64 image (or vertex colours).

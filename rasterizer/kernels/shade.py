@@ -70,17 +70,23 @@ def phong_pixel(w0, w1, w2, t, front, triangles, p, n, tri_material, tri_back, m
 @jit
 def phong_lit(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y, n2z,
               sign, m, mats, lights, ga, env, variant):
-    """Interpolate the corners' view-space position and normal, light it.
-    The barycentrics come from the resolve in float64; lighting starts here,
-    in SHADING_FLOAT (np.float32 in the float32 twins, `kernels.float32`)."""
+    """Interpolate the corners' view-space position and normal, light it."""
+    px, py, pz, nx, ny, nz = surface_point(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z,
+                                           n1x, n1y, n1z, n2x, n2y, n2z, sign)
+    return illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga[0], ga[1], ga[2], env, variant)
+
+
+@jit
+def surface_point(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y,
+                  n2z, sign):
+    """The view-space position and signed (not yet unit) normal at
+    barycentrics (w0, w1, w2) of a triangle's corners. The barycentrics
+    come from the resolve in float64; lighting starts here, in
+    SHADING_FLOAT (np.float32 in the float32 twins, `kernels.float32`)."""
     w0, w1, w2 = SHADING_FLOAT(w0), SHADING_FLOAT(w1), SHADING_FLOAT(w2)
-    px = mix3(w0, w1, w2, p0x, p1x, p2x)
-    py = mix3(w0, w1, w2, p0y, p1y, p2y)
-    pz = mix3(w0, w1, w2, p0z, p1z, p2z)
-    nx = mix3(w0, w1, w2, n0x, n1x, n2x)
-    ny = mix3(w0, w1, w2, n0y, n1y, n2y)
-    nz = mix3(w0, w1, w2, n0z, n1z, n2z)
-    return illuminate(px, py, pz, nx * sign, ny * sign, nz * sign, mats, m, lights, ga[0], ga[1], ga[2], env, variant)
+    return (mix3(w0, w1, w2, p0x, p1x, p2x), mix3(w0, w1, w2, p0y, p1y, p2y), mix3(w0, w1, w2, p0z, p1z, p2z),
+            mix3(w0, w1, w2, n0x, n1x, n2x) * sign, mix3(w0, w1, w2, n0y, n1y, n2y) * sign,
+            mix3(w0, w1, w2, n0z, n1z, n2z) * sign)
 
 
 @jit
@@ -184,14 +190,9 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
                 if not depth_known:
                     depth[row, c] = d
                 face[row, c] = f
-                # `phong_lit`'s interpolation: lighting starts in SHADING_FLOAT.
-                w0, w1, w2 = SHADING_FLOAT(b0), SHADING_FLOAT(b1), SHADING_FLOAT(b2)
-                batch[B_PX, count] = mix3(w0, w1, w2, p0x, p1x, p2x)
-                batch[B_PY, count] = mix3(w0, w1, w2, p0y, p1y, p2y)
-                batch[B_PZ, count] = mix3(w0, w1, w2, p0z, p1z, p2z)
-                batch[B_NX, count] = mix3(w0, w1, w2, n0x, n1x, n2x) * sign
-                batch[B_NY, count] = mix3(w0, w1, w2, n0y, n1y, n2y) * sign
-                batch[B_NZ, count] = mix3(w0, w1, w2, n0z, n1z, n2z) * sign
+                (batch[B_PX, count], batch[B_PY, count], batch[B_PZ, count], batch[B_NX, count], batch[B_NY, count],
+                 batch[B_NZ, count]) = surface_point(b0, b1, b2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y,
+                                                     n0z, n1x, n1y, n1z, n2x, n2y, n2z, sign)
                 cols[count] = c
                 rows_m[count] = m
                 count += 1
