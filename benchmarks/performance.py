@@ -109,7 +109,7 @@ def run_worker(threads: int, quick: bool, frames: int, json_path: Path, only: st
 
     import rasterizer as rz
     from benchmarks.common import machine_line
-    from rasterizer.kernels.warmup import warm_up
+    from rasterizer.warmup import warm_up
 
     if numba.get_num_threads() != threads:
         raise SystemExit(f"worker: Numba has {numba.get_num_threads()} threads, expected {threads} "
@@ -273,7 +273,7 @@ case = S.Case(d["kind"], tuple(tuple(p) for p in d["params"]), d["shading"], d["
 scene = S.scene(case)
 if sys.argv[1] == "ours":
     import rasterizer as rz
-    from rasterizer.kernels.warmup import warm_up
+    from rasterizer.warmup import warm_up
     warm_up(fused=True)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     rz.render(scene)
@@ -598,7 +598,7 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "lighting leaves lost divisions and a pow from their critical path (`shading.models.unit` takes one "
         "square root and one division for vectors of moderate size, whole specular exponents are raised by "
         "repeated squaring); the lighting runs in batches of 128 pixels (or vertices) per material, in "
-        "passes LLVM vectorizes (`kernels/lighting.py`, the same bits as lighting one pixel at a time); the "
+        "passes LLVM vectorizes (`shading/lighting_kernels.py`, the same bits as lighting one pixel at a time); the "
         "view-space positions and normals are one parallel pass." + _resolve_vs_lighting(runs) + "\n")
     _precision_section(L, runs)
     path.write_text("\n".join(L) + "\n")
@@ -642,7 +642,7 @@ def _precision_section(L: list, runs) -> None:
     if not rows:
         return
     L.append("## Float32 shading\n")
-    L.append("`[render] shading_precision = \"float32\"` (`rasterizer/kernels/float32.py`) lights in float32; "
+    L.append("`[render] shading_precision = \"float32\"` (`rasterizer/shading/float32.py`) lights in float32; "
              "geometry, coverage and depth stay int64 / float64. Measured in the same worker processes, our "
              "render with float64 and with float32 shading alternating frame by frame (medians, ms); the last "
              "column is the largest difference of linear RGB between the two images (its effect on accuracy: "
@@ -659,7 +659,7 @@ def _precision_section(L: list, runs) -> None:
         verdict = (f"Float32 shading buys no reliable speed: the shade stage takes {lo:.2f} to {hi:.2f} of its "
                    "float64 time.")
     L.append("")
-    L.append(verdict + " The lighting runs in vectorized batches (`kernels/lighting.py`), where float32 fills 8 SIMD "
+    L.append(verdict + " The lighting runs in vectorized batches (`shading/lighting_kernels.py`), where float32 fills 8 SIMD "
              "lanes to float64's 4; but the resolve before it (edge functions, depth and perspective-correct "
              "barycentrics, float64 on purpose), the batch gathering and the image writes do not change, and the "
              "lighting passes load and store their scratch rows as often in either type, so the frame gains much "

@@ -19,11 +19,11 @@ import numpy as np
 
 from benchmarks.common import machine_line, markdown_table, median_seconds
 from rasterizer.conventions import SUBPIXEL_SCALE
-from rasterizer.kernels.warmup import warm_up
+from rasterizer.warmup import warm_up
 from rasterizer.pipeline import screen_triangles
 from rasterizer.scene import scene_from_dict
 from rasterizer.visibility.scanline import scanline
-from rasterizer.visibility.setup import setup_snapped
+from rasterizer.frontend.setup import setup_snapped
 from rasterizer.visibility.zbuffer import zbuffer
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -366,8 +366,17 @@ def cmd_plan(args) -> int:
     scene = _load(args.scene, [], args.overrides)
     from rasterizer.plan import plan
 
-    print(plan(scene, prune=not args.no_prune))
+    render_plan = plan(scene, prune=not args.no_prune)
+    print(render_plan)
+    _print_kernels(scene, render_plan, ())
     return EX_OK
+
+
+def _print_kernels(scene, render_plan, aovs) -> None:
+    from rasterizer.pipeline import planned_kernels
+
+    kernels = planned_kernels(scene, render_plan, aovs)
+    print("kernels: " + (", ".join(kernels) if kernels else "none (NumPy only)"))
 
 
 def cmd_check(args) -> int:
@@ -463,7 +472,9 @@ def cmd_render(args) -> int:
     if args.explain:
         from rasterizer.plan import plan
 
-        print(plan(scene, prune=not args.no_prune))
+        render_plan = plan(scene, prune=not args.no_prune)
+        print(render_plan)
+        _print_kernels(scene, render_plan, aovs)
     reference = None
     if args.reference is not None:
         from rasterizer.image.compare import load_reference

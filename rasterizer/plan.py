@@ -84,7 +84,7 @@ class RenderPlan:
     pruned: bool = True
     variant: int = ALL_TERMS  # shading kernel variant bits (`shading.variants`)
     options: tuple[str, ...] = ()  # scene-wide lighting options that run (fog, two-sided, viewer)
-    shading_precision: str = "float64"  # the float type of the lighting kernels (`kernels.float32`)
+    shading_precision: str = "float64"  # the float type of the lighting kernels (`shading.float32`)
 
     @property
     def kept_lights(self) -> tuple[int, ...]:
@@ -220,9 +220,9 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         visibility, reason = "abuffer", f"translucent material(s): {names}"
     else:
         if screen is None:
-            from rasterizer.pipeline import screen_triangles
+            from rasterizer.frontend.screen import scene_screen_triangles
 
-            screen = screen_triangles(scene)
+            screen = scene_screen_triangles(scene)
         n = max(len(screen), 1)
         total = float(screen.area.sum()) / 2.0 / (256.0 * 256.0)
         mean_area = total / n

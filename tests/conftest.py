@@ -25,7 +25,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 @pytest.fixture(scope="session", autouse=True)
 def warm_kernels():
     """Compile (or load) the Numba kernels once, before any timed example."""
-    from rasterizer.kernels.warmup import warm_up
+    from rasterizer.warmup import warm_up
 
     warm_up()
 

@@ -10,7 +10,7 @@ import rasterizer as rz
 from rasterizer.conventions import SUBPIXEL_SCALE
 from rasterizer.shading.transparency import over, transparency_factor
 from rasterizer.visibility.abuffer import abuffer
-from rasterizer.visibility.setup import setup_snapped
+from rasterizer.frontend.setup import setup_snapped
 from tests.strategies import fixed_triangle
 
 W = H = 10

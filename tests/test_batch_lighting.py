@@ -1,6 +1,6 @@
-"""`kernels.lighting.light_points` (the vectorized passes the fused Phong
+"""`shading.lighting_kernels.light_points` (the vectorized passes the fused Phong
 kernel lights with) against `illuminate` point by point: the same bits, in
-float64 and in float32 (their `kernels.float32` twins), on random batches
+float64 and in float32 (their `shading.float32` twins), on random batches
 of every reflection model, light kind, fog mode and viewer, every kernel
 variant bit, with zero, tiny and huge normals and mixed batch lengths."""
 
@@ -9,8 +9,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rasterizer.kernels.float32 import float32_twin
-from rasterizer.kernels.lighting import CHUNK, N_SCRATCH, light_points
+from rasterizer.shading.float32 import float32_twin
+from rasterizer.shading.lighting_kernels import CHUNK, N_SCRATCH, light_points
 from rasterizer.scene.schema import Fog, Light, Material, RenderSettings
 from rasterizer.shading import variants as vr
 from rasterizer.shading.illumination import illuminate

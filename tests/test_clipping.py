@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from rasterizer.geometry.clipping import clip_triangles
 from rasterizer.geometry.transforms import clip_from_view
 from rasterizer.scene.schema import Camera
-from rasterizer.visibility.setup import setup_triangles
+from rasterizer.frontend.setup import setup_triangles
 from rasterizer.visibility.zbuffer import zbuffer
 
 CAMERA = Camera(fov=90.0, near=0.5, far=50.0)

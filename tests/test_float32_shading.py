@@ -1,4 +1,4 @@
-"""Float32 shading (`[render] shading_precision = "float32"`, `kernels.float32`).
+"""Float32 shading (`[render] shading_precision = "float32"`, `shading.float32`).
 
 What must hold: the lighting really runs in float32 (no value of the twins
 is typed float64); geometry is untouched (the same faces and depths); the
@@ -20,8 +20,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import rasterizer as rz
-from rasterizer.kernels.float32 import _float32_code, float32_twin, for_precision, to_float32
-from rasterizer.kernels.jit import python_function
+from rasterizer.shading.float32 import _float32_code, float32_twin, for_precision, to_float32
+from rasterizer.jit import python_function
 from rasterizer.plan import plan
 from rasterizer.scene.errors import SceneError
 from rasterizer.shading import models as md
@@ -95,8 +95,8 @@ def test_a_shading_precision_the_renderer_lacks_is_a_scene_error():
 TYPES_SCRIPT = r"""
 import json
 import numpy as np
-from rasterizer.kernels import float32 as f32
-from rasterizer.kernels import shade as k
+from rasterizer.shading import float32 as f32
+from rasterizer.shading import shade_kernels as k
 from rasterizer.shading.illumination import illuminate
 from rasterizer.shading.tables import ENV_COLUMNS, LIGHT_COLUMNS, MATERIAL_COLUMNS
 
@@ -134,14 +134,14 @@ def test_no_value_in_the_lighting_twins_is_float64(tmp_path):
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     names = {key.split(" ")[0] for key in report}
     for leaf in ("illumination.illuminate", "models.unit", "models.lobe_power", "models.ggx_smith_lobe",
-                 "models.beckmann_smith_lobe", "fog.fog_factor", "kernels.shade.phong_lit",
-                 "kernels.lighting.light_points", "kernels.lighting._unit_pass", "kernels.shade.light_batch",
-                 "kernels.shade.batch_buffers", "kernels.shade.surface_point"):
+                 "models.beckmann_smith_lobe", "fog.fog_factor", "shading.shade_kernels.phong_lit",
+                 "shading.lighting_kernels.light_points", "shading.lighting_kernels._unit_pass", "shading.shade_kernels.light_batch",
+                 "shading.shade_kernels.batch_buffers", "shading.shade_kernels.surface_point"):
         assert any(n.endswith(leaf) for n in names), (leaf, sorted(names))
     for key, wide in report.items():
-        if key.startswith(("rasterizer.kernels.shade.phong_lit", "rasterizer.kernels.shade.surface_point")):
+        if key.startswith(("rasterizer.shading.shade_kernels.phong_lit", "rasterizer.shading.shade_kernels.surface_point")):
             assert {w.split(":")[0].removeprefix("arg.") for w in wide} <= {"w0", "w1", "w2"}, (key, wide)
-        elif key.startswith("rasterizer.kernels.shade.light_batch"):
+        elif key.startswith("rasterizer.shading.shade_kernels.light_batch"):
             # Its output is the caller's float64 image (or vertex colours).
             assert {w.split(":")[0].removeprefix("arg.") for w in wide} <= {"out"}, (key, wide)
         else:
@@ -158,7 +158,7 @@ def test_a_constant_float32_cannot_hold_is_an_error():
 
 
 def test_float64_precision_is_the_function_itself():
-    from rasterizer.kernels import shade as k
+    from rasterizer.shading import shade_kernels as k
 
     assert for_precision(k.resolve_shade_phong, "float64") is k.resolve_shade_phong
     assert float32_twin(k.resolve_shade_phong) is not k.resolve_shade_phong

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import rasterizer as rz
-from rasterizer.kernels.jit import python_function
+from rasterizer.jit import python_function
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Fog, Light, Material
 from rasterizer.shading import fog as fg

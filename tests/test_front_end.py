@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from rasterizer.geometry.clipping import clip_triangles
 from rasterizer.geometry.transforms import apply_homogeneous, clip_from_view
 from rasterizer.scene.schema import Camera
-from rasterizer.visibility.setup import setup_triangles, setup_vertices, transform_vertices
+from rasterizer.frontend.setup import setup_triangles, setup_vertices, transform_vertices
 
 FIELDS = ("x", "y", "z", "inv_w", "area", "bias", "bbox", "bary", "source", "front")
 

@@ -11,7 +11,8 @@ import pytest
 import rasterizer as rz
 from rasterizer.geometry.transforms import view_from_world
 from rasterizer.pack import pack_scene
-from rasterizer.pipeline import _shading_inputs, _with_overrides, screen_triangles
+from rasterizer.passes.inputs import shading_inputs as _shading_inputs
+from rasterizer.pipeline import _with_overrides, screen_triangles
 from rasterizer.plan import plan
 from rasterizer.shading.shade import shade, shade_visible
 from rasterizer.visibility.scanline import scanline_visible

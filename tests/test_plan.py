@@ -141,3 +141,37 @@ def test_samples_override_is_checked_against_the_scene_size():
     with the scene's own width, not the default 640."""
     r = rz.render(scene(render={"width": 40, "height": 30}), samples=16)
     assert r.rgb.shape == (30, 40, 3) and r.stats["samples_per_pixel"] == 256
+
+
+@pytest.mark.parametrize("changes, expected", [
+    ({}, ["z-buffer fill", "fused resolve and phong shading"]),
+    ({"render": {**BASE["render"], "visibility": "scanline", "shading": "gouraud"}},
+     ["scanline ET/AET walk", "fused resolve and gouraud shading"]),
+    ({"materials": {**BASE["materials"], "shiny": {**BASE["materials"]["shiny"], "opacity": 0.5}}},
+     ["A-buffer fill and compositing", "phong shading of fragments"]),
+])
+def test_the_plan_lists_the_kernels_its_pass_will_load(changes, expected):
+    from rasterizer.pipeline import planned_kernels
+
+    s = scene(**changes)
+    kernels = planned_kernels(s, plan(s))
+    assert kernels[0].startswith("front end") and list(kernels[1:]) == expected
+    # The normal AOV needs the barycentrics: the opaque passes resolve into Fragments then.
+    with_normal = planned_kernels(s, plan(s), aovs=("normal",))
+    assert with_normal == kernels if "A-buffer" in expected[0] else with_normal[-1].endswith("shading of fragments")
+    numpy_scene = rz.scene_from_dict({**BASE, **changes, "render": {**changes.get("render", BASE["render"]),
+                                                                    "backend": "numpy"}})
+    assert planned_kernels(numpy_scene, plan(numpy_scene)) == ()
+
+
+def test_rasterizer_plan_prints_the_kernels(tmp_path, capsys):
+    from rasterizer.cli import main
+
+    toml = tmp_path / "scene.toml"
+    toml.write_text("[render]\nwidth = 40\nheight = 30\n[camera]\nposition = [0, 1, 6]\n[[objects]]\nmesh = \"cube\"\n"
+                    "[[lights]]\ntype = \"point\"\nposition = [3, 4, 5]\n")
+    assert main(["plan", str(toml)]) == 0
+    out = capsys.readouterr().out
+    assert "kernels: front end (transform, setup, view space), z-buffer fill, fused resolve and phong shading" in out
+    assert main(["plan", str(toml), "-D", "render.visibility=raycast"]) == 0
+    assert "kernels: none (NumPy only)" in capsys.readouterr().out

@@ -272,7 +272,7 @@ def _fragments(scene, path, backend):
     from rasterizer.geometry.clipping import clip_triangles
     from rasterizer.geometry.transforms import apply_homogeneous, clip_from_view, view_from_world
     from rasterizer.pack import pack_scene
-    from rasterizer.visibility.setup import setup_triangles
+    from rasterizer.frontend.setup import setup_triangles
 
     packed = pack_scene(scene)
     w, h = scene.render.width, scene.render.height
@@ -382,7 +382,7 @@ def test_shading_is_finite_on_the_array_path(mat, lights, pts):
     """The NumPy path (the body on arrays), with zero vectors, the point at
     the eye or at a light, L = -V and every model and light kind mixed in
     one array: finite, non-negative, equal to the jitted scalar version."""
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.jit import python_function
     from rasterizer.shading.illumination import shade_point
 
     mats, table = _tables(mat, lights)
@@ -404,7 +404,7 @@ def test_attenuation_is_monotone_in_distance(a, kind):
     """A Lambertian surface facing a light moved away along the normal:
     radiance never increases with distance (1 / (a0 + a1 d + a2 d^2)),
     on the array path and jitted."""
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.jit import python_function
     from rasterizer.shading.illumination import shade_point
 
     light = {"type": kind, "position": [0, 0, 0], "attenuation": list(a)}
@@ -426,7 +426,7 @@ def test_spot_falloff_is_monotone_in_angle_and_zero_outside(cutoff, exponent, di
     """Points on a circle around a spot, each facing the light: radiance
     never increases with the angle off the axis, is 0 past the cutoff, and
     follows cos^exponent inside."""
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.jit import python_function
     from rasterizer.shading.illumination import shade_point
 
     light = {"type": "spot", "position": [0, 0, 0], "direction": [0, 0, -1], "cutoff": cutoff, "exponent": exponent}
@@ -474,7 +474,7 @@ def test_compositing_kernels_equal_any_bracketing_of_over(layers, cut, masks, sa
     """The A-buffer's compositing (Numba kernel and NumPy oracle) equals the
     over operator folded from the front and from the back (associativity),
     per coverage sample, then box-filtered."""
-    from rasterizer.kernels.abuffer import composite
+    from rasterizer.visibility.abuffer_kernels import composite
     from rasterizer.shading.transparency import composite_numpy, over
     from rasterizer.visibility.abuffer import empty_lists
 

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rasterizer.kernels.jit import python_function
+from rasterizer.jit import python_function
 from rasterizer.scene.schema import Light, Material
 from rasterizer.shading import models as md
 from rasterizer.shading.illumination import shade_point

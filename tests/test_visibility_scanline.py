@@ -9,7 +9,7 @@ from rasterizer.conventions import SUBPIXEL_SCALE
 from rasterizer.visibility.edge_table import build_edge_table
 from rasterizer.visibility.reference import triangle_coverage
 from rasterizer.visibility.scanline import scanline, scanline_trace
-from rasterizer.visibility.setup import setup_snapped
+from rasterizer.frontend.setup import setup_snapped
 from rasterizer.visibility.zbuffer import zbuffer
 from tests.strategies import fixed_triangle
 

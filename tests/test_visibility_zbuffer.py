@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from rasterizer.conventions import SUBPIXEL_SCALE
 from rasterizer.visibility.reference import reference_zbuffer, triangle_coverage
-from rasterizer.visibility.setup import setup_snapped
+from rasterizer.frontend.setup import setup_snapped
 from rasterizer.visibility.zbuffer import zbuffer
 from tests.strategies import fixed_point, fixed_triangle
 

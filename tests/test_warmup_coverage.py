@@ -14,18 +14,18 @@ ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = r"""
 import json, sys
 import rasterizer as rz
-from rasterizer.kernels import warmup
-import rasterizer.kernels.abuffer, rasterizer.kernels.raster, rasterizer.kernels.scanline
-import rasterizer.kernels.setup, rasterizer.kernels.shade
-modules = [rasterizer.kernels.abuffer, rasterizer.kernels.raster, rasterizer.kernels.scanline,
-           rasterizer.kernels.setup, rasterizer.kernels.shade]
+from rasterizer import warmup
+import rasterizer.visibility.abuffer_kernels, rasterizer.visibility.raster_kernels, rasterizer.visibility.scanline_kernels
+import rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels
+modules = [rasterizer.visibility.abuffer_kernels, rasterizer.visibility.raster_kernels, rasterizer.visibility.scanline_kernels,
+           rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels]
 
-from rasterizer.kernels import float32
+from rasterizer.shading import float32
 
 def signatures():
     found = {f"{m.__name__}.{k}": len(v.signatures) for m in modules for k, v in vars(m).items()
              if hasattr(v, "signatures")}
-    # The float32 twins (`kernels.float32`), made on first use.
+    # The float32 twins (`shading.float32`), made on first use.
     found.update({f"{b.__module__}.{b.__qualname__}_float32": len(t.signatures)
                   for b, t in float32._twins.items() if hasattr(t, "signatures")})
     return found

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rasterizer.conventions import GUARD_BAND
-from rasterizer.kernels.jit import jit, python_function
+from rasterizer.jit import jit, python_function
 
 #: Planes, in the order they are clipped against (near, far, then the guard band).
 N_PLANES = 6
@@ -129,7 +129,7 @@ def vertex_outcodes(clip_vertices: np.ndarray, guard: float = GUARD_BAND) -> np.
 
 def clip_triangles(clip_vertices: np.ndarray, triangles: np.ndarray, guard: float = GUARD_BAND) -> ClippedTriangles:
     """Clip (T, 3) triangles over (V, 4) clip-space vertices (the NumPy
-    backend; `kernels.setup` is the Numba one, with the same leaf math)."""
+    backend; `frontend.setup_kernels` is the Numba one, with the same leaf math)."""
     # Classify per vertex, then per triangle by combining outcodes: far
     # cheaper than distances per corner.
     code = vertex_outcodes(clip_vertices, guard)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rasterizer.geometry.build import mesh_from_packed
+from rasterizer.geometry.assemble import mesh_from_packed
 from rasterizer.geometry.mesh import Mesh
 from rasterizer.geometry.teapot import teapot
 

@@ -47,7 +47,7 @@ from itertools import product
 
 import numpy as np
 
-from rasterizer.geometry.build import mesh_from_packed
+from rasterizer.geometry.assemble import mesh_from_packed
 from rasterizer.geometry.mesh import Mesh
 from rasterizer.geometry.normals import cross3, polygon_normals, vertex_normals
 

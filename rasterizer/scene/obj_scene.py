@@ -211,7 +211,7 @@ class ObjImport:
         return (library if ok else None), origin
 
     def _split(self, obj: SceneObject, data: ObjData, library: dict[str, Material]) -> tuple[SceneObject, ...]:
-        from rasterizer.geometry.build import mesh_from_polygons
+        from rasterizer.geometry.assemble import mesh_from_polygons
 
         # Normals of the whole mesh, so the parts shade as the whole would.
         normals = mesh_from_polygons(data.positions, data.faces, data.normals).normals

@@ -79,7 +79,7 @@ class RenderSettings:
     output: OutputSettings = field(default_factory=OutputSettings)
     two_sided: bool = False  # OpenGL's GL_LIGHT_MODEL_TWO_SIDE: back faces lit with -N
     viewer: str = "local"  # one of VIEWERS; infinite: V = (0, 0, 1) in view space
-    shading_precision: str = "float64"  # one of SHADING_PRECISIONS (`kernels.float32`)
+    shading_precision: str = "float64"  # one of SHADING_PRECISIONS (`shading.float32`)
 
 
 @dataclass(frozen=True)

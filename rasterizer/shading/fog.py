@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 
 #: Fog modes in the packed environment table (`shading.tables`).
 FOG_NONE, FOG_LINEAR, FOG_EXP, FOG_EXP2 = 0, 1, 2, 3
@@ -41,7 +41,7 @@ FOG_MODE_TAGS = {"linear": FOG_LINEAR, "exp": FOG_EXP, "exp2": FOG_EXP2}
 FOG_BLEND, FOG_CUE = 0, 1
 FOG_APPLY_TAGS = {"blend": FOG_BLEND, "cue": FOG_CUE}
 #: `fog_linear`'s floor on back - front (front == back would divide by 0),
-#: and its value in float32 shading (`kernels.float32`), where 1e-300 is 0.
+#: and its value in float32 shading (`shading.float32`), where 1e-300 is 0.
 SPAN_FLOOR = 1e-300
 FLOAT32_VALUES = {"SPAN_FLOOR": np.finfo(np.float32).tiny}
 

@@ -38,16 +38,19 @@ decided by the triangle's winding (`facing`), as OpenGL's two-sided
 lighting does.
 
 Written once for scalars and arrays: `m` (the material row), `env` and the
-light loop are scalars; the point and normal may be arrays (NumPy path) or
-scalars (Numba kernels). Zero-length normals give no diffuse or specular
-light (the guarded normalization leaves them zero), never NaN.
+light loop are scalars; the point and normal may be arrays (the NumPy
+backend, the per-point reference) or scalars (jitted, for the tests that
+compare the batched lighting with it point by point). The Numba kernels
+light in batches instead (`lighting_kernels.light_points`: the same leaves
+in the same order, the same bits). Zero-length normals give no diffuse or
+specular light (the guarded normalization leaves them zero), never NaN.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 from rasterizer.shading import fog as fg
 from rasterizer.shading import models as md
 from rasterizer.shading import tables as tb

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 
 #: Model tags in the packed material table (`shading.tables`).
 UNLIT, LAMBERT, PHONG, BLINN_PHONG, PHONG_NORMALIZED, BLINN_PHONG_NORMALIZED, COOK_TORRANCE = range(7)
@@ -82,7 +82,7 @@ PI = np.pi
 #: values stay normal float32 (>= 2^-124) and a dropped lobe is below
 #: 2^-62 ~ 2e-19 of the light: invisible.
 LOBE_FLOOR = 0.0
-#: Their values in float32 shading (`kernels.float32`), where 1e-300 and
+#: Their values in float32 shading (`shading.float32`), where 1e-300 and
 #: 5e-324 are 0: the smallest normal float32 as the division floor and
 #: float32's own smallest subnormal; and the range where `unit`'s squares
 #: and their sum stay normal float32 numbers (2^-126 .. 2^128).

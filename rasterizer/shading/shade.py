@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rasterizer.kernels.float32 import for_precision, shading_dtype
-from rasterizer.kernels.jit import call_variant, python_function
+from rasterizer.shading.float32 import for_precision, shading_dtype
+from rasterizer.jit import call_variant, python_function
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
@@ -74,7 +74,7 @@ class ShadingInputs:
     vertex_back_material: np.ndarray | None = None  # (V,) int64
     # The plan's kernel variant (`shading.variants`): the terms compiled in.
     variant: int = ALL_TERMS
-    # The float type of the lighting (`kernels.float32`); the view-space
+    # The float type of the lighting (`shading.float32`); the view-space
     # geometry and the tables above are in it (`in_precision`).
     precision: str = "float64"
 
@@ -129,7 +129,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     if mode == "phong":
         lit = int(frags.covered.sum())
         if backend == "numba":
-            from rasterizer.kernels import shade as k
+            from rasterizer.shading import shade_kernels as k
 
             call_variant(
                 for_precision(k.shade_pixels_phong, s.precision), s.variant,
@@ -141,7 +141,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, backend, two_sided)
         if backend == "numba":
-            from rasterizer.kernels import shade as k
+            from rasterizer.shading import shade_kernels as k
 
             k.interpolate_vertex_colors(frags.triangle, front, frags.bary, s.triangles, tri_back, vertex_rgb, vertex_back, bg, out)
         else:
@@ -160,7 +160,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, backend, two_sided)
         if backend == "numba":
-            from rasterizer.kernels import shade as k
+            from rasterizer.shading import shade_kernels as k
 
             k.lookup_face_colors(frags.triangle, front, s.triangle_face, tri_back, face_rgb, face_back, bg, out)
         else:
@@ -183,7 +183,7 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
     barycentric buffer between them. `depth`, if given, already holds the
     window depths (the z-buffer's fill buffer: the same values the resolve
     computes) and is returned as it is."""
-    from rasterizer.kernels import shade as k
+    from rasterizer.shading import shade_kernels as k
 
     height, width = ids.shape
     rgb = np.empty((height, width, 3))
@@ -248,9 +248,9 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     p = np.ascontiguousarray(p, dtype=s.dtype)
     n = np.ascontiguousarray(n, dtype=s.dtype)
     if backend == "numba":
-        from rasterizer.kernels import shade as k
+        from rasterizer.shading import shade_kernels as k
 
-        call_variant(for_precision(k.shade_points, s.precision), s.variant, p, n, material, s.materials, s.lights, ga,
+        call_variant(for_precision(k.light_points_in_parallel, s.precision), s.variant, p, n, material, s.materials, s.lights, ga,
                      env, out)
         return out
     _illuminate = _numpy_body(illuminate, s.precision)
@@ -266,7 +266,7 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     out[...] = bg
     rows, cols = np.nonzero(frags.covered)
     t = frags.triangle[rows, cols]
-    w = frags.bary[rows, cols].astype(s.dtype)  # lighting starts here, as in `kernels.shade.phong_lit`
+    w = frags.bary[rows, cols].astype(s.dtype)  # lighting starts here, as in `shading.shade_kernels.phong_lit`
     corners = s.triangles[t]
     p = s.positions
     n = s.normals
@@ -281,3 +281,35 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
         q, v = pos[sel], nrm[sel]
         rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant)
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)
+
+
+def tiny_inputs(variant: int, precision: str) -> ShadingInputs:
+    """One triangle's shading inputs, with the array types of a real frame
+    (`passes.inputs.shading_inputs`): what the warm-up shades to compile (or
+    load) the shading kernels of a variant and precision."""
+    from rasterizer.shading.tables import LIGHT_COLUMNS, MATERIAL_COLUMNS
+
+    one = np.zeros(1, dtype=np.int64)
+    inputs = ShadingInputs(
+        triangles=np.array([[0, 1, 2]], dtype=np.int64), triangle_face=one, triangle_material=one.copy(),
+        positions=np.zeros((3, 3)), normals=np.tile(np.array([0.0, 0.0, 1.0]), (3, 1)),
+        vertex_material=np.zeros(3, dtype=np.int64), face_centroids=np.zeros((1, 3)),
+        face_normals=np.array([[0.0, 0.0, 1.0]]), face_material=one.copy(),
+        materials=np.zeros((1, MATERIAL_COLUMNS)), lights=np.zeros((1, LIGHT_COLUMNS)), global_ambient=np.zeros(3),
+        background=np.zeros(3), variant=variant,
+    )
+    return inputs if precision == "float64" else inputs.in_precision(precision)
+
+
+def load_fragment_kernels(mode: str, variant: int, precision: str) -> None:
+    """Compile (or load) the Numba shading of resolved Fragments in `mode`."""
+    frags = Fragments.empty(2, 2)
+    frags.triangle[0, 0] = 0
+    shade(frags, tiny_inputs(variant, precision), mode, "numba")
+
+
+def load_fused_kernels(mode: str, variant: int, precision: str) -> None:
+    """Compile (or load) the Numba fused resolve-and-shade pass of `mode`."""
+    from rasterizer.frontend.setup import tiny_screen
+
+    shade_visible(np.zeros((2, 2), dtype=np.int64), tiny_screen(), tiny_inputs(variant, precision), mode)

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from rasterizer.geometry.transforms import apply_directions, apply_points
-from rasterizer.kernels.jit import python_function
+from rasterizer.jit import python_function
 from rasterizer.scene.schema import Fog, Light, Material, RenderSettings
 from rasterizer.shading.fog import FOG_APPLY_TAGS, FOG_MODE_TAGS, FOG_NONE
 from rasterizer.shading.models import DISTRIBUTION_TAGS, MODEL_TAGS, SPECULAR_WEIGHT_TAGS, roughness_from_shininess

@@ -23,7 +23,7 @@ from rasterizer.scene.schema import Material
 from rasterizer.shading.shade import ShadingInputs, shade
 from rasterizer.visibility.abuffer import FragmentLists
 from rasterizer.visibility.fragments import Fragments
-from rasterizer.visibility.setup import ScreenTriangles
+from rasterizer.frontend.setup import ScreenTriangles
 from rasterizer.visibility.zbuffer import resolve_points
 
 
@@ -90,7 +90,7 @@ def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingIn
     n_samples = lists.samples * lists.samples
     out = np.empty((height, width, 3))
     if backend == "numba":
-        from rasterizer.kernels import abuffer as kern
+        from rasterizer.visibility import abuffer_kernels as kern
 
         kern.composite(lists.count, lists.mask, layer_rgb, layer_alpha, lists.cut_tri, cut_rgb, background, n_samples, out)
     else:

@@ -2,7 +2,7 @@
 
 `abuffer` builds, per pixel, the nearest opaque fragment covering the whole
 pixel (the cut) and the list of at most K other fragments in front of it,
-sorted nearest first, each with its coverage mask (`kernels.abuffer` for
+sorted nearest first, each with its coverage mask (`visibility.abuffer_kernels` for
 the algorithm). Overflow policy: the K nearest are kept and the rest are
 dropped -- deterministically, since the lists hold exactly the K nearest in
 (depth, triangle id) order whatever the submission order -- and every
@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rasterizer.conventions import DEPTH_EMPTY, NO_FACE, SUBPIXEL_BITS, SUBPIXEL_SCALE
-from rasterizer.kernels.jit import python_function
+from rasterizer.jit import python_function
 from rasterizer.visibility import edges
-from rasterizer.visibility.setup import ScreenTriangles
+from rasterizer.frontend.setup import ScreenTriangles
 
 COVERAGE_SAMPLES = (1, 2, 4, 8)  # per axis; n * n <= 64 bits of mask
 ROWS_PER_BAND = 16
@@ -76,7 +76,7 @@ def abuffer(screen: ScreenTriangles, opaque: np.ndarray, layers: int = 8, sample
     full = (1 << (samples * samples)) - 1
     bbox = coverage_bbox(screen, samples)
     if backend == "numba":
-        from rasterizer.kernels import abuffer as k
+        from rasterizer.visibility import abuffer_kernels as k
 
         k.abuffer_fill(
             screen.x, screen.y, screen.z, screen.area, screen.bias, bbox, opaque, samples,
@@ -191,3 +191,16 @@ def _fill_oracle(screen: ScreenTriangles, opaque: np.ndarray, lists: FragmentLis
     lists.tri.reshape(-1)[flat] = t[kept]
     lists.depth.reshape(-1)[flat] = d[kept]
     lists.mask.reshape(-1)[flat] = mask[kept]
+
+
+def load_kernels() -> None:
+    """Compile (or load) the Numba A-buffer fill, for single and multi-sample
+    coverage masks, and its compositing."""
+    from rasterizer.frontend.setup import tiny_screen
+    from rasterizer.visibility.abuffer_kernels import composite
+
+    screen = tiny_screen()
+    for samples in (1, 2):
+        lists = abuffer(screen, np.array([False]), 2, samples, "numba")
+    composite(lists.count, lists.mask, np.zeros((2, 2, 2, 3)), np.zeros((2, 2, 2)), lists.cut_tri,
+              np.zeros((2, 2, 3)), np.zeros(3), 4, np.empty((2, 2, 3)))

@@ -6,7 +6,7 @@ there, each entry with x, the other end's y, the x increment and the
 polygon id; a polygon table with each polygon's plane and an in/out flag.
 
 Exactness. Edges here are in the 1/256-pixel fixed point of
-`visibility.setup`. Edge e is active on the scanline rows whose pixel-centre
+`frontend.setup`. Edge e is active on the scanline rows whose pixel-centre
 y lies in the half-open range [y_top, y_bottom): a vertex on a scanline is
 then counted once where a chain of edges passes through it, twice at a
 local minimum (both edges start there) and never at a local maximum. On row

@@ -1,6 +1,6 @@
 """Leaf math of coverage, written once for scalars (Numba) and arrays (NumPy).
 
-See `visibility.setup` for the conventions: edge k runs from vertex k+1 to
+See `frontend.setup` for the conventions: edge k runs from vertex k+1 to
 vertex k+2, E_k is positive inside and equals the doubled area A at vertex k.
 All coverage arithmetic is int64 and exact; only depth and barycentrics,
 which decide nothing about coverage, are floating point.
@@ -8,7 +8,7 @@ which decide nothing about coverage, are floating point.
 
 from __future__ import annotations
 
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 
 
 @jit

@@ -2,7 +2,7 @@
 
 The scene-wide ET/AET engine: build the edge table and polygon table
 (`visibility.edge_table`), scan every row with the active edge table and
-span coherence (`kernels.scanline`), then the shared deferred resolve
+span coherence (`visibility.scanline_kernels`), then the shared deferred resolve
 (`visibility.zbuffer.resolve`) turns the per-pixel polygon ids into the
 same `Fragments` the z-buffer produces, so shading is shared.
 
@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from rasterizer.conventions import NO_FACE, SUBPIXEL_SCALE
-from rasterizer.kernels.jit import python_function
+from rasterizer.jit import python_function
 from rasterizer.visibility.edge_table import (
     EdgeTable,
     PolygonTable,
@@ -25,7 +25,7 @@ from rasterizer.visibility.edge_table import (
     polygon_tables_from_triangles,
 )
 from rasterizer.visibility.fragments import Fragments
-from rasterizer.visibility.setup import ScreenTriangles
+from rasterizer.frontend.setup import ScreenTriangles
 
 ROWS_PER_BAND = 32
 KIND_NAMES = ("single", "kept front", "ends agree", "split", "reused")
@@ -53,7 +53,7 @@ def scanline(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
 def scanline_visible(screen: ScreenTriangles, backend: str = "numba"):
     """The ET/AET walk alone: (screen-triangle id per pixel, -1 where empty;
     stats), for a resolve or a fused resolve-and-shade."""
-    from rasterizer.kernels import scanline as k
+    from rasterizer.visibility import scanline_kernels as k
 
     et, pt = tables_from_screen(screen)
     height, width = screen.height, screen.width
@@ -87,7 +87,7 @@ def aet_capacity(et: EdgeTable, height: int) -> int:
 
 
 def _scan_python(*args):
-    from rasterizer.kernels import scanline as k
+    from rasterizer.visibility import scanline_kernels as k
 
     return python_function(k.scan_band)(*args)
 
@@ -107,7 +107,7 @@ def scanline_trace(scene_or_polygons, rows, *, width=None, height=None, max_span
     and `height`. Returns {"edge_table": [...], "polygons": [...],
     "rows": {row: {"aet": [...], "spans": [...]}}, "stats": {...}}.
     """
-    from rasterizer.kernels import scanline as k
+    from rasterizer.visibility import scanline_kernels as k
 
     if hasattr(scene_or_polygons, "objects"):
         screen = _screen_of_scene(scene_or_polygons)
@@ -182,9 +182,9 @@ def scanline_trace(scene_or_polygons, rows, *, width=None, height=None, max_span
 
 
 def _screen_of_scene(scene) -> ScreenTriangles:
-    from rasterizer.pipeline import screen_triangles
+    from rasterizer.frontend.screen import scene_screen_triangles
 
-    return screen_triangles(scene)
+    return scene_screen_triangles(scene)
 
 
 def _tables_from_polygons(polygons, height: int) -> tuple[EdgeTable, PolygonTable]:
@@ -242,3 +242,17 @@ def _tables_from_polygons(polygons, height: int) -> tuple[EdgeTable, PolygonTabl
         plane=np.array(planes),
     )
     return et, pt
+
+
+def load_fill_kernel() -> None:
+    """Compile (or load) the Numba ET/AET walk (the fused paths' visibility)."""
+    from rasterizer.frontend.setup import tiny_screen
+
+    scanline_visible(tiny_screen(), "numba")
+
+
+def load_fragment_kernels() -> None:
+    """Compile (or load) the Numba ET/AET walk and the shared resolve into Fragments."""
+    from rasterizer.frontend.setup import tiny_screen
+
+    scanline(tiny_screen(), "numba")

@@ -6,7 +6,7 @@ once per pixel for the triangle that won. Ties in depth go to the earlier
 triangle in submission order (strict less-than, in order), on both backends.
 
 Two backends run the same leaf math (`visibility.edges`):
-  numba  `kernels.raster`: row bands in parallel, incremental integer steps.
+  numba  `visibility.raster_kernels`: row bands in parallel, incremental integer steps.
   numpy  this module: all (triangle, pixel) candidates of a chunk of
          triangles at once, the winner per pixel chosen by a lexicographic
          sort on (pixel, depth, triangle).
@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from rasterizer.conventions import DEPTH_EMPTY, NO_FACE, PIXEL_CENTER_FIXED, SUBPIXEL_BITS
-from rasterizer.kernels.jit import python_function
+from rasterizer.jit import python_function
 from rasterizer.visibility import edges
 from rasterizer.visibility.fragments import Fragments
-from rasterizer.visibility.setup import ScreenTriangles
+from rasterizer.frontend.setup import ScreenTriangles
 
 _edge = python_function(edges.edge_function)
 _depth = python_function(edges.screen_depth)
@@ -42,7 +42,7 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba"):
     depth, inf where empty; stats), for a resolve or a fused resolve-and-shade."""
     height, width = screen.height, screen.width
     if backend == "numba":
-        from rasterizer.kernels import raster
+        from rasterizer.visibility import raster_kernels as raster
 
         depth = np.empty((height, width), dtype=np.float64)  # the fill clears it band by band
         tri = np.empty((height, width), dtype=np.int64)
@@ -129,7 +129,7 @@ def resolve(screen: ScreenTriangles, tri: np.ndarray, backend: str = "numba", re
     the Numba resolve overwrites in place instead of allocating new ones."""
     height, width = tri.shape
     if backend == "numba":
-        from rasterizer.kernels import raster
+        from rasterizer.visibility import raster_kernels as raster
 
         triangle_out, depth_out = reuse if reuse is not None else (np.empty_like(tri), np.empty((height, width)))
         frags = Fragments(triangle_out, depth_out, np.empty((height, width, 3)), front=np.empty((height, width), bool))
@@ -159,3 +159,17 @@ def resolve_points(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row:
     for k in range(3):
         bary[:, k] = w0 * corner[:, 0, k] + w1 * corner[:, 1, k] + w2 * corner[:, 2, k]
     return depth, bary, screen.source[t]
+
+
+def load_fill_kernel() -> None:
+    """Compile (or load) the Numba z-buffer fill (the fused paths' visibility)."""
+    from rasterizer.frontend.setup import tiny_screen
+
+    zbuffer_visible(tiny_screen(), "numba")
+
+
+def load_fragment_kernels() -> None:
+    """Compile (or load) the Numba z-buffer fill and the shared resolve into Fragments."""
+    from rasterizer.frontend.setup import tiny_screen
+
+    zbuffer(tiny_screen(), "numba")

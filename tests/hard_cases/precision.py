@@ -22,7 +22,7 @@ float64 result:
             nearest triangle differs from the oracle's (for the translucent
             case: pixels whose front layer differs).
   shading   `shade_point` and the reflection-model leaves in the renderer's
-            float32 shading (their `kernels.float32` twins, on the NumPy
+            float32 shading (their `shading.float32` twins, on the NumPy
             path) against float64: max relative error, NaN/inf counts, and
             whether float32 flushes one of the case's inputs to 0 or inf.
 """
@@ -225,10 +225,10 @@ def _flushed(values) -> bool:
 def shading_errors(case):
     """Per model: (max relative error of the renderer's float32 shading vs
     its float64 shading, non-finite float32 values, whether float32 flushes
-    an input to 0 or inf). float32 is `kernels.float32`'s twin of the same
+    an input to 0 or inf). float32 is `shading.float32`'s twin of the same
     code, on the NumPy path (the Numba twin gives the same values)."""
-    from rasterizer.kernels.float32 import float32_twin
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.shading.float32 import float32_twin
+    from rasterizer.jit import python_function
     from rasterizer.shading import models as md
     from rasterizer.shading.illumination import shade_point
     from tests.hard_cases.runner import shading_tables
@@ -362,7 +362,7 @@ Per stage, what the renderer uses and what breaks in float32 (the tables above):
   depth numerators need ~40 bits. The small cases (exact ties, interpenetration, cyclic overlap)
   survive float32 only because their numerators fit in 24 bits.
 - **Shading: float64 by default, float32 on request** (`[render] shading_precision`,
-  `kernels.float32`). The leaves guard every division with floors such as `max(|v|, 1e-300)`; 1e-300
+  `shading.float32`). The leaves guard every division with floors such as `max(|v|, 1e-300)`; 1e-300
   and 5e-324 are 0 in float32, so the float32 twins take their own values (the smallest normal
   float32 as the floor, float32's smallest subnormal, and 2^-60 .. 2^60 as the range where `unit`
   squares directly): no case gives NaN or inf in float32 either (zero normals, the halfway vector

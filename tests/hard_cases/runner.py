@@ -31,7 +31,7 @@ def depths_array(depths, n: int) -> np.ndarray:
 
 def screen_of_pixels(triangles, depths=None, width: int = 16, height: int = 16):
     """ScreenTriangles of triangles given in pixels ((x, y) x 3 each), snapped by the renderer."""
-    from rasterizer.visibility.setup import setup_snapped, snap
+    from rasterizer.frontend.setup import setup_snapped, snap
 
     xy = np.asarray([[[float(c) for c in v] for v in t] for t in triangles], dtype=np.float64).reshape(-1, 3, 2)
     n = len(xy)
@@ -41,7 +41,7 @@ def screen_of_pixels(triangles, depths=None, width: int = 16, height: int = 16):
 
 def screen_of_fixed(triangles, depths=None, width: int = 16, height: int = 16):
     """ScreenTriangles of triangles in integer 1/256-pixel units ((x, y) x 3 each)."""
-    from rasterizer.visibility.setup import setup_snapped
+    from rasterizer.frontend.setup import setup_snapped
 
     arr = np.asarray(triangles, dtype=np.int64).reshape(-1, 3, 2)
     return setup_snapped(arr[:, :, 0], arr[:, :, 1], depths_array(depths, len(arr)), None, None, None, width, height)

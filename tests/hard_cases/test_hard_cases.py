@@ -132,7 +132,7 @@ CLIP = of_kind("clip")
 
 def clip_screen(c):
     from rasterizer.geometry.clipping import clip_triangles
-    from rasterizer.visibility.setup import setup_triangles
+    from rasterizer.frontend.setup import setup_triangles
 
     d = c.data
     with np.errstate(all="ignore"):
@@ -292,7 +292,7 @@ SHADE_PARAMS = [pytest.param(c, m, id=f"{c.name}-{m}") for c in SHADE for m in c
 
 @pytest.mark.parametrize("case, model", SHADE_PARAMS)
 def test_shade_case(case, model):
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.jit import python_function
     from rasterizer.shading.illumination import shade_point
 
     d = case.data
@@ -335,13 +335,13 @@ SHADE32_PARAMS = [p for p in SHADE_PARAMS if _float32_holds(p.values[0])]
 
 @pytest.mark.parametrize("case, model", SHADE32_PARAMS)
 def test_shade_case_in_float32(case, model):
-    """The catalogue's shading cases in float32 shading (`kernels.float32`),
+    """The catalogue's shading cases in float32 shading (`shading.float32`),
     both backends: finite everywhere (the float32 guard values), and the
     case's value up to float32 rounding (16 ulps), except where float32
     cannot decide the case at all (FLOAT32_LIMITS: asserted to differ, so
     the list cannot go stale)."""
-    from rasterizer.kernels.float32 import float32_twin
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.shading.float32 import float32_twin
+    from rasterizer.jit import python_function
     from rasterizer.shading.illumination import shade_point
 
     d = case.data
@@ -364,7 +364,7 @@ LOBE = of_kind("lobe")
 
 @pytest.mark.parametrize("case", LOBE, ids=names(LOBE))
 def test_lobe_case(case):
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.jit import python_function
     from rasterizer.shading import models as md
 
     d = case.data
@@ -399,7 +399,7 @@ def dispatchers(module):
 
 
 def test_no_fastmath_where_coverage_or_depth_is_decided():
-    from rasterizer.kernels import abuffer, raster, scanline
+    from rasterizer.visibility import abuffer_kernels as abuffer, raster_kernels as raster, scanline_kernels as scanline
     from rasterizer.visibility import edges
 
     seen = 0
@@ -411,7 +411,7 @@ def test_no_fastmath_where_coverage_or_depth_is_decided():
 
 
 def test_fixed_point_is_int64_everywhere_coverage_is_decided():
-    from rasterizer.kernels import raster
+    from rasterizer.visibility import raster_kernels as raster
     from rasterizer.visibility.scanline import tables_from_screen
     from tests.hard_cases.runner import screen_of_pixels
 
@@ -452,7 +452,7 @@ def test_zero_area_after_snapping_is_dropped_before_any_division():
 def test_shading_zero_over_zero_is_guarded_on_arrays():
     """Zero normal, point at the eye, light at the point: the array path
     raises no 0/0 or x/0 at all (every division is floored)."""
-    from rasterizer.kernels.jit import python_function
+    from rasterizer.jit import python_function
     from rasterizer.shading.illumination import shade_point
 
     plain = python_function(shade_point)

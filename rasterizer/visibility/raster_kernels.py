@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 from rasterizer.visibility.edges import edge_function, perspective_weights, screen_depth
 
 ROWS_PER_BAND = 16

@@ -24,10 +24,10 @@ floor against 0 / 0 would be 0 in float32 and give NaN, so the modules name
 such constants and give their float32 value.
 
 Which code is twinned: the lighting leaves (`LIGHTING_MODULES`) and the
-shading drivers of `kernels.shade` that reach them (`DRIVER_MODULES`); the
+shading drivers of `shading.shade_kernels` that reach them (`DRIVER_MODULES`); the
 drivers' resolve (coverage, depth, barycentrics) is called unchanged, in
 float64 and int64, and the barycentric weights enter float32 where the
-lighting starts (`kernels.shade.phong_lit`'s `SHADING_FLOAT`). Each twin is
+lighting starts (`shading.shade_kernels.phong_lit`'s `SHADING_FLOAT`). Each twin is
 a separate Numba function (`<name>_float32`), cached on disk like every
 kernel. On the NumPy path `python_function(float32_twin(fn))` is the same
 body as plain Python on float32 arrays.
@@ -44,8 +44,8 @@ import types
 import numpy as np
 
 LIGHTING_MODULES = ("rasterizer.shading.illumination", "rasterizer.shading.models", "rasterizer.shading.fog",
-                    "rasterizer.kernels.lighting")
-DRIVER_MODULES = ("rasterizer.kernels.shade",)
+                    "rasterizer.shading.lighting_kernels")
+DRIVER_MODULES = ("rasterizer.shading.shade_kernels",)
 PRECISIONS = ("float64", "float32")
 SUFFIX = "_float32"
 

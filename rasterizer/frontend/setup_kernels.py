@@ -1,15 +1,15 @@
 """Numba drivers of the geometry front end: transform, clip, set up.
 
 The NumPy backend runs these steps as whole-array passes
-(`geometry.clipping.clip_triangles`, then `visibility.setup.setup_triangles`),
+(`geometry.clipping.clip_triangles`, then `frontend.setup.setup_triangles`),
 one (T, 3, ...) array per step. Here they are two passes with nothing per
 corner kept in between:
 
-1. `transform_vertices`, per vertex in parallel: clip coordinates, the
+1. `project_vertices`, per vertex in parallel: clip coordinates, the
    outcode against the clip planes, and for vertices inside every plane the
    divide, viewport map and snap. A vertex is shared by about six
    triangles, so this is where the floating-point work happens, once.
-2. `setup_triangles`, per triangle: triangles whose three corners are inside
+2. `assemble_triangles`, per triangle: triangles whose three corners are inside
    gather their snapped corners and are oriented and bounded; the rare
    straddling ones are clipped (`geometry.clipping.clip_polygon`) and fanned,
    serially, into a side buffer. A prefix sum over per-triangle output counts
@@ -28,21 +28,21 @@ import numpy as np
 
 from rasterizer.geometry.clipping import MAX_POLYGON, N_PLANES, NON_FINITE, clip_polygon, plane_distance
 from rasterizer.conventions import SUBPIXEL_SCALE
-from rasterizer.kernels.jit import jit
-from rasterizer.visibility.setup import pixel_range, top_left_bias, viewport
+from rasterizer.jit import jit
+from rasterizer.frontend.screen_math import pixel_range, top_left_bias, viewport
 
-#: `setup_triangles` status of a source triangle.
+#: `assemble_triangles` status of a source triangle.
 DROPPED, KEPT, STRADDLING = 0, 1, 2
 
 
 @jit
 def snap(coord_pixels):
-    """Pixel coordinate to fixed point, round half to even (`visibility.setup.snap`)."""
+    """Pixel coordinate to fixed point, round half to even (`frontend.setup.snap`)."""
     return np.int64(np.rint(coord_pixels * SUBPIXEL_SCALE))
 
 
 @jit(parallel=True)
-def transform_vertices(clip_from_world, positions, guard, width, height, clip, outcode, sx, sy, sz, inv_w):
+def project_vertices(clip_from_world, positions, guard, width, height, clip, outcode, sx, sy, sz, inv_w):
     """Clip coordinates, outcodes and, for vertices inside every plane, snapped
     screen x, y, window depth and 1 / w (outputs preallocated, one row per vertex).
 
@@ -169,9 +169,9 @@ def _clip_straddlers(ids, triangles, clip, cull, guard, width, height):
 
 
 @jit(parallel=True)
-def setup_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard, width, height):
-    """Screen triangles (the fields of `visibility.setup.ScreenTriangles`, in
-    that order) of packed triangles over `transform_vertices`' output."""
+def assemble_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard, width, height):
+    """Screen triangles (the fields of `frontend.setup.ScreenTriangles`, in
+    that order) of packed triangles over `project_vertices`' output."""
     n = triangles.shape[0]
     status = np.empty(n, np.int8)
     _classify(triangles, outcode, sx, sy, cull, width, height, status)
@@ -214,41 +214,3 @@ def setup_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard, wi
                     bbox[o + p, c] = cbbox[q, c]
                 area[o + p], src[o + p], front[o + p] = carea[q], csrc[q], cfront[q]
     return x, y, z, iw, area, bias, bbox, bary, src, front
-
-
-# -- view-space attributes for shading ----------------------------------------
-
-
-@jit
-def view_point(m, x, y, z):
-    """A point through the affine 4x4 `m`, term by term in a fixed order (no
-    BLAS), so both backends get the same bits: scalars here, columns of an
-    array on the NumPy path (`pipeline._view_space`)."""
-    return (x * m[0, 0] + y * m[0, 1] + z * m[0, 2] + m[0, 3],
-            x * m[1, 0] + y * m[1, 1] + z * m[1, 2] + m[1, 3],
-            x * m[2, 0] + y * m[2, 1] + z * m[2, 2] + m[2, 3])
-
-
-@jit
-def view_direction(m, x, y, z):
-    """A direction through m's 3x3 part (rigid: its own inverse transpose),
-    and its length, the squares summed left to right."""
-    a = x * m[0, 0] + y * m[0, 1] + z * m[0, 2]
-    b = x * m[1, 0] + y * m[1, 1] + z * m[1, 2]
-    c = x * m[2, 0] + y * m[2, 1] + z * m[2, 2]
-    return a, b, c, np.sqrt(a * a + b * b + c * c)
-
-
-@jit(parallel=True)
-def view_attributes(m, points, directions, p_out, d_out):
-    """View-space points and unit directions (zero stays zero) of N
-    vertices or faces, in parallel, stored in the outputs' float type (the
-    shading precision)."""
-    for i in numba.prange(points.shape[0]):
-        x, y, z = view_point(m, points[i, 0], points[i, 1], points[i, 2])
-        p_out[i, 0], p_out[i, 1], p_out[i, 2] = x, y, z
-        a, b, c, length = view_direction(m, directions[i, 0], directions[i, 1], directions[i, 2])
-        if length > 0:
-            d_out[i, 0], d_out[i, 1], d_out[i, 2] = a / length, b / length, c / length
-        else:
-            d_out[i, 0], d_out[i, 1], d_out[i, 2] = 0.0, 0.0, 0.0

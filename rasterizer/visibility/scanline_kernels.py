@@ -35,7 +35,7 @@ import numba
 import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 from rasterizer.visibility.edges import edge_function, screen_depth
 
 # Decision kinds recorded per span (trace and stats).

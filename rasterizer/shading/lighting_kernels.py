@@ -24,14 +24,14 @@ rasterizer hands over: without fog the depth-cue factor is 1 (illuminate's
 `dist * 0 + 1`), and `px * 0.0` terms are 0. `tests/test_batch_lighting.py`
 compares the two on random batches over every variant and model.
 
-The float32 twins (`kernels.float32`) twin this module like the leaves.
+The float32 twins (`shading.float32`) twin this module like the leaves.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rasterizer.kernels.jit import jit
+from rasterizer.jit import jit
 from rasterizer.shading import fog as fg
 from rasterizer.shading import models as md
 from rasterizer.shading import tables as tb

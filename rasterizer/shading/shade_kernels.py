@@ -11,7 +11,7 @@ Rows run in parallel; each pixel is written by one thread. The lighting
 arithmetic is `shading.illumination.illuminate` and the two-sided choice
 `illumination.facing`, shared with NumPy; the fused Phong pass and the
 per-vertex / per-face lighting run it in batches (`light_batch`, then
-`kernels.lighting.light_points`: vectorized passes, the same bits), the
+`shading.lighting_kernels.light_points`: vectorized passes, the same bits), the
 unfused Phong pass one pixel at a time (`phong_pixel`). The lighting
 drivers take the
 plan's `variant` bits as a compile-time literal (`numba.literally`): one
@@ -24,9 +24,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from rasterizer.kernels.jit import jit
-from rasterizer.kernels.lighting import CHUNK, N_SCRATCH, light_points
-from rasterizer.kernels.raster import mix3, pixel_edges, run_end, run_geometry, run_pixel
+from rasterizer.jit import jit
+from rasterizer.shading.lighting_kernels import CHUNK, N_SCRATCH, light_points
+from rasterizer.visibility.raster_kernels import mix3, pixel_edges, run_end, run_geometry, run_pixel
 from rasterizer.visibility.edges import screen_depth
 from rasterizer.shading.illumination import facing, illuminate
 
@@ -36,7 +36,7 @@ FLOAT32_VALUES = {"SHADING_FLOAT": np.float32}
 
 
 @jit(parallel=True)
-def shade_points(p, n, material, mats, lights, ga, env, out, variant):
+def light_points_in_parallel(p, n, material, mats, lights, ga, env, out, variant):
     """Radiance at each of N points (vertices for Gouraud, face centroids for
     flat): `illuminate` of each, computed in batches of `lighting.CHUNK`
     points (`light_batch`), the batches in parallel."""
@@ -82,7 +82,7 @@ def surface_point(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, 
     """The view-space position and signed (not yet unit) normal at
     barycentrics (w0, w1, w2) of a triangle's corners. The barycentrics
     come from the resolve in float64; lighting starts here, in
-    SHADING_FLOAT (np.float32 in the float32 twins, `kernels.float32`)."""
+    SHADING_FLOAT (np.float32 in the float32 twins, `shading.float32`)."""
     w0, w1, w2 = SHADING_FLOAT(w0), SHADING_FLOAT(w1), SHADING_FLOAT(w2)
     return (mix3(w0, w1, w2, p0x, p1x, p2x), mix3(w0, w1, w2, p0y, p1y, p2y), mix3(w0, w1, w2, p0z, p1z, p2z),
             mix3(w0, w1, w2, n0x, n1x, n2x) * sign, mix3(w0, w1, w2, n0y, n1y, n2y) * sign,

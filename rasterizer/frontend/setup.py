@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_BITS, SUBPIXEL_SCALE
+from rasterizer.frontend.screen_math import pixel_range, snap, top_left_bias, viewport
 from rasterizer.geometry.clipping import ClippedTriangles
-from rasterizer.kernels.jit import jit, python_function
+from rasterizer.jit import python_function
 
 
 @dataclass(frozen=True)
@@ -50,44 +50,11 @@ class ScreenTriangles:
         return len(self.source)
 
 
-def snap(coord_pixels: np.ndarray) -> np.ndarray:
-    """Pixel coordinates to int64 fixed point, round half to even."""
-    return np.rint(coord_pixels * SUBPIXEL_SCALE).astype(np.int64)
-
-
-@jit
-def viewport(cx, cy, cz, cw, width, height):
-    """Clip coordinates to (x, y) pixels (not yet snapped), window depth and
-    1 / w: the divide and the viewport map, the same bits for a scalar
-    (Numba) or an array (NumPy)."""
-    inv_w = 1.0 / cw
-    x = (cx * inv_w + 1.0) * 0.5 * width
-    y = (1.0 - cy * inv_w) * 0.5 * height
-    z = (cz * inv_w + 1.0) * 0.5
-    return x, y, z, inv_w
-
-
-@jit
-def top_left_bias(ax, ay, bx, by):
-    """Top-left bias of the edge from a to b of an oriented triangle: 0 for a
-    top edge (dy == 0, dx > 0) or a left edge (dy < 0), else -1."""
-    dx, dy = bx - ax, by - ay
-    return ((dy < 0) | ((dy == 0) & (dx > 0))) * 1 - 1
-
-
 def edge_bias(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Top-left bias per edge k (from vertex k+1 to vertex k+2) of oriented triangles."""
     bias = python_function(top_left_bias)
     return np.stack([bias(x[:, (k + 1) % 3], y[:, (k + 1) % 3], x[:, (k + 2) % 3], y[:, (k + 2) % 3])
                      for k in range(3)], axis=1).astype(np.int64)
-
-
-@jit
-def pixel_range(lo_fixed, hi_fixed, limit):
-    """Pixels whose centre lies in [lo, hi] (fixed point), clamped to [0, limit)."""
-    first = -((PIXEL_CENTER_FIXED - lo_fixed) >> SUBPIXEL_BITS)  # ceil((lo - c) / 256)
-    last = (hi_fixed - PIXEL_CENTER_FIXED) >> SUBPIXEL_BITS  # floor((hi - c) / 256)
-    return np.maximum(first, 0), np.minimum(last, limit - 1)
 
 
 def setup_triangles(
@@ -155,7 +122,7 @@ def setup_snapped(x, y, z, inv_w, bary, source, width: int, height: int, cull=No
 
 @dataclass(frozen=True)
 class ScreenVertices:
-    """The Numba front end's per-vertex pass (`kernels.setup.transform_vertices`)."""
+    """The Numba front end's per-vertex pass (`frontend.setup_kernels.project_vertices`)."""
 
     clip: np.ndarray  # (V, 4) clip coordinates
     outcode: np.ndarray  # (V,) int64 outside-plane bits (`geometry.clipping`)
@@ -171,12 +138,12 @@ def transform_vertices(clip_from_world: np.ndarray, positions: np.ndarray, width
     """Per vertex, once (Numba): clip coordinates, outcodes and, for vertices
     inside every clip plane, the snapped screen position."""
     from rasterizer.conventions import GUARD_BAND
-    from rasterizer.kernels import setup as k
+    from rasterizer.frontend import setup_kernels as k
 
     n = len(positions)
     v = ScreenVertices(np.empty((n, 4)), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
                        np.empty(n), np.empty(n), width, height)
-    k.transform_vertices(np.ascontiguousarray(clip_from_world, dtype=np.float64),
+    k.project_vertices(np.ascontiguousarray(clip_from_world, dtype=np.float64),
                          np.ascontiguousarray(positions, dtype=np.float64), GUARD_BAND, width, height,
                          v.clip, v.outcode, v.x, v.y, v.z, v.inv_w)
     return v
@@ -187,13 +154,19 @@ def setup_vertices(vertices: ScreenVertices, triangles: np.ndarray, cull_back: n
     output (Numba): the same ScreenTriangles, bit for bit, as the NumPy
     backend's `setup_triangles(clip_triangles(...))`."""
     from rasterizer.conventions import GUARD_BAND
-    from rasterizer.kernels import setup as k
+    from rasterizer.frontend import setup_kernels as k
 
     v = vertices
     triangles = np.ascontiguousarray(triangles, dtype=np.int64)
     cull = np.zeros(len(triangles), np.bool_) if cull_back is None else np.ascontiguousarray(cull_back, dtype=np.bool_)
-    x, y, z, inv_w, area, bias, bbox, bary, source, front = k.setup_triangles(
+    x, y, z, inv_w, area, bias, bbox, bary, source, front = k.assemble_triangles(
         triangles, v.clip, v.outcode, v.x, v.y, v.z, v.inv_w, cull, GUARD_BAND, v.width, v.height
     )
     return ScreenTriangles(x=x, y=y, z=z, inv_w=inv_w, area=area, bias=bias, bbox=bbox, bary=bary, source=source,
                            front=front, width=v.width, height=v.height)
+
+
+def tiny_screen() -> ScreenTriangles:
+    """One triangle on a 2 x 2 raster, with the array types of a real frame:
+    what the warm-up runs each kernel on to compile (or load) it."""
+    return setup_snapped([[0, 512, 0]], [[0, 0, 512]], np.zeros((1, 3)), None, None, None, 2, 2)

@@ -1,0 +1,49 @@
+"""The A-buffer pass (seed 000): per-sample depth-sorted fragment lists with
+coverage masks (`visibility.abuffer`), every stored fragment shaded once and
+composited front to back (`shading.transparency`). The plan chooses it for
+translucent scenes; opaque scenes never allocate one."""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+
+from rasterizer.passes.base import Kernel, VisibilityPass
+from rasterizer.passes.inputs import frame_shading_inputs
+
+
+class ABufferPass(VisibilityPass):
+    name = "abuffer"
+    needs = ("packed", "screen", "plan", "matrices")
+
+    def kernels(self, mode: str, variant: int, fused: bool, precision: str) -> tuple[Kernel, ...]:
+        from rasterizer.shading.shade import load_fragment_kernels
+        from rasterizer.visibility.abuffer import load_kernels
+
+        return (Kernel("A-buffer fill and compositing", load_kernels),
+                Kernel(f"{mode} shading of fragments", partial(load_fragment_kernels, mode, variant, precision)))
+
+    def find_visible(self, frame) -> None:
+        from rasterizer.shading.transparency import is_opaque
+        from rasterizer.visibility.abuffer import abuffer
+
+        packed, screen, settings = frame.packed, frame.screen, frame.settings
+        opaque_material = np.array([is_opaque(m) for m in packed.materials])
+        opaque = opaque_material[packed.triangle_material[screen.source]]
+        frame.visible = abuffer(screen, opaque, settings.layers, settings.coverage, settings.backend)
+        frame.pass_stats = dict(frame.visible.stats)
+
+    def shade(self, frame) -> None:
+        from rasterizer.shading.transparency import shade_lists
+
+        frame.inputs = frame_shading_inputs(frame)
+        frame.rgb, frame.depth, nearest, frame.shade_stats = shade_lists(
+            frame.visible, frame.screen, frame.inputs, frame.packed.materials, frame.settings.shading, frame.backend)
+        frame.face = np.where(nearest >= 0, frame.packed.triangle_face[np.maximum(nearest, 0)], -1)
+
+    def resolve(self, frame) -> None:
+        if "normal" in frame.aovs:
+            from rasterizer.shading.aov import abuffer_normals
+
+            frame.normal = abuffer_normals(frame.visible, frame.screen, frame.inputs)

@@ -1,0 +1,68 @@
+"""The shading stage's inputs, built in one place from the scene, its packed
+arrays, the camera and the plan: view-space geometry in the shading
+precision and the plan's material and light tables."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from rasterizer.frontend.view_space import view_space
+from rasterizer.scene.schema import Scene
+from rasterizer.shading.shade import ShadingInputs
+from rasterizer.shading.tables import back_material_rows, environment_table, light_table, material_table
+
+
+def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> ShadingInputs:
+    """View-space geometry and the plan's tables, as the shading stage needs them."""
+    settings = scene.render
+    face_back, triangle_back, vertex_back = back_material_rows(scene, packed)  # two-sided lighting
+    # Face centroids and plane normals are lit only by flat shading.
+    face_rows = slice(None) if settings.shading == "flat" else slice(0, 0)
+    dtype = np.float32 if settings.shading_precision == "float32" else np.float64
+    positions, normals = view_space(view, packed.positions, packed.normals, dtype, settings.backend)
+    centroids, face_normals = view_space(view, packed.face_centroids[face_rows], packed.face_normals[face_rows], dtype,
+                                         settings.backend)
+    inputs = ShadingInputs(
+        triangles=packed.triangles,
+        triangle_face=packed.triangle_face,
+        triangle_material=packed.triangle_material,
+        positions=positions,
+        normals=normals,
+        vertex_material=packed.vertex_material,
+        face_centroids=centroids,
+        face_normals=face_normals,
+        face_material=packed.face_material,
+        materials=material_table(planned_materials(packed.materials, render_plan)),
+        lights=light_table(tuple(scene.lights[i] for i in render_plan.kept_lights), view),
+        global_ambient=np.asarray(scene.ambient, dtype=np.float64),
+        background=np.asarray(settings.background, dtype=np.float64),
+        environment=environment_table(settings, scene.fog),
+        triangle_back_material=triangle_back,
+        face_back_material=face_back,
+        vertex_back_material=vertex_back,
+        variant=render_plan.variant,
+    )
+    if settings.shading_precision != "float64":
+        inputs = inputs.in_precision(settings.shading_precision)
+    return inputs
+
+
+def planned_materials(materials, render_plan):
+    """Materials as the kernels should see them: a specular term the plan
+    dropped is compiled out by running the Lambert variant, which adds the
+    same exact zero the dropped term would have."""
+    out = []
+    for m in materials:
+        terms = render_plan.material_terms(m.name)
+        # (A Fresnel-weighted W(theta) is not zero where ks is: it reaches 1 at grazing.)
+        if m.model in ("phong", "blinn-phong") and "specular" not in terms and m.specular_weight == "constant":
+            m = dataclasses.replace(m, model="lambert")
+        out.append(m)
+    return out
+
+
+def frame_shading_inputs(frame) -> ShadingInputs:
+    """`shading_inputs` of a frame whose pack, camera and plan are done."""
+    return shading_inputs(frame.scene, frame.packed, frame.matrices.view_from_world, frame.plan)

@@ -1,0 +1,89 @@
+"""The passes every render runs around its visibility pass: pack, front end,
+plan, kernel loading, and the supersampling filter at the end."""
+
+from __future__ import annotations
+
+import time
+
+from rasterizer import warmup
+from rasterizer.frontend.screen import Viewport, assemble, camera_matrices, project
+from rasterizer.pack import packed_scene
+from rasterizer.passes.registry import VISIBILITY_PASSES
+from rasterizer.plan import plan
+from rasterizer.scene.errors import SceneError
+
+
+def pack(frame) -> None:
+    """Stage "pack": the scene's world-space arrays (reused across renders of the same scene)."""
+    with frame.stage("pack"):
+        frame.packed = packed_scene(frame.scene)
+
+
+def _needs_screen(visibility: str) -> bool:
+    """Whether the requested path rasterizes ("auto" may choose any path that does)."""
+    chosen = VISIBILITY_PASSES.get(visibility)
+    return chosen is None or chosen.needs_screen
+
+
+def front_end(frame) -> None:
+    """Stages "transform" and "setup": the camera's matrices and, when the
+    visibility path rasterizes, the scene's screen triangles at the sample
+    resolution (`frontend.screen`)."""
+    settings = frame.settings
+    s = settings.samples
+    rasterizes = _needs_screen(settings.visibility)
+    if rasterizes and frame.backend == "numba":
+        frame.stats["time"]["compile"] = warmup.warm_front_end()
+    with frame.stage("transform"):
+        frame.matrices = camera_matrices(frame.scene.camera, settings.width / settings.height)
+        if rasterizes:
+            frame.viewport = Viewport(settings.width * s, settings.height * s)
+            # Per vertex, once (Numba): clip coordinates, outcodes, snapped screen positions.
+            frame.projected = project(frame.packed.positions, frame.packed.triangles,
+                                      frame.matrices.clip_from_world, frame.viewport, frame.backend)
+    if rasterizes:
+        with frame.stage("setup"):
+            frame.screen = assemble(frame.projected, frame.packed.triangles, frame.packed.triangle_cull,
+                                    frame.viewport, frame.backend)
+
+
+def choose(frame) -> None:
+    """Stage "plan": the render plan (`rasterizer.plan`) and the visibility pass it names."""
+    with frame.stage("plan"):
+        requested = frame.settings.visibility
+        if requested != "auto" and requested not in VISIBILITY_PASSES:
+            raise SceneError([f"render.visibility: '{requested}' is not available in this version; use one of "
+                              + ", ".join(("auto",) + tuple(VISIBILITY_PASSES))])
+        frame.plan = plan(frame.scene, prune=frame.prune, screen=frame.screen)
+        frame.visibility_pass = VISIBILITY_PASSES[frame.plan.visibility]
+
+
+def load_kernels(frame) -> None:
+    """Compile (or load) just the Numba kernels the chosen pass will run, timed
+    apart from every stage (`stats["time"]["compile"]`)."""
+    chosen, settings = frame.visibility_pass, frame.settings
+    fused = chosen.fuses(frame.backend, frame.aovs)
+    if frame.backend != "numba" or not chosen.kernels(settings.shading, frame.plan.variant, fused,
+                                                      settings.shading_precision):
+        return
+    start = time.perf_counter()
+    warmup.warm_up(chosen.name, settings.shading, frame.plan.variant, fused=fused,
+                   precision=settings.shading_precision)
+    frame.stats["time"]["compile"] += time.perf_counter() - start
+
+
+def downsample(frame) -> None:
+    """Average s x s samples per pixel (supersampling); depth is the nearest
+    sample, the face id (and normal) that of the sample at the block's (s//2, s//2)."""
+    s = frame.settings.samples
+    if s == 1:
+        return
+    h, w = frame.rgb.shape[0] // s, frame.rgb.shape[1] // s
+    frame.rgb = frame.rgb.reshape(h, s, w, s, 3).mean(axis=(1, 3))
+    frame.depth = frame.depth.reshape(h, s, w, s).min(axis=(1, 3))
+    frame.face = frame.face.reshape(h, s, w, s)[:, s // 2, :, s // 2]
+    if frame.normal is not None:
+        frame.normal = frame.normal[s // 2 :: s, s // 2 :: s]
+
+
+__all__ = ["pack", "front_end", "choose", "load_kernels", "downsample"]

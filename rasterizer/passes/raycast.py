@@ -1,0 +1,61 @@
+"""The ray-cast pass: the analytic ground truth (seed 003's ray casting).
+
+One ray per sample, intersected with the exact shapes the primitives
+approximate (`visibility.raycast`), lit with the same lighting equation
+(`shading.shade.shade_points`, NumPy). Opaque surfaces only; faces are
+reported per object. It needs no screen triangles, so the front end does
+not run for it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rasterizer.passes.base import VisibilityPass
+from rasterizer.passes.inputs import frame_shading_inputs
+
+
+class RaycastPass(VisibilityPass):
+    name = "raycast"
+    needs = ("packed", "plan", "matrices")
+    needs_screen = False
+
+    def find_visible(self, frame) -> None:
+        from rasterizer.visibility.raycast import raycast
+
+        settings = frame.settings
+        frame.visible = raycast(frame.scene, frame.matrices.view_from_world, settings.width, settings.height,
+                                settings.samples)
+
+    def shade(self, frame) -> None:
+        from rasterizer.pack import material_rows
+        from rasterizer.shading.shade import shade_points
+
+        scene, hits = frame.scene, frame.visible
+        frame.inputs = inputs = frame_shading_inputs(frame)
+        rows = np.array([material_rows(scene).get(o.material, 0) for o in scene.objects] or [0], dtype=np.int64)
+        hit = hits.obj >= 0
+        rgb = np.empty((len(hits.obj), 3))
+        rgb[:] = inputs.background
+        if hit.any():
+            rgb[hit] = shade_points(
+                np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(hits.n_view[hit]),
+                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy",
+            )
+        frame.rgb = rgb
+
+    def resolve(self, frame) -> None:
+        from rasterizer.visibility.raycast import window_depth
+
+        scene, hits, settings = frame.scene, frame.visible, frame.settings
+        s = settings.samples
+        hit = hits.obj >= 0
+        h, w = settings.height * s, settings.width * s
+        frame.rgb = frame.rgb.reshape(h, w, 3)
+        frame.depth = np.where(hit, window_depth(hits.z_view, scene), np.inf).reshape(h, w)
+        first_face = np.r_[0, np.cumsum(np.bincount(frame.packed.face_object, minlength=len(scene.objects)))]
+        frame.face = np.where(hit, first_face[np.maximum(hits.obj, 0)], -1).reshape(h, w)
+
+    def summary(self, frame) -> dict:
+        settings, hits = frame.settings, frame.visible
+        return {"visibility": "raycast", "rays": int(len(hits.obj)), "points_lit": int((hits.obj >= 0).sum()),
+                "pixels": settings.width * settings.height, "samples_per_pixel": settings.samples ** 2}
