@@ -1,4 +1,4 @@
-"""The accuracy study (benchmarks/accuracy.py) on a tiny image: invariants of
+"""The accuracy study (benchmarks/accuracy/) on a tiny image: invariants of
 its measurements, not timings (docs/accuracy.md has those)."""
 
 import csv

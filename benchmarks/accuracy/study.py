@@ -1,0 +1,340 @@
+"""The accuracy study's measurements: the study scenes and their ground
+truths, the settings each knob sweeps, and `run_study`, which renders every
+setting and measures its time and its error against the truth; `export`
+writes the study scenes (TOML, with tomli-w) and their references (.npy).
+
+Rows are plain dicts (the CSV_COLUMNS keys and a few more); the analysis
+(`benchmarks.accuracy.analysis`) and the report (`benchmarks.accuracy.report`)
+read them. Nothing here imports matplotlib.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import statistics
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+FULL_SIZE = (256, 192)
+QUICK_SIZE = (96, 72)
+FULL_REPEATS = 5
+QUICK_REPEATS = 5
+#: Reference supersampling per axis. Full: twice the largest swept sample count,
+#: so no swept setting samples the same points as its reference.
+FULL_REF_SAMPLES = 16
+QUICK_REF_SAMPLES = 8
+
+SHADINGS = ("flat", "gouraud", "phong")
+SAMPLES = (1, 2, 4, 8)
+COVERAGES = (1, 2, 4, 8)
+VISIBILITIES = ("scanline", "zbuffer", "abuffer", "raycast")
+MODELS = ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized", "cook-torrance")
+BACKENDS = ("numba", "numpy")
+PRECISIONS = ("float64", "float32")  # [render] shading_precision
+KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "model", "backend",
+         "reference")
+#: Knobs whose rows share one reference per scene and so enter the Pareto front.
+PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
+CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
+               "dropped_fragments", "time_spread", "settings")
+
+
+# --------------------------------------------------------------------------
+# study scenes
+
+
+def spheres_scene(width: int, height: int, level: int = 4, model: str = "blinn-phong") -> dict:
+    """Three spheres (tetrahedron subdivision `level`) with Blinn-Phong
+    highlights on a plane, one attenuated point light, a perspective camera."""
+    return {
+        "render": {"width": width, "height": height, "background": [0.02, 0.02, 0.03]},
+        "camera": {"position": [0.0, 1.7, 5.4], "look_at": [0.0, 0.45, 0.0], "fov": 38, "near": 0.5, "far": 50.0},
+        "ambient": {"color": [0.08, 0.08, 0.08]},
+        "lights": [{"type": "point", "position": [3.0, 5.0, 4.0], "color": [1.0, 0.97, 0.92],
+                    "attenuation": [1.0, 0.0, 0.01]}],
+        "materials": {
+            "shiny": {"model": model, "ambient": [0.25, 0.06, 0.05], "diffuse": [0.7, 0.16, 0.1],
+                      "specular": [0.8, 0.8, 0.8], "shininess": 64},
+            "floor": {"model": "lambert", "ambient": [0.2, 0.2, 0.2], "diffuse": [0.45, 0.45, 0.45]},
+        },
+        "objects": [{"name": "floor", "mesh": "plane", "size": 8, "divisions": 8, "material": "floor"}] + [
+            {"name": f"sphere{i}", "mesh": "sphere", "subdivisions": level, "radius": 0.6, "material": "shiny",
+             "transform": {"translate": [x, 0.6, z]}}
+            for i, (x, z) in enumerate(((-1.45, -0.3), (0.0, 0.2), (1.45, -0.3)))
+        ],
+    }
+
+
+def teapot_scene(width: int, height: int, level: int = 8, model: str = "blinn-phong") -> dict:
+    """Newell's teapot at `level` (quads per patch side), porcelain
+    Blinn-Phong, a key point light and a cool directional fill."""
+    return {
+        "render": {"width": width, "height": height, "background": [0.05, 0.05, 0.08]},
+        "camera": {"position": [5.5, 4.5, 7.5], "look_at": [0.2, 1.3, 0.0], "fov": 34, "near": 0.5, "far": 50.0},
+        "ambient": {"color": [0.08, 0.08, 0.1]},
+        "lights": [
+            {"type": "point", "position": [6.0, 9.0, 6.0], "color": [1.0, 0.97, 0.92]},
+            {"type": "directional", "direction": [1.0, -0.3, 0.6], "color": [0.25, 0.3, 0.4]},
+        ],
+        "materials": {"porcelain": {"model": model, "ambient": [0.6, 0.62, 0.68], "diffuse": [0.6, 0.62, 0.68],
+                                    "specular": [0.9, 0.9, 0.9], "shininess": 80}},
+        "objects": [{"name": "teapot", "mesh": "teapot", "level": level, "material": "porcelain"}],
+    }
+
+
+@dataclass(frozen=True)
+class StudyScene:
+    name: str
+    build: Callable[..., dict]  # (width, height, level, model) -> scene dict
+    analytic: bool  # True: the truth is the ray cast; False: the finest mesh
+    level_name: str  # what the tessellation level is called in the scene
+    base_level: int
+    levels: tuple[int, ...]
+    levels_quick: tuple[int, ...]
+    ref_level: int = 0  # mesh scenes: the reference's tessellation
+    ref_level_quick: int = 0
+    description: str = ""
+
+
+SCENES = {
+    "spheres": StudyScene(
+        "spheres", spheres_scene, True, "sphere subdivisions", 4, tuple(range(8)), tuple(range(6)),
+        description="three Blinn-Phong spheres (shininess 64) on a plane, one point light; "
+                    "truth: the analytic ray cast"),
+    "teapot": StudyScene(
+        "teapot", teapot_scene, False, "teapot level", 8, (1, 2, 3, 4, 6, 8, 12, 16, 24), (2, 4, 8, 16),
+        ref_level=48, ref_level_quick=32,
+        description="Newell's teapot, Blinn-Phong porcelain (shininess 80), point key light and directional "
+                    "fill; truth: the finest teapot, Phong-shaded"),
+}
+
+
+# --------------------------------------------------------------------------
+# settings and measurement
+
+
+@dataclass(frozen=True)
+class Config:
+    shading: str = "phong"
+    level: int = 4
+    samples: int = 1
+    visibility: str = "zbuffer"
+    coverage: int = 1
+    backend: str = "numba"
+    model: str = "blinn-phong"
+    precision: str = "float64"
+
+    def label(self, sc: StudyScene) -> str:
+        s = f"shading={self.shading} {sc.level_name.split()[-1]}={self.level} samples={self.samples} " \
+            f"visibility={self.visibility}"
+        if self.visibility == "abuffer":
+            s += f" coverage={self.coverage}"
+        return s + f" backend={self.backend} model={self.model} precision={self.precision}"
+
+
+@dataclass
+class Measured:
+    rgb: np.ndarray
+    time_s: float
+    compile_s: float | None
+    runs: int
+    dropped: int | None = None  # A-buffer fragments dropped by full lists (layers)
+    spread: float = 0.0  # (slowest - fastest) / median of the timed runs
+    stages: dict = field(default_factory=dict)  # per-stage median seconds of the timed runs
+
+
+@dataclass
+class Study:
+    """Everything one `run_study` call measured: the rows, and (when asked)
+    the images behind them, keyed by (scene, knob, value, series)."""
+    rows: list[dict] = field(default_factory=list)
+    images: dict = field(default_factory=dict)
+    references: dict = field(default_factory=dict)  # (scene, model) -> rgb
+    settings: dict = field(default_factory=dict)
+
+
+def _render(scene_dict: dict, cfg: Config, width: int, height: int):
+    import rasterizer as rz
+
+    scene = rz.scene_from_dict(scene_dict, source="benchmarks.accuracy")
+    kw = dict(visibility=cfg.visibility, shading=cfg.shading, samples=cfg.samples, backend=cfg.backend,
+              width=width, height=height, shading_precision=cfg.precision)  # width/height with samples: overrides are validated together
+    if cfg.visibility == "abuffer":
+        kw["coverage"] = cfg.coverage
+    return rz.render(scene, **kw)
+
+
+def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int, warmup: bool = True) -> Measured:
+    """One warm-up render (its compile time kept), then the median of
+    `repeats` renders' stats["time"]["render"]."""
+    first = _render(scene_dict, cfg, width, height)
+    compile_s = first.stats["time"].get("compile")
+    runs = [first.stats["time"]] if not warmup else []
+    for _ in range(repeats - len(runs)):
+        runs.append(_render(scene_dict, cfg, width, height).stats["time"])
+    times = [t["render"] for t in runs]
+    med = statistics.median(times)
+    stages = {k: statistics.median(t.get(k, 0.0) for t in runs) for k in runs[0] if k not in ("render", "compile")}
+    return Measured(first.rgb, med, compile_s, len(times), first.stats.get("dropped_fragments"),
+                    (max(times) - min(times)) / med if med > 0 else 0.0, stages)
+
+
+def _precision_change(rgb: np.ndarray, rgb64: np.ndarray) -> dict:
+    """How far an image is from the float64-shaded one: the largest absolute
+    and relative (to max(|float64|, 1)) differences of linear RGB, and the
+    fraction of pixels whose 8-bit sRGB encoding differs."""
+    from rasterizer.image.encode import to_display
+    from rasterizer.image.quantize import to_uint8
+
+    diff = np.abs(rgb - rgb64)
+    changed = (to_uint8(to_display(rgb)) != to_uint8(to_display(rgb64))).any(axis=-1)
+    return {"vs_float64_max": float(diff.max()),
+            "vs_float64_rel": float((diff / np.maximum(np.abs(rgb64), 1.0)).max()),
+            "vs_float64_8bit": float(changed.mean())}
+
+
+def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[tuple[str, str, Config]]:
+    """(value, series, config) of every setting a knob sweeps, the others at `base`."""
+    r = dataclasses.replace
+    if knob == "shading":
+        return [(m, "", r(base, shading=m)) for m in SHADINGS]
+    if knob == "tessellation":
+        levels = sc.levels_quick if quick else sc.levels
+        return [(str(k), m, r(base, shading=m, level=k)) for m in SHADINGS for k in levels]
+    if knob == "supersampling":
+        return [(str(s), "", r(base, samples=s)) for s in SAMPLES]
+    if knob == "coverage":
+        return [(str(c), "", r(base, visibility="abuffer", coverage=c)) for c in COVERAGES]
+    if knob == "visibility":
+        return [(v, "", r(base, visibility=v)) for v in VISIBILITIES]
+    if knob == "precision":
+        return [(p, "", r(base, precision=p)) for p in PRECISIONS]
+    if knob == "model":
+        return [(m, "", r(base, model=m)) for m in MODELS]
+    if knob == "backend":
+        return [(b, "", r(base, backend=b)) for b in BACKENDS]
+    if knob == "reference":
+        return [("self", "", None)]
+    raise ValueError(f"unknown knob '{knob}'; use one of {', '.join(KNOBS)}")
+
+
+def _reference_config(sc: StudyScene, model: str, quick: bool, ref_samples: int) -> tuple[Config, int]:
+    if sc.analytic:
+        return Config(shading="phong", level=sc.base_level, samples=ref_samples, visibility="raycast",
+                      model=model), sc.base_level
+    level = sc.ref_level_quick if quick else sc.ref_level
+    return Config(shading="phong", level=level, samples=ref_samples, visibility="zbuffer", model=model), level
+
+
+def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int] | None = None,
+              repeats: int | None = None, ref_samples: int | None = None, keep_images: bool = False,
+              progress: Callable[[str], None] | None = None, study: Study | None = None) -> list[dict]:
+    """Measure every knob of every scene; returns the rows (dicts with the
+    CSV_COLUMNS keys; time_ms, compile_ms in milliseconds). `scenes`: names
+    of SCENES or StudyScene objects (default all); `knobs`: names of KNOBS
+    (default all). With `study` given, its images/references are filled too."""
+    scenes = [SCENES[s] if isinstance(s, str) else s for s in (scenes or SCENES)]
+    knobs = list(knobs or KNOBS)
+    width, height = size or (QUICK_SIZE if quick else FULL_SIZE)
+    repeats = repeats or (QUICK_REPEATS if quick else FULL_REPEATS)
+    ref_samples = ref_samples or (QUICK_REF_SAMPLES if quick else FULL_REF_SAMPLES)
+    study = study if study is not None else Study()
+    study.settings.update({"size": (width, height), "repeats": repeats, "ref_samples": ref_samples, "quick": quick})
+    say = progress or (lambda msg: None)
+
+    for sc in scenes:
+        base = Config(level=sc.base_level)
+        refs: dict[str, np.ndarray] = {}
+        cache: dict[Config, Measured] = {}
+
+        def reference(model: str) -> np.ndarray:
+            if model not in refs:
+                cfg, level = _reference_config(sc, model, quick, ref_samples)
+                t0 = time.perf_counter()
+                refs[model] = _render(sc.build(width, height, level, model), cfg, width, height).rgb
+                say(f"{sc.name}: reference ({model}) {time.perf_counter() - t0:.1f} s")
+                study.references[sc.name, model] = refs[model]
+            return refs[model]
+
+        for knob in knobs:
+            for value, series, cfg in knob_settings(sc, knob, base, quick):
+                if knob == "reference":
+                    # The reference rendered once more (timed once): the truth's own cost, and error 0.
+                    rcfg, level = _reference_config(sc, base.model, quick, ref_samples)
+                    truth = reference(base.model)
+                    m = measure(sc.build(width, height, level, base.model), rcfg, width, height, 1, warmup=False)
+                    cfg = rcfg
+                else:
+                    truth = reference(cfg.model)
+                    if cfg not in cache:
+                        # Ray casting a mesh is brute force (every triangle against every ray):
+                        # seconds per frame, so it is timed once, without a warm-up (no compile).
+                        slow = cfg.visibility == "raycast" and not sc.analytic
+                        cache[cfg] = measure(sc.build(width, height, cfg.level, cfg.model), cfg, width, height,
+                                             1 if slow else repeats, warmup=not slow)
+                    m = cache[cfg]
+                from rasterizer.image.compare import image_errors
+
+                err = image_errors(m.rgb, truth)
+                row = {
+                    "knob": knob, "value": value, "scene": sc.name, "time_ms": m.time_s * 1e3,
+                    "rmse": err["rmse"], "max_error": err["max_error"], "psnr": err["psnr"], "series": series,
+                    "compile_ms": None if m.compile_s is None else m.compile_s * 1e3, "runs": m.runs,
+                    "settings": cfg.label(sc), "dropped_fragments": m.dropped, "time_spread": m.spread,
+                    "stages_ms": {k: v * 1e3 for k, v in m.stages.items()},
+                    "base": cfg == base,
+                }
+                if knob == "precision":
+                    # Against the float64 render of the same setting: what float32 lighting itself changes.
+                    m64 = cache.get(dataclasses.replace(cfg, precision="float64"))
+                    if m64 is not None:
+                        row.update(_precision_change(m.rgb, m64.rgb))
+                study.rows.append(row)
+                if keep_images:
+                    study.images[sc.name, knob, value, series] = m.rgb
+                say(f"{sc.name} {knob}={value}{' ' + series if series else ''}: {row['time_ms']:.1f} ms, "
+                    f"RMSE {row['rmse']:.5f}, PSNR {row['psnr']:.2f} dB")
+    return study.rows
+
+
+
+def thread_check(size: tuple[int, int], repeats: int) -> dict[int, float]:
+    """Render time (ms) of the spheres base setting on 1 and on all Numba
+    threads, side by side: why the study runs on one thread by default."""
+    import numba
+
+    sc, before = SCENES["spheres"], numba.get_num_threads()
+    out = {}
+    try:
+        for n in dict.fromkeys((1, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(n)
+            out[n] = measure(sc.build(*size, sc.base_level), Config(level=sc.base_level), *size, repeats).time_s * 1e3
+    finally:
+        numba.set_num_threads(before)
+    return out
+
+
+# --------------------------------------------------------------------------
+# export (scenes as TOML, references as .npy)
+
+
+def export(directory: Path, quick: bool) -> None:
+    """Write each study scene at its base setting as DIR/NAME.toml and its
+    reference image (linear RGB, float64) as DIR/NAME-reference.npy."""
+    import tomli_w
+
+    directory.mkdir(parents=True, exist_ok=True)
+    width, height = QUICK_SIZE if quick else FULL_SIZE
+    ref_samples = QUICK_REF_SAMPLES if quick else FULL_REF_SAMPLES
+    for sc in SCENES.values():
+        d = sc.build(width, height, sc.base_level)
+        (directory / f"{sc.name}.toml").write_text(
+            f"# benchmarks.accuracy study scene '{sc.name}' (base setting): {sc.description}\n" + tomli_w.dumps(d))
+        cfg, level = _reference_config(sc, "blinn-phong", quick, ref_samples)
+        rgb = _render(sc.build(width, height, level), cfg, width, height).rgb
+        np.save(directory / f"{sc.name}-reference.npy", rgb)
+        print(f"wrote {directory / sc.name}.toml and {sc.name}-reference.npy ({cfg.label(sc)})", flush=True)
