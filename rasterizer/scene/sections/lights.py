@@ -1,0 +1,141 @@
+"""[ambient] and [[lights]]: the global ambient colour, and each point, directional or spot light."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from rasterizer.scene.checks import INVALID, MISSING, Validator, fmt_vec, one_of
+from rasterizer.scene.schema import LIGHT_TYPES, Light
+
+AMBIENT_KEYS = ("color",)
+LIGHT_KEYS = (
+    "type",
+    "position",
+    "direction",
+    "color",
+    "ambient",
+    "diffuse",
+    "specular",
+    "intensity",
+    "attenuation",
+    "cutoff",
+    "exponent",
+    "inner_cutoff",
+)
+
+#: Light types of other renderers that this one cannot simulate, with why:
+#: a scene naming one renders without it and warns.
+UNSUPPORTED_LIGHT_TYPES = {
+    "area": "they need soft shadows and integration over the emitter",
+    "hemisphere": "sky/ground ambient is not modelled; use [ambient]",
+    "environment": "image-based lighting is not modelled",
+}
+
+
+def check_ambient(v: Validator, value: object) -> Any:
+    """[ambient]'s colour, or INVALID when the table is missing, has none or is wrong (Scene's default then)."""
+    if value is MISSING:
+        return INVALID
+    path = ("ambient",)
+    t = v.table(value, path, AMBIENT_KEYS, what="a table such as {color = [0.2, 0.2, 0.2]}")
+    if t is None or "color" not in t:
+        return INVALID
+    return v.vec3(t["color"], path + ("color",), nonneg=True)
+
+
+def check_lights(v: Validator, value: object) -> tuple[Light, ...]:
+    """The valid lights of [[lights]]; an unsupported type is left out with a warning."""
+    out = []
+    for i, item in enumerate(v.array_of_tables(value, ("lights",), "[[lights]]")):
+        kind = item.get("type") if isinstance(item, Mapping) else None
+        if isinstance(kind, str) and kind in UNSUPPORTED_LIGHT_TYPES:
+            # A light the renderer knows of but cannot do: rendered without
+            # it, and said so (never silently dropped).
+            v.warnings.append(
+                f"{v.err.source}: lights[{i}]: {kind} lights are not supported "
+                f"({UNSUPPORTED_LIGHT_TYPES[kind]}); the light is left out"
+            )
+            continue
+        light = _light(v, item, ("lights", i))
+        if light is not INVALID:
+            out.append(light)
+    return tuple(out)
+
+
+def _light(v: Validator, value: object, path: tuple) -> Any:
+    t = v.table(value, path, LIGHT_KEYS)
+    if t is None:
+        return INVALID
+    if "type" in t:
+        kind = v.enum(t["type"], path + ("type",), LIGHT_TYPES)
+    else:
+        v.err.add(path + ("type",), f"missing; expected {one_of(LIGHT_TYPES)}")
+        kind = INVALID
+    kw: dict[str, Any] = {}
+    if "position" in t:
+        kw["position"] = v.vec3(t["position"], path + ("position",))
+    if "direction" in t:
+        direction = v.vec3(t["direction"], path + ("direction",), nonzero=True)
+        if direction is not INVALID:
+            norm = math.hypot(*direction)  # hypot neither overflows nor underflows
+            direction = tuple(x / norm for x in direction)
+        kw["direction"] = direction
+    colours = {}
+    for key in ("color", "ambient", "diffuse", "specular"):
+        if key in t:
+            colours[key] = v.vec3(t[key], path + (key,), nonneg=True)
+    intensity = 1.0
+    if "intensity" in t:
+        intensity = v.number(t["intensity"], path + ("intensity",), lo=0)
+    if "attenuation" in t:
+        att = v.vec3(t["attenuation"], path + ("attenuation",), nonneg=True)
+        if att is not INVALID and not any(att):
+            att = v.fail(
+                path + ("attenuation",), "3 numbers >= 0, not all zero", att, got_text=fmt_vec(att)
+            )
+        kw["attenuation"] = att
+    if "cutoff" in t:
+        cutoff = v.number(t["cutoff"], path + ("cutoff",), what="a number in [0, 90] or 180")
+        if cutoff is not INVALID and not (0 <= cutoff <= 90 or cutoff == 180):
+            cutoff = v.fail(path + ("cutoff",), "a number in [0, 90] or 180", t["cutoff"])
+        kw["cutoff"] = cutoff
+    if "exponent" in t:
+        kw["exponent"] = v.number(t["exponent"], path + ("exponent",), lo=0, hi=128)
+    if "inner_cutoff" in t:
+        inner = v.number(t["inner_cutoff"], path + ("inner_cutoff",), lo=0, hi=90)
+        outer = kw.get("cutoff", 180.0)
+        if inner is not INVALID and outer is not INVALID and not inner < outer <= 90:
+            inner = v.fail(path + ("inner_cutoff",), "an angle below the cutoff (which must be <= 90)",
+                           t["inner_cutoff"])
+        kw["inner_cutoff"] = inner
+
+    if kind is not INVALID:
+        needs = {"point": ("position",), "directional": ("direction",), "spot": ("position", "direction")}[kind]
+        for key in ("position", "direction"):
+            if key in needs and key not in t:
+                v.err.add(path + (key,), f"missing; a {kind} light needs a {key}")
+            elif key not in needs and key in t:
+                v.err.add(path + (key,), f"a {kind} light has no {key}; expected it only on " + (
+                    "point and spot lights" if key == "position" else "directional and spot lights"))
+        for key in ("cutoff", "exponent", "inner_cutoff"):
+            if key in t and kind != "spot":
+                v.err.add(path + (key,), f"only spot lights have a {key}; this is a {kind} light")
+        if "attenuation" in t and kind == "directional":
+            v.err.add(path + ("attenuation",), "a directional light is not attenuated (it has no position)")
+
+    if kind is INVALID or any(x is INVALID for x in kw.values()) or intensity is INVALID:
+        return INVALID
+    if any(x is INVALID for x in colours.values()):
+        return INVALID
+    # `color` sets diffuse and specular; ambient stays black (OpenGL's GL_LIGHT0).
+    base = colours.get("color")
+    diffuse = colours.get("diffuse", base if base is not None else (1.0, 1.0, 1.0))
+    specular = colours.get("specular", base if base is not None else (1.0, 1.0, 1.0))
+    ambient = colours.get("ambient", (0.0, 0.0, 0.0))
+    scaled = [tuple(intensity * x for x in c) for c in (ambient, diffuse, specular)]
+    if not all(math.isfinite(x) for c in scaled for x in c):
+        return v.fail(path + ("intensity",), "a number whose product with the colours is finite",
+                      t.get("intensity"))
+    return Light(type=kind, ambient=scaled[0], diffuse=scaled[1], specular=scaled[2], **kw)

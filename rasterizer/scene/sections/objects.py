@@ -1,0 +1,246 @@
+"""[[objects]]: each object's mesh (a primitive and its parameters, an inline mesh or a mesh file),
+its material and back material, and its transform."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from rasterizer.scene.checks import (
+    INVALID,
+    MISSING,
+    Validator,
+    as_row,
+    did_you_mean,
+    fmt_vec,
+    is_number,
+    one_of,
+    to_float,
+)
+from rasterizer.scene.schema import PRIMITIVES, MeshSpec, SceneObject, Transform
+from rasterizer.scene.sections.inline_mesh import check_inline_mesh
+from rasterizer.scene.sections.materials import check_material_name
+
+OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_material")
+TRANSFORM_KEYS = ("translate", "rotate", "scale", "matrix")
+
+
+@dataclass(frozen=True)
+class _Param:
+    default: float | int
+    integer: bool
+    lo: float | int | None = None
+    hi: float | int | None = None
+    lo_open: bool = False
+
+
+#: Parameters of each primitive (MeshSpec docstring): default and range.
+PRIMITIVE_PARAMETERS: Mapping[str, Mapping[str, _Param]] = MappingProxyType(
+    {
+        "sphere": MappingProxyType(
+            {"subdivisions": _Param(3, True, 0, 8), "radius": _Param(1.0, False, 0, None, lo_open=True)}
+        ),
+        "uv-sphere": MappingProxyType(
+            {
+                "segments": _Param(32, True, 3),
+                "rings": _Param(16, True, 2),
+                "radius": _Param(1.0, False, 0, None, lo_open=True),
+            }
+        ),
+        "cube": MappingProxyType({"size": _Param(1.0, False, 0, None, lo_open=True)}),
+        "plane": MappingProxyType(
+            {"size": _Param(1.0, False, 0, None, lo_open=True), "divisions": _Param(1, True, 1)}
+        ),
+        "teapot": MappingProxyType({"level": _Param(8, True, 1, 64)}),
+    }
+)
+_ALL_PRIMITIVE_PARAMS = tuple(sorted({p for params in PRIMITIVE_PARAMETERS.values() for p in params}))
+
+
+def check_objects(v: Validator, value: object, material_names: set[str]) -> tuple[SceneObject, ...]:
+    """The valid objects of [[objects]]; a `file` object may expand into one per OBJ material group."""
+    out = []
+    for i, item in enumerate(v.array_of_tables(value, ("objects",), "[[objects]]")):
+        obj = _object(v, item, ("objects", i), material_names)
+        if isinstance(obj, tuple):  # a `file` object, expanded by its OBJ's materials
+            out.extend(obj)
+        elif obj is not INVALID:
+            out.append(obj)
+    return tuple(out)
+
+
+def _object(v: Validator, value: object, path: tuple, material_names: set[str]) -> Any:
+    if not isinstance(value, Mapping):
+        return v.fail(path, "a table", value)
+    t = value
+    mesh_value = t.get("mesh", MISSING)
+    primitive = mesh_value if isinstance(mesh_value, str) and mesh_value in PRIMITIVES else None
+    params = PRIMITIVE_PARAMETERS[primitive] if primitive is not None else {}
+    allowed = OBJECT_KEYS + tuple(params)
+    for key in t:
+        if key in allowed:
+            continue
+        if key in _ALL_PRIMITIVE_PARAMS and isinstance(mesh_value, str) and primitive is None:
+            continue  # the unknown primitive name is the error worth reporting
+        extra = None
+        if key in _ALL_PRIMITIVE_PARAMS:
+            if primitive is not None:
+                extra = f"not a parameter of {primitive!r} (its parameters: {', '.join(params) or 'none'})"
+            else:
+                extra = "primitive parameters need mesh = '<primitive name>'"
+        v.unknown_key(path + (key,), allowed, extra)
+
+    kw: dict[str, Any] = {}
+    has_mesh, has_file = "mesh" in t, "file" in t
+    mesh: Any = INVALID
+    if has_mesh and has_file:
+        v.err.add(path, "expected either mesh or file, got both")
+    elif not has_mesh and not has_file:
+        v.err.add(path, "expected a mesh (a primitive name or an inline table) or a file, got neither")
+    elif has_mesh:
+        mesh = _mesh(v, mesh_value, path + ("mesh",), t, params)
+    else:
+        mesh = _mesh_file(v, t["file"], path + ("file",))
+    if "material" in t:
+        kw["material"] = check_material_name(v, t["material"], path + ("material",), material_names)
+    if "transform" in t:
+        kw["transform"] = _transform(v, t["transform"], path + ("transform",))
+    if "cull" in t:
+        kw["cull_backfaces"] = v.boolean(t["cull"], path + ("cull",))
+    if "back_material" in t:
+        kw["back_material"] = check_material_name(v, t["back_material"], path + ("back_material",), material_names)
+    if "name" in t:
+        kw["name"] = v.string(t["name"], path + ("name",))
+    else:
+        kw["name"] = f"objects[{path[-1]}]"
+    if mesh is INVALID or any(x is INVALID for x in kw.values()):
+        return INVALID
+    if mesh.kind == "file":
+        # OBJ/MTL import (obj_scene.py): parse the OBJ; without a `material`
+        # it becomes one object per `usemtl` group with the file's materials.
+        from rasterizer.scene.obj_scene import ObjImport
+
+        if v.obj_import is None:
+            v.obj_import = ObjImport(v.err)
+        return v.obj_import.expand(SceneObject(mesh=mesh, **kw), path, named_material="material" in t)
+    return SceneObject(mesh=mesh, **kw)
+
+
+def _mesh(v: Validator, value: object, path: tuple, obj: Mapping, params: Mapping[str, _Param]) -> Any:
+    """`mesh`: a primitive name (its parameters are keys of the object itself) or an inline table."""
+    if isinstance(value, str):
+        if value not in PRIMITIVES:
+            guess = did_you_mean(value, PRIMITIVES)
+            hint = f"; did you mean {guess!r}?" if guess is not None else ""
+            if guess is None and ("." in value or "/" in value or "\\" in value):
+                hint = f"; for a mesh file write file = {value!r}"
+            v.err.add(path, f"expected a primitive name ({one_of(PRIMITIVES)}), got {value!r}{hint}")
+            return INVALID
+        values: dict[str, float | int] = {}
+        bad = False
+        for key, p in params.items():
+            if key in obj:
+                x = v.number(obj[key], path[:-1] + (key,), integer=p.integer, lo=p.lo, hi=p.hi, lo_open=p.lo_open)
+                bad |= x is INVALID
+                values[key] = x
+            else:
+                values[key] = p.default
+        if bad:
+            return INVALID
+        return MeshSpec(kind="primitive", primitive=value, params=MappingProxyType(values))
+    if isinstance(value, Mapping):
+        return check_inline_mesh(v, value, path)
+    return v.fail(
+        path, f"a primitive name ({one_of(PRIMITIVES)}) or an inline table {{positions, faces}}", value
+    )
+
+
+def _mesh_file(v: Validator, value: object, path: tuple) -> Any:
+    """`file`: an existing regular file, resolved against the scene's directory."""
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str):
+        return v.fail(path, "a path to a mesh file (a string)", value)
+    if not value:
+        return v.fail(path, "a path to a mesh file", value)
+    p = Path(value)
+    full = p if v.base_dir is None or p.is_absolute() else v.base_dir / p
+    try:
+        exists, is_file = full.exists(), full.is_file()
+    except (OSError, ValueError):  # e.g. an embedded NUL or a name too long
+        exists = is_file = False
+    if not exists:
+        where = "" if full == p else f" (looked for {str(full)!r})"
+        v.err.add(path, f"mesh file {value!r} does not exist{where}")
+        return INVALID
+    if not is_file:
+        v.err.add(path, f"expected a mesh file, got {value!r}, which is not a regular file")
+        return INVALID
+    return MeshSpec(kind="file", path=full)
+
+
+def _transform(v: Validator, value: object, path: tuple) -> Any:
+    t = v.table(value, path, TRANSFORM_KEYS)
+    if t is None:
+        return INVALID
+    kw: dict[str, Any] = {}
+    for key in ("translate", "rotate"):
+        if key in t:
+            kw[key] = v.vec3(t[key], path + (key,))
+    if "scale" in t:
+        kw["scale"] = _scale(v, t["scale"], path + ("scale",))
+    if "matrix" in t:
+        kw["matrix"] = _matrix(v, t["matrix"], path + ("matrix",))
+    if any(x is INVALID for x in kw.values()):
+        return INVALID
+    return Transform(**kw)
+
+
+def _scale(v: Validator, value: object, path: tuple) -> Any:
+    # A zero scale flattens the object and leaves its normals undefined.
+    what = "a nonzero number or 3 nonzero numbers"
+    if is_number(value):
+        s = to_float(value)
+        if not math.isfinite(s) or s == 0:
+            return v.fail(path, what, value)
+        return (s, s, s)
+    row = as_row(value)
+    if row is None or len(row) != 3 or not all(is_number(x) for x in row):
+        return v.fail(path, what, value)
+    out = tuple(to_float(x) for x in row)
+    if not all(math.isfinite(x) and x != 0 for x in out):
+        return v.fail(path, what, value, got_text=fmt_vec(row))
+    return out
+
+
+def _matrix(v: Validator, value: object, path: tuple) -> Any:
+    what = "a 4x4 matrix (4 rows of 4 numbers, row-major) with an invertible upper-left 3x3"
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in "iuf" or value.shape != (4, 4):
+            return v.fail(path, what, value)
+        rows = value.astype(np.float64).tolist()
+    else:
+        outer = as_row(value)
+        if outer is None or len(outer) != 4:
+            return v.fail(path, what, value)
+        rows = []
+        for row in outer:
+            items = as_row(row)
+            if items is None or len(items) != 4 or not all(is_number(x) for x in items):
+                return v.fail(path, what, value)
+            rows.append([to_float(x) for x in items])
+    m = np.array(rows, dtype=np.float64)
+    if not np.isfinite(m).all():
+        return v.fail(path, what, value, got_text="a matrix with nan or inf entries")
+    with np.errstate(all="ignore"):
+        singular = np.linalg.det(m[:3, :3]) == 0
+    if singular:
+        return v.fail(path, what, value, got_text="a singular matrix")
+    return tuple(tuple(float(x) for x in row) for row in rows)
