@@ -9,9 +9,8 @@ to a convention is a change to this file and to docs/architecture.md.
 SUBPIXEL_BITS = 8
 #: Fixed-point units per pixel.
 SUBPIXEL_SCALE = 1 << SUBPIXEL_BITS
-#: A pixel's sample sits at its centre: pixel (i, j) samples (i + 0.5, j + 0.5).
-PIXEL_CENTER = 0.5
-#: The pixel centre offset in fixed-point units.
+#: A pixel's sample sits at its centre: pixel (i, j) samples (i + 0.5, j + 0.5),
+#: half a pixel in fixed-point units.
 PIXEL_CENTER_FIXED = SUBPIXEL_SCALE // 2
 
 #: Guard band: clip space x and y are clipped to |x| <= GUARD_BAND * w so that
@@ -22,10 +21,9 @@ GUARD_BAND = 64.0
 #: Largest image side the guard band above is safe for.
 MAX_IMAGE_SIDE = 1 << 13
 
-#: Window depth: NDC z in [-1, 1] maps to [0, 1], smaller is nearer.
-DEPTH_NEAR = 0.0
-DEPTH_FAR = 1.0
-#: The depth of a pixel nothing covers.
+#: Window depth: NDC z in [-1, 1] maps to [0, 1], smaller is nearer (the
+#: viewport map of `frontend.screen_math.viewport`). The depth of a pixel
+#: nothing covers:
 DEPTH_EMPTY = float("inf")
 #: The face / triangle id of a pixel nothing covers.
 NO_FACE = -1

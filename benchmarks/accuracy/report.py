@@ -265,7 +265,7 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "against the reference, and PSNR of the two images' 8-bit sRGB encodings. The maximum error is "
         "nearly always an edge pixel, so it moves little until edges are anti-aliased.",
         "- **Precision**: `[render] shading_precision`: float64 (the default) or float32 lighting "
-        "(`rasterizer/kernels/float32.py`); geometry, coverage and depth stay int64 / float64, so only colours "
+        "(`rasterizer/shading/float32.py`); geometry, coverage and depth stay int64 / float64, so only colours "
         "change.",
         "- **Knobs**: shading (flat, Gouraud, Phong); tessellation (sphere subdivisions / teapot level, swept "
         "for each shading mode); supersampling 1, 2, 4, 8 per axis (box filter); A-buffer coverage masks 1, 2, "
