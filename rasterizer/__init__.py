@@ -28,8 +28,9 @@ def __getattr__(name):
 
     value = getattr(importlib.import_module(module_name), name)
     if name != "render":
-        # Cache it (later lookups skip __getattr__). `render` is not cached, as
-        # before, so tests that swap `rasterizer.pipeline.render` are seen.
+        # Cache it (later lookups skip __getattr__). `render` is looked up
+        # each time, so a stand-in for `rasterizer.pipeline.render` (the CLI
+        # tests swap one in) is seen.
         globals()[name] = value
     return value
 

@@ -106,14 +106,14 @@ lights = np.zeros((1, LIGHT_COLUMNS), f)
 env = np.zeros(ENV_COLUMNS, f)
 # A variant that is not a literal: every term's code is compiled.
 f32.float32_twin(illuminate)(f(0), f(0), f(-1), f(0), f(0), f(1), mats, 0, lights, f(0.1), f(0.1), f(0.1), env, 1023)
-# The per-pixel driver, from float64 barycentrics (the resolve's).
-p = np.zeros((3, 3), f)
-f32.float32_twin(k.phong_lit)(0.2, 0.3, 0.5, *([f(0)] * 18), f(1), 0, mats, lights, np.zeros(3, f), env, 1023)
-# The batched drivers (Gouraud's per-vertex lighting, the fused Phong pass's batches).
+from rasterizer.shading.bundles import Lighting
+lighting = Lighting(mats, lights, np.zeros(3, f), env)
+# The batched drivers (Gouraud's per-vertex lighting, the Phong passes' batches).
 buffers = f32.float32_twin(k.batch_buffers)()
+# A pixel's surface point, from float64 barycentrics (the resolve's).
+f32.float32_twin(k.surface_point)(0.2, 0.3, 0.5, tuple([f(0)] * 18), f(1), buffers[0], 0)
 rows = np.zeros(k.CHUNK, np.int64)
-f32.float32_twin(k.light_batch)(3, *buffers[:3], rows, rows.copy(), rows, mats, lights, np.zeros(3, f), env, 1023,
-                                np.zeros((k.CHUNK, 3)))
+f32.float32_twin(k.light_batch)(3, *buffers[:3], rows, rows.copy(), rows, lighting, 1023, np.zeros((k.CHUNK, 3)))
 report = {}
 for body, twin in f32._twins.items():
     for sig, compiled in getattr(twin, "overloads", {}).items():
@@ -134,12 +134,12 @@ def test_no_value_in_the_lighting_twins_is_float64(tmp_path):
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     names = {key.split(" ")[0] for key in report}
     for leaf in ("illumination.illuminate", "models.unit", "models.lobe_power", "models.ggx_smith_lobe",
-                 "models.beckmann_smith_lobe", "fog.fog_factor", "shading.shade_kernels.phong_lit",
+                 "models.beckmann_smith_lobe", "fog.fog_factor",
                  "shading.lighting_kernels.light_points", "shading.lighting_kernels._unit_pass", "shading.shade_kernels.light_batch",
                  "shading.shade_kernels.batch_buffers", "shading.shade_kernels.surface_point"):
         assert any(n.endswith(leaf) for n in names), (leaf, sorted(names))
     for key, wide in report.items():
-        if key.startswith(("rasterizer.shading.shade_kernels.phong_lit", "rasterizer.shading.shade_kernels.surface_point")):
+        if key.startswith("rasterizer.shading.shade_kernels.surface_point"):
             assert {w.split(":")[0].removeprefix("arg.") for w in wide} <= {"w0", "w1", "w2"}, (key, wide)
         elif key.startswith("rasterizer.shading.shade_kernels.light_batch"):
             # Its output is the caller's float64 image (or vertex colours).

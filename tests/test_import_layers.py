@@ -135,7 +135,7 @@ def test_the_graph_is_read_from_the_source():
     graph = import_graph(PACKAGE)
     assert len(graph) > 60
     assert "rasterizer.frontend.screen" in graph["rasterizer.passes.prepare"]
-    assert "rasterizer.shading.shade" in graph["rasterizer.passes.opaque"]
+    assert "rasterizer.shading.shade" in graph["rasterizer.passes.opaque_pass"]
 
 
 def test_every_module_has_a_layer():

@@ -14,9 +14,10 @@ from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_BITS, SUBPIXEL_S
 from rasterizer.jit import jit
 
 
-def snap(coord_pixels: np.ndarray) -> np.ndarray:
+@jit
+def snap(coord_pixels):
     """Pixel coordinates to int64 fixed point, round half to even."""
-    return np.rint(coord_pixels * SUBPIXEL_SCALE).astype(np.int64)
+    return np.int64(np.rint(coord_pixels * SUBPIXEL_SCALE))
 
 
 @jit

@@ -26,9 +26,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rasterizer.frontend.screen_math import pixel_range, snap, top_left_bias, viewport
+from rasterizer.frontend import screen_math
+from rasterizer.frontend.screen_math import pixel_range, top_left_bias, viewport
 from rasterizer.geometry.clipping import ClippedTriangles
 from rasterizer.jit import python_function
+
+#: `screen_math.snap` on arrays (the NumPy front end, tests and notebooks).
+snap = python_function(screen_math.snap)
 
 
 @dataclass(frozen=True)

@@ -27,18 +27,11 @@ import numba
 import numpy as np
 
 from rasterizer.geometry.clipping import MAX_POLYGON, N_PLANES, NON_FINITE, clip_polygon, plane_distance
-from rasterizer.conventions import SUBPIXEL_SCALE
 from rasterizer.jit import jit
-from rasterizer.frontend.screen_math import pixel_range, top_left_bias, viewport
+from rasterizer.frontend.screen_math import pixel_range, snap, top_left_bias, viewport
 
 #: `assemble_triangles` status of a source triangle.
 DROPPED, KEPT, STRADDLING = 0, 1, 2
-
-
-@jit
-def snap(coord_pixels):
-    """Pixel coordinate to fixed point, round half to even (`frontend.setup.snap`)."""
-    return np.int64(np.rint(coord_pixels * SUBPIXEL_SCALE))
 
 
 @jit(parallel=True)

@@ -2,7 +2,7 @@
 one `Frame` record (`passes.frame`).
 
 `prepare` holds the steps every render runs (pack, front end, plan, kernel
-loading, the supersampling filter); `zbuffer`, `scanline`, `abuffer` and
-`raycast` are the visibility passes, one module each (`passes.base` says
+loading, the supersampling filter); `zbuffer_pass`, `scanline_pass`,
+`abuffer_pass` and `raycast_pass` are the visibility passes, one module each (`passes.base` says
 what a pass is), found by name in `passes.registry`.
 """

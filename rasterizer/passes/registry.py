@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from rasterizer.passes.abuffer import ABufferPass
-from rasterizer.passes.raycast import RaycastPass
-from rasterizer.passes.scanline import ScanlinePass
-from rasterizer.passes.zbuffer import ZBufferPass
+from rasterizer.passes.abuffer_pass import ABufferPass
+from rasterizer.passes.raycast_pass import RaycastPass
+from rasterizer.passes.scanline_pass import ScanlinePass
+from rasterizer.passes.zbuffer_pass import ZBufferPass
 
 VISIBILITY_PASSES = {p.name: p for p in (ZBufferPass(), ScanlinePass(), ABufferPass(), RaycastPass())}

@@ -40,6 +40,10 @@ from rasterizer.shading.illumination import ATTENUATION_FLOOR
 
 #: Points per batch: the scratch table (N_SCRATCH x CHUNK) fits in L1.
 CHUNK = 128
+# The batch `light_points` reads and writes, one column per point: view-space
+# position and signed (not yet unit) normal in, radiance out.
+B_PX, B_PY, B_PZ, B_NX, B_NY, B_NZ, B_R, B_G, B_B = range(9)
+BATCH_ROWS = 9
 # Scratch rows: unit normal, unit V, N.V, fog factor and depth cue; the
 # current light's unit L, its distance, attenuation, N.L and Lambert term;
 # the specular lobe (its base, then the lobe itself), the halfway vector,
@@ -100,11 +104,16 @@ def _lobe_power_pass(n, base, spec, exponent):
 
 
 @jit
-def light_points(n, px, py, pz, nx, ny, nz, mats, m, lights, ga, env, variant, out_r, out_g, out_b, scratch):
-    """`illuminate` of points 0 .. n-1 (n <= CHUNK), all of material row m,
-    view space; radiance into out_r, out_g, out_b. `nx, ny, nz` are the
-    normals as `illuminate` receives them (not yet unit); they are read,
-    not changed. `scratch`: (N_SCRATCH, >= n) of the lighting's float type."""
+def light_points(n, batch, m, lighting, variant, scratch):
+    """`illuminate` of the batch's points 0 .. n-1 (n <= CHUNK), all of
+    material row m, view space (`lighting`: a `shading.bundles.Lighting`):
+    positions and normals from rows B_PX .. B_NZ (the normals as
+    `illuminate` receives them, not yet unit; read, not changed), radiance
+    into rows B_R, B_G, B_B. `scratch`: (N_SCRATCH, >= n) of the lighting's
+    float type."""
+    mats, lights, ga, env = lighting.materials, lighting.lights, lighting.ambient, lighting.environment
+    px, py, pz, nx, ny, nz = batch[B_PX], batch[B_PY], batch[B_PZ], batch[B_NX], batch[B_NY], batch[B_NZ]
+    out_r, out_g, out_b = batch[B_R], batch[B_G], batch[B_B]
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]

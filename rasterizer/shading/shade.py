@@ -8,9 +8,12 @@
            lit per pixel (seed 004 "Phong shading").
 
 Everything is in view space. Interpolation uses the fragments'
-perspective-correct barycentrics. Both backends evaluate the same
-`illuminate`; the NumPy path vectorizes it over the pixels (or vertices)
-of one material at a time.
+perspective-correct barycentrics. The Numba backend lights in batches
+(`lighting_kernels.light_points`, through `shade_kernels`, with the
+arguments in the bundles of `shading.bundles`); the NumPy backend is the
+per-point reference, `illumination.illuminate` vectorized over the pixels
+(or vertices) of one material at a time. Both call the same leaves in the
+same order and agree bit for bit (tests/test_batch_lighting.py).
 
 Fog is part of `illuminate`, so it follows the shading mode: per pixel for
 Phong shading, per vertex for Gouraud (the fogged vertex colours are
@@ -30,8 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rasterizer.shading.float32 import for_precision, shading_dtype
 from rasterizer.jit import call_variant, python_function
+from rasterizer.shading.bundles import Lighting, Options, Triangles, Vertices, screen_geometry
+from rasterizer.shading.float32 import for_precision, shading_dtype
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
@@ -106,6 +110,13 @@ class ShadingInputs:
             environment=cast(self.env()),
         )
 
+    def kernel_bundles(self) -> tuple[Triangles, Vertices, Lighting]:
+        """The shading kernels' bundles (`shading.bundles`) of these inputs:
+        built here only, for renders and the warm-up alike."""
+        triangles = Triangles(self.triangles, self.triangle_face, self.triangle_material, self.back_rows("triangle"))
+        return triangles, Vertices(self.positions, self.normals), Lighting(self.materials, self.lights, self.ambient(),
+                                                                           self.env())
+
     def back_rows(self, which: str) -> np.ndarray:
         """Back material rows of 'triangle', 'face' or 'vertex'; -1 (one-sided) when not given."""
         rows = getattr(self, f"{which}_back_material")
@@ -131,11 +142,9 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            call_variant(
-                for_precision(k.shade_pixels_phong, s.precision), s.variant,
-                frags.triangle, front, frags.bary, s.triangles, s.positions, s.normals, s.triangle_material,
-                tri_back, s.materials, s.lights, ga, env, bg, out,
-            )
+            triangles, vertices, lighting = s.kernel_bundles()
+            call_variant(for_precision(k.shade_pixels_phong, s.precision), s.variant, frags.triangle, front, frags.bary,
+                         triangles, vertices, lighting, bg, out)
         else:
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
     elif mode == "gouraud":
@@ -143,7 +152,8 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            k.interpolate_vertex_colors(frags.triangle, front, frags.bary, s.triangles, tri_back, vertex_rgb, vertex_back, bg, out)
+            k.interpolate_vertex_colors(frags.triangle, front, frags.bary, s.kernel_bundles()[0], (vertex_rgb, vertex_back),
+                                        bg, out)
         else:
             out[...] = bg
             cov = frags.covered
@@ -162,7 +172,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            k.lookup_face_colors(frags.triangle, front, s.triangle_face, tri_back, face_rgb, face_back, bg, out)
+            k.lookup_face_colors(frags.triangle, front, s.kernel_bundles()[0], (face_rgb, face_back), bg, out)
         else:
             out[...] = bg
             cov = frags.covered
@@ -191,23 +201,20 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
     depth = np.empty((height, width)) if depth is None else depth
     face = np.empty((height, width), dtype=np.int64)
     s = inputs
-    bg = np.ascontiguousarray(s.background, dtype=np.float64)
-    tri_back = s.back_rows("triangle")
-    two_sided = bool((tri_back >= 0).any())
-    geometry = (ids, screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source, screen.front)
+    options = Options(np.ascontiguousarray(s.background, dtype=np.float64), depth_known)
+    triangles, vertices, lighting = s.kernel_bundles()
+    two_sided = bool((triangles.back_material >= 0).any())
+    geometry = screen_geometry(screen)
     if mode == "phong":
-        call_variant(for_precision(k.resolve_shade_phong, s.precision), s.variant, *geometry, s.triangles, s.triangle_face, s.positions, s.normals,
-                     s.triangle_material, tri_back, s.materials, s.lights, s.ambient(), s.env(), bg, depth_known, rgb, depth,
-                     face)
+        call_variant(for_precision(k.resolve_shade_phong, s.precision), s.variant, ids, geometry, triangles, vertices,
+                     lighting, options, rgb, depth, face)
         lit = -1  # counted below, from the face ids
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
-        k.resolve_shade_gouraud(*geometry, s.triangles, s.triangle_face, tri_back, vertex_rgb, vertex_back, bg,
-                                depth_known, rgb, depth, face)
+        k.resolve_shade_gouraud(ids, geometry, triangles, (vertex_rgb, vertex_back), options, rgb, depth, face)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, "numba", two_sided)
-        k.resolve_shade_flat(*geometry, s.triangle_face, tri_back, face_rgb, face_back, bg, depth_known, rgb, depth,
-                             face)
+        k.resolve_shade_flat(ids, geometry, triangles, (face_rgb, face_back), options, rgb, depth, face)
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
     covered = int(np.count_nonzero(face >= 0))
@@ -250,8 +257,8 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     if backend == "numba":
         from rasterizer.shading import shade_kernels as k
 
-        call_variant(for_precision(k.light_points_in_parallel, s.precision), s.variant, p, n, material, s.materials, s.lights, ga,
-                     env, out)
+        call_variant(for_precision(k.light_points_in_parallel, s.precision), s.variant, p, n, material,
+                     s.kernel_bundles()[2], out)
         return out
     _illuminate = _numpy_body(illuminate, s.precision)
     for m in np.unique(material):
@@ -266,7 +273,7 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     out[...] = bg
     rows, cols = np.nonzero(frags.covered)
     t = frags.triangle[rows, cols]
-    w = frags.bary[rows, cols].astype(s.dtype)  # lighting starts here, as in `shading.shade_kernels.phong_lit`
+    w = frags.bary[rows, cols].astype(s.dtype)  # lighting starts here, as in `shading.shade_kernels.surface_point`
     corners = s.triangles[t]
     p = s.positions
     n = s.normals

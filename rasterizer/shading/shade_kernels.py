@@ -7,16 +7,16 @@ which resolve each pixel from the fill's screen-triangle ids and shade it
 in the same pass (the z-buffer and scanline paths): no (H, W, 3) buffer is
 written and read back, and depth and face ids come out of the same pass.
 
-Rows run in parallel; each pixel is written by one thread. The lighting
-arithmetic is `shading.illumination.illuminate` and the two-sided choice
-`illumination.facing`, shared with NumPy; the fused Phong pass and the
-per-vertex / per-face lighting run it in batches (`light_batch`, then
-`shading.lighting_kernels.light_points`: vectorized passes, the same bits), the
-unfused Phong pass one pixel at a time (`phong_pixel`). The lighting
-drivers take the
-plan's `variant` bits as a compile-time literal (`numba.literally`): one
-cached compilation per variant a scene uses, with the terms it switches
-off compiled out (`shading.variants`).
+Rows run in parallel; each pixel is written by one thread. All lighting is
+the batched formulation (`light_batch`, then
+`shading.lighting_kernels.light_points`: vectorized passes over up to
+`lighting_kernels.CHUNK` points of one material), fed with view-space
+points gathered per row (Phong) or per vertex and face (Gouraud, flat);
+the two-sided choice is `illumination.facing`, shared with NumPy. The
+arguments travel in the bundles of `shading.bundles`. The lighting drivers
+take the plan's `variant` bits as a compile-time literal
+(`numba.literally`): one cached compilation per variant a scene uses, with
+the terms it switches off compiled out (`shading.variants`).
 """
 
 from __future__ import annotations
@@ -25,21 +25,23 @@ import numba
 import numpy as np
 
 from rasterizer.jit import jit
-from rasterizer.shading.lighting_kernels import CHUNK, N_SCRATCH, light_points
-from rasterizer.visibility.raster_kernels import mix3, pixel_edges, run_end, run_geometry, run_pixel
+from rasterizer.shading.illumination import facing
+from rasterizer.shading.lighting_kernels import (B_B, B_G, B_NX, B_NY, B_NZ, B_PX, B_PY, B_PZ, B_R, BATCH_ROWS, CHUNK,
+                                                 N_SCRATCH, light_points)
 from rasterizer.visibility.edges import screen_depth
-from rasterizer.shading.illumination import facing, illuminate
+from rasterizer.visibility.raster_kernels import mix3, pixel_edges, run_end, run_geometry, run_pixel
 
-#: The float type per-pixel lighting runs in, and its float32 twins' value.
+#: The float type lighting runs in, and its float32 twins' value.
 SHADING_FLOAT = np.float64
 FLOAT32_VALUES = {"SHADING_FLOAT": np.float32}
 
 
 @jit(parallel=True)
-def light_points_in_parallel(p, n, material, mats, lights, ga, env, out, variant):
-    """Radiance at each of N points (vertices for Gouraud, face centroids for
-    flat): `illuminate` of each, computed in batches of `lighting.CHUNK`
-    points (`light_batch`), the batches in parallel."""
+def light_points_in_parallel(p, n, material, lighting, out, variant):
+    """Radiance at each of N view-space points (vertices for Gouraud, face
+    centroids for flat) with normals `n` and material rows `material`, in
+    batches of `lighting_kernels.CHUNK` points (`light_batch`), the batches
+    in parallel."""
     numba.literally(variant)
     count = p.shape[0]
     for c in numba.prange((count + CHUNK - 1) // CHUNK):
@@ -52,50 +54,42 @@ def light_points_in_parallel(p, n, material, mats, lights, ga, env, out, variant
             batch[B_NX, k], batch[B_NY, k], batch[B_NZ, k] = n[i, 0], n[i, 1], n[i, 2]
             index[k] = i
             rows_m[k] = material[i]
-        light_batch(size, batch, group, scratch, index, rows_m, picked, mats, lights, ga, env, variant, out)
+        light_batch(size, batch, group, scratch, index, rows_m, picked, lighting, variant, out)
 
 
 @jit
-def phong_pixel(w0, w1, w2, t, front, triangles, p, n, tri_material, tri_back, mats, lights, ga, env, variant):
-    """Phong shading of one pixel of packed triangle `t` at barycentrics
-    (w0, w1, w2): position and normal interpolated, lit (a back face of a
-    two-sided triangle with the negated normal and its back material)."""
-    i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-    sign, m = facing(front, tri_material[t], tri_back[t])
-    return phong_lit(w0, w1, w2, p[i0, 0], p[i0, 1], p[i0, 2], p[i1, 0], p[i1, 1], p[i1, 2], p[i2, 0], p[i2, 1],
-                     p[i2, 2], n[i0, 0], n[i0, 1], n[i0, 2], n[i1, 0], n[i1, 1], n[i1, 2], n[i2, 0], n[i2, 1], n[i2, 2],
-                     sign, m, mats, lights, ga, env, variant)
+def corner_attributes(vertices, i0, i1, i2):
+    """The view-space positions and normals of corners i0, i1, i2, loaded
+    once per run of pixels of one triangle (`surface_point` reads them)."""
+    p, n = vertices.position, vertices.normal
+    return (p[i0, 0], p[i0, 1], p[i0, 2], p[i1, 0], p[i1, 1], p[i1, 2], p[i2, 0], p[i2, 1], p[i2, 2],
+            n[i0, 0], n[i0, 1], n[i0, 2], n[i1, 0], n[i1, 1], n[i1, 2], n[i2, 0], n[i2, 1], n[i2, 2])
 
 
 @jit
-def phong_lit(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y, n2z,
-              sign, m, mats, lights, ga, env, variant):
-    """Interpolate the corners' view-space position and normal, light it."""
-    px, py, pz, nx, ny, nz = surface_point(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z,
-                                           n1x, n1y, n1z, n2x, n2y, n2z, sign)
-    return illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga[0], ga[1], ga[2], env, variant)
-
-
-@jit
-def surface_point(w0, w1, w2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y,
-                  n2z, sign):
-    """The view-space position and signed (not yet unit) normal at
-    barycentrics (w0, w1, w2) of a triangle's corners. The barycentrics
-    come from the resolve in float64; lighting starts here, in
-    SHADING_FLOAT (np.float32 in the float32 twins, `shading.float32`)."""
+def surface_point(w0, w1, w2, a, sign, batch, k):
+    """Batch slot k := the view-space position and signed (not yet unit)
+    normal at barycentrics (w0, w1, w2) of a triangle whose corners are `a`
+    (`corner_attributes`). The barycentrics come from the resolve in
+    float64; lighting starts here, in SHADING_FLOAT (np.float32 in the
+    float32 twins, `shading.float32`)."""
     w0, w1, w2 = SHADING_FLOAT(w0), SHADING_FLOAT(w1), SHADING_FLOAT(w2)
-    return (mix3(w0, w1, w2, p0x, p1x, p2x), mix3(w0, w1, w2, p0y, p1y, p2y), mix3(w0, w1, w2, p0z, p1z, p2z),
-            mix3(w0, w1, w2, n0x, n1x, n2x) * sign, mix3(w0, w1, w2, n0y, n1y, n2y) * sign,
-            mix3(w0, w1, w2, n0z, n1z, n2z) * sign)
+    batch[B_PX, k] = mix3(w0, w1, w2, a[0], a[3], a[6])
+    batch[B_PY, k] = mix3(w0, w1, w2, a[1], a[4], a[7])
+    batch[B_PZ, k] = mix3(w0, w1, w2, a[2], a[5], a[8])
+    batch[B_NX, k] = mix3(w0, w1, w2, a[9], a[12], a[15]) * sign
+    batch[B_NY, k] = mix3(w0, w1, w2, a[10], a[13], a[16]) * sign
+    batch[B_NZ, k] = mix3(w0, w1, w2, a[11], a[14], a[17]) * sign
 
 
 @jit
-def gouraud_pixel(w0, w1, w2, t, front, triangles, tri_back, vertex_rgb, vertex_rgb_back):
-    """The interpolated vertex colour (the back colours where a two-sided
-    triangle shows its back)."""
-    sign, _ = facing(front, 0, tri_back[t])
-    rgb = vertex_rgb_back if sign < 0 else vertex_rgb
-    i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+def gouraud_pixel(w0, w1, w2, t, front, triangles, colours):
+    """The interpolated vertex colour of packed triangle `t` (the back
+    colours where a two-sided triangle shows its back)."""
+    sign, _ = facing(front, 0, triangles.back_material[t])
+    rgb = colours[1] if sign < 0 else colours[0]
+    corners = triangles.corners
+    i0, i1, i2 = corners[t, 0], corners[t, 1], corners[t, 2]
     r = mix3(w0, w1, w2, rgb[i0, 0], rgb[i1, 0], rgb[i2, 0])
     g = mix3(w0, w1, w2, rgb[i0, 1], rgb[i1, 1], rgb[i2, 1])
     b = mix3(w0, w1, w2, rgb[i0, 2], rgb[i1, 2], rgb[i2, 2])
@@ -103,24 +97,34 @@ def gouraud_pixel(w0, w1, w2, t, front, triangles, tri_back, vertex_rgb, vertex_
 
 
 @jit(parallel=True)
-def shade_pixels_phong(tri, front, bary, triangles, p, n, tri_material, tri_back, mats, lights, ga, env, background,
-                       out, variant):
-    """Phong shading of resolved fragments."""
+def shade_pixels_phong(tri, front, bary, triangles, vertices, lighting, background, out, variant):
+    """Phong shading of resolved fragments: each row's covered pixels are
+    gathered into batches and lit together, as in `resolve_shade_phong`."""
     numba.literally(variant)
     height, width = tri.shape
     for row in numba.prange(height):
+        batch, group, scratch, cols, rows_m, picked = batch_buffers()
+        line = out[row]
+        count = 0
         for col in range(width):
             t = tri[row, col]
             if t < 0:
-                out[row, col, 0] = background[0]
-                out[row, col, 1] = background[1]
-                out[row, col, 2] = background[2]
+                line[col, 0] = background[0]
+                line[col, 1] = background[1]
+                line[col, 2] = background[2]
                 continue
-            r, g, b = phong_pixel(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t, front[row, col],
-                                  triangles, p, n, tri_material, tri_back, mats, lights, ga, env, variant)
-            out[row, col, 0] = r
-            out[row, col, 1] = g
-            out[row, col, 2] = b
+            corners = triangles.corners
+            sign, m = facing(front[row, col], triangles.material[t], triangles.back_material[t])
+            a = corner_attributes(vertices, corners[t, 0], corners[t, 1], corners[t, 2])
+            surface_point(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], a, sign, batch, count)
+            cols[count] = col
+            rows_m[count] = m
+            count += 1
+            if count == CHUNK:
+                light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, line)
+                count = 0
+        if count > 0:
+            light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, line)
 
 
 @jit
@@ -146,28 +150,23 @@ def next_run(ids, row, col, background, rgb, depth, face):
     return col, run_end(ids, row, col)
 
 
-# The batch of one row's pixels handed to `lighting.light_points`: view-space
-# position and signed normal per pixel, and the radiance coming back.
-B_PX, B_PY, B_PZ, B_NX, B_NY, B_NZ, B_R, B_G, B_B = range(9)
-BATCH_ROWS = 9
-
-
 @jit(parallel=True)
-def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_front, triangles, triangle_face, p, n,
-                        tri_material, tri_back, mats, lights, ga, env, background, depth_known, rgb, depth, face,
-                        variant):
+def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, rgb, depth, face, variant):
     """Resolve and Phong-shade each pixel (screen-triangle `ids` from the
     fill): radiance, window depth and face id, written for every pixel, with
     no (H, W, 3) barycentric buffer in between. The same values as
-    `raster.resolve_fragments` then `shade_pixels_phong`, bit for bit.
+    `raster_kernels.resolve_fragments` then `shade_pixels_phong`, bit for bit.
 
     Each row is walked in runs of one triangle (its data loaded once per
     run); each covered pixel's interpolated position and normal go into a
-    batch of up to `lighting.CHUNK` pixels, lit together by
-    `lighting.light_points` (vectorized passes) when the batch is full and
-    at the end of the row. `depth_known`: `depth` already holds the fill's
-    depths (the z-buffer's, the same values the resolve computes)."""
+    batch of up to `lighting_kernels.CHUNK` pixels, lit together by
+    `lighting_kernels.light_points` (vectorized passes) when the batch is
+    full and at the end of the row. `options.depth_known`: `depth` already
+    holds the fill's depths (the z-buffer's, the same values the resolve
+    computes)."""
     numba.literally(variant)
+    g = geometry
+    background, depth_known = options.background, options.depth_known
     height, width = ids.shape
     for row in numba.prange(height):
         batch, group, scratch, cols, rows_m, picked = batch_buffers()
@@ -176,47 +175,41 @@ def resolve_shade_phong(ids, x, y, z, area, inv_w, corner_bary, source, screen_f
         col, end = next_run(ids, row, 0, background, rgb, depth, face)
         while col < width:
             t = ids[row, col]
-            g = run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row)
-            s = source[t]
-            i0, i1, i2 = triangles[s, 0], triangles[s, 1], triangles[s, 2]
-            p0x, p0y, p0z, p1x, p1y, p1z = p[i0, 0], p[i0, 1], p[i0, 2], p[i1, 0], p[i1, 1], p[i1, 2]
-            p2x, p2y, p2z = p[i2, 0], p[i2, 1], p[i2, 2]
-            n0x, n0y, n0z, n1x, n1y, n1z = n[i0, 0], n[i0, 1], n[i0, 2], n[i1, 0], n[i1, 1], n[i1, 2]
-            n2x, n2y, n2z = n[i2, 0], n[i2, 1], n[i2, 2]
-            sign, m = facing(screen_front[t], tri_material[s], tri_back[s])
-            f = triangle_face[s]
+            run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
+            s = g.source[t]
+            corners = triangles.corners
+            a = corner_attributes(vertices, corners[s, 0], corners[s, 1], corners[s, 2])
+            sign, m = facing(g.front[t], triangles.material[s], triangles.back_material[s])
+            f = triangles.face[s]
             for c in range(col, end):
-                d, b0, b1, b2 = run_pixel(g, c - col)
+                d, b0, b1, b2 = run_pixel(run, c - col)
                 if not depth_known:
                     depth[row, c] = d
                 face[row, c] = f
-                (batch[B_PX, count], batch[B_PY, count], batch[B_PZ, count], batch[B_NX, count], batch[B_NY, count],
-                 batch[B_NZ, count]) = surface_point(b0, b1, b2, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, n0x, n0y,
-                                                     n0z, n1x, n1y, n1z, n2x, n2y, n2z, sign)
+                surface_point(b0, b1, b2, a, sign, batch, count)
                 cols[count] = c
                 rows_m[count] = m
                 count += 1
                 if count == CHUNK:
-                    light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant,
-                                out)
+                    light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
                     count = 0
             col, end = next_run(ids, row, end, background, rgb, depth, face)
         if count > 0:
-            light_batch(count, batch, group, scratch, cols, rows_m, picked, mats, lights, ga, env, variant, out)
+            light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
 
 
 @jit
 def batch_buffers():
-    """One thread's batch: points and radiance (`B_*` rows), a second one for
-    gathering one material's points, the lighting scratch, and per point its
-    destination, material row and a gather index."""
+    """One thread's batch: points and radiance (`lighting_kernels.B_*`
+    rows), a second one for gathering one material's points, the lighting
+    scratch, and per point its destination, material row and a gather index."""
     return (np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT), np.empty((BATCH_ROWS, CHUNK), dtype=SHADING_FLOAT),
             np.empty((N_SCRATCH, CHUNK), dtype=SHADING_FLOAT), np.empty(CHUNK, dtype=np.int64),
             np.empty(CHUNK, dtype=np.int64), np.empty(CHUNK, dtype=np.int64))
 
 
 @jit
-def light_batch(count, batch, group, scratch, dest, rows_m, picked, mats, lights, ga, env, variant, out):
+def light_batch(count, batch, group, scratch, dest, rows_m, picked, lighting, variant, out):
     """Light the batch's points and write their radiance to out[dest[k]]
     (out: (N, 3)): all at once when they share one material row (the
     common case), else one material at a time, gathered into `group`.
@@ -228,8 +221,7 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, mats, lights
             uniform = False
             break
     if uniform:
-        light_points(count, batch[B_PX], batch[B_PY], batch[B_PZ], batch[B_NX], batch[B_NY], batch[B_NZ], mats, m0,
-                     lights, ga, env, variant, batch[B_R], batch[B_G], batch[B_B], scratch)
+        light_points(count, batch, m0, lighting, variant, scratch)
         for k in range(count):
             i = dest[k]
             out[i, 0] = batch[B_R, k]
@@ -248,8 +240,7 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, mats, lights
                 picked[taken] = k
                 rows_m[k] = -1
                 taken += 1
-        light_points(taken, group[B_PX], group[B_PY], group[B_PZ], group[B_NX], group[B_NY], group[B_NZ], mats, m,
-                     lights, ga, env, variant, group[B_R], group[B_G], group[B_B], scratch)
+        light_points(taken, group, m, lighting, variant, scratch)
         for j in range(taken):
             i = dest[picked[j]]
             out[i, 0] = group[B_R, j]
@@ -259,26 +250,29 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, mats, lights
 
 
 @jit(parallel=True)
-def resolve_shade_gouraud(ids, x, y, z, area, inv_w, corner_bary, source, screen_front, triangles, triangle_face,
-                          tri_back, vertex_rgb, vertex_rgb_back, background, depth_known, rgb, depth, face):
-    """Resolve and interpolate vertex colours in one pass (Gouraud shading),
-    in runs of one triangle along each row as `resolve_shade_phong`."""
+def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth, face):
+    """Resolve and interpolate vertex colours (`colours`: front and back, per
+    vertex) in one pass (Gouraud shading), in runs of one triangle along
+    each row as `resolve_shade_phong`."""
+    g = geometry
+    background, depth_known = options.background, options.depth_known
     height, width = ids.shape
     for row in numba.prange(height):
         col, end = next_run(ids, row, 0, background, rgb, depth, face)
         while col < width:
             t = ids[row, col]
-            g = run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row)
-            s = source[t]
-            sign, _ = facing(screen_front[t], 0, tri_back[s])
-            colours = vertex_rgb_back if sign < 0 else vertex_rgb
-            i0, i1, i2 = triangles[s, 0], triangles[s, 1], triangles[s, 2]
-            r0, g0, b0 = colours[i0, 0], colours[i0, 1], colours[i0, 2]
-            r1, g1, b1 = colours[i1, 0], colours[i1, 1], colours[i1, 2]
-            r2, g2, b2 = colours[i2, 0], colours[i2, 1], colours[i2, 2]
-            f = triangle_face[s]
+            run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
+            s = g.source[t]
+            sign, _ = facing(g.front[t], 0, triangles.back_material[s])
+            lit = colours[1] if sign < 0 else colours[0]
+            corners = triangles.corners
+            i0, i1, i2 = corners[s, 0], corners[s, 1], corners[s, 2]
+            r0, g0, b0 = lit[i0, 0], lit[i0, 1], lit[i0, 2]
+            r1, g1, b1 = lit[i1, 0], lit[i1, 1], lit[i1, 2]
+            r2, g2, b2 = lit[i2, 0], lit[i2, 1], lit[i2, 2]
+            f = triangles.face[s]
             for c in range(col, end):
-                d, w0, w1, w2 = run_pixel(g, c - col)
+                d, w0, w1, w2 = run_pixel(run, c - col)
                 if not depth_known:
                     depth[row, c] = d
                 rgb[row, c, 0] = mix3(w0, w1, w2, r0, r1, r2)
@@ -289,9 +283,11 @@ def resolve_shade_gouraud(ids, x, y, z, area, inv_w, corner_bary, source, screen
 
 
 @jit(parallel=True)
-def resolve_shade_flat(ids, x, y, z, area, inv_w, corner_bary, source, screen_front, triangle_face, tri_back, face_rgb,
-                       face_rgb_back, background, depth_known, rgb, depth, face):
-    """Resolve and look up face colours in one pass (flat shading)."""
+def resolve_shade_flat(ids, geometry, triangles, colours, options, rgb, depth, face):
+    """Resolve and look up face colours (`colours`: front and back, per
+    polygon) in one pass (flat shading)."""
+    g = geometry
+    background, depth_known = options.background, options.depth_known
     height, width = ids.shape
     for row in numba.prange(height):
         for col in range(width):
@@ -300,18 +296,18 @@ def resolve_shade_flat(ids, x, y, z, area, inv_w, corner_bary, source, screen_fr
                 _empty_pixel(row, col, background, rgb, depth, face)
                 continue
             if not depth_known:
-                e0, e1, e2 = pixel_edges(x, y, t, col, row)
-                depth[row, col] = screen_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], area[t])
-            s = source[t]
-            sign, _ = facing(screen_front[t], 0, tri_back[s])
-            f = triangle_face[s]
+                e0, e1, e2 = pixel_edges(g.x, g.y, t, col, row)
+                depth[row, col] = screen_depth(e0, e1, e2, g.z[t, 0], g.z[t, 1], g.z[t, 2], g.area[t])
+            s = g.source[t]
+            sign, _ = facing(g.front[t], 0, triangles.back_material[s])
+            f = triangles.face[s]
             for c in range(3):
-                rgb[row, col, c] = face_rgb_back[f, c] if sign < 0 else face_rgb[f, c]
+                rgb[row, col, c] = colours[1][f, c] if sign < 0 else colours[0][f, c]
             face[row, col] = f
 
 
 @jit(parallel=True)
-def interpolate_vertex_colors(tri, front, bary, triangles, tri_back, vertex_rgb, vertex_rgb_back, background, out):
+def interpolate_vertex_colors(tri, front, bary, triangles, colours, background, out):
     """Gouraud shading of resolved fragments: vertex colours interpolated
     (perspective-correct), the back colours where a two-sided triangle shows
     its back."""
@@ -324,14 +320,14 @@ def interpolate_vertex_colors(tri, front, bary, triangles, tri_back, vertex_rgb,
                     out[row, col, c] = background[c]
                 continue
             r, g, b = gouraud_pixel(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t, front[row, col],
-                                    triangles, tri_back, vertex_rgb, vertex_rgb_back)
+                                    triangles, colours)
             out[row, col, 0] = r
             out[row, col, 1] = g
             out[row, col, 2] = b
 
 
 @jit(parallel=True)
-def lookup_face_colors(tri, front, triangle_face, tri_back, face_rgb, face_rgb_back, background, out):
+def lookup_face_colors(tri, front, triangles, colours, background, out):
     """Flat shading: one colour per polygon (its back colour where a
     two-sided triangle shows its back)."""
     height, width = tri.shape
@@ -342,7 +338,7 @@ def lookup_face_colors(tri, front, triangle_face, tri_back, face_rgb, face_rgb_b
                 for c in range(3):
                     out[row, col, c] = background[c]
                 continue
-            sign, _ = facing(front[row, col], 0, tri_back[t])
-            f = triangle_face[t]
+            sign, _ = facing(front[row, col], 0, triangles.back_material[t])
+            f = triangles.face[t]
             for c in range(3):
-                out[row, col, c] = face_rgb_back[f, c] if sign < 0 else face_rgb[f, c]
+                out[row, col, c] = colours[1][f, c] if sign < 0 else colours[0][f, c]

@@ -1,10 +1,10 @@
 """The scanline pass: the scene-wide ET/AET engine of seed 003
-(`visibility.scanline`), then the opaque shading of `passes.opaque`."""
+(`visibility.scanline`), then the opaque shading of `passes.opaque_pass`."""
 
 from __future__ import annotations
 
 from rasterizer.passes.base import Kernel
-from rasterizer.passes.opaque import OpaqueRasterPass
+from rasterizer.passes.opaque_pass import OpaqueRasterPass
 from rasterizer.visibility import scanline
 
 

@@ -1,10 +1,10 @@
 """The z-buffer pass: nearest fragment per sample, ties to the earlier triangle
-(`visibility.zbuffer`), then the opaque shading of `passes.opaque`."""
+(`visibility.zbuffer`), then the opaque shading of `passes.opaque_pass`."""
 
 from __future__ import annotations
 
 from rasterizer.passes.base import Kernel
-from rasterizer.passes.opaque import OpaqueRasterPass
+from rasterizer.passes.opaque_pass import OpaqueRasterPass
 from rasterizer.visibility import zbuffer
 
 

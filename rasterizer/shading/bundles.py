@@ -1,0 +1,72 @@
+"""The named bundles the shading kernels take, instead of long lists of arrays.
+
+Numba compiles a NamedTuple of arrays into a struct of its members, so a
+kernel reads `lighting.lights` at the cost of a local variable. Five bundles
+carry everything a shading kernel reads:
+
+  ScreenGeometry  the fill's screen triangles, for the per-pixel resolve
+                  (from `frontend.setup.ScreenTriangles`);
+  Triangles       per packed triangle: corner vertex ids, polygon (face) id,
+                  material row and back-material row (-1 where one-sided);
+  Vertices        per vertex, view space, in the shading precision: position
+                  and normal;
+  Lighting        what the lighting equation reads: the material table, the
+                  light table (view space), the global ambient colour and the
+                  scene-wide environment row (viewer, fog), in the shading
+                  precision (`shading.tables`);
+  Options         per render: the background colour and whether the depth
+                  buffer already holds the fill's depths.
+
+They are built in one place, `shading.shade.kernel_bundles` (and
+`screen_geometry`), for renders and for the warm-up alike. A new per-light
+quantity (a shadow factor) is a new field of `Lighting` read by one leaf of
+the batched lighting (`lighting_kernels`); a new per-point one (a texture
+colour) a new field of `Vertices` and a row of the lighting batch.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class ScreenGeometry(NamedTuple):
+    x: np.ndarray  # (T, 3) int64 fixed point
+    y: np.ndarray  # (T, 3) int64
+    z: np.ndarray  # (T, 3) float64 window depth
+    area: np.ndarray  # (T,) int64 doubled area
+    inv_w: np.ndarray  # (T, 3) float64
+    corner_bary: np.ndarray  # (T, 3, 3) float64 corner barycentrics w.r.t. the source triangle
+    source: np.ndarray  # (T,) int64 packed triangle
+    front: np.ndarray  # (T,) bool
+
+
+class Triangles(NamedTuple):
+    corners: np.ndarray  # (T, 3) int64 vertex ids
+    face: np.ndarray  # (T,) int64 polygon id
+    material: np.ndarray  # (T,) int64 material row
+    back_material: np.ndarray  # (T,) int64 back-material row, -1 where one-sided
+
+
+class Vertices(NamedTuple):
+    position: np.ndarray  # (V, 3) view space, shading precision
+    normal: np.ndarray  # (V, 3) view space, unit, shading precision
+
+
+class Lighting(NamedTuple):
+    materials: np.ndarray  # (M, MATERIAL_COLUMNS)
+    lights: np.ndarray  # (L, LIGHT_COLUMNS), view space
+    ambient: np.ndarray  # (3,) global ambient colour
+    environment: np.ndarray  # (ENV_COLUMNS,)
+
+
+class Options(NamedTuple):
+    background: np.ndarray  # (3,) float64
+    depth_known: bool  # the depth buffer already holds the fill's depths
+
+
+def screen_geometry(screen) -> ScreenGeometry:
+    """The resolve's view of `ScreenTriangles`."""
+    return ScreenGeometry(screen.x, screen.y, screen.z, screen.area, screen.inv_w, screen.bary, screen.source,
+                          screen.front)
