@@ -109,9 +109,7 @@ def shade_pixels_phong(tri, front, bary, triangles, vertices, lighting, backgrou
         for col in range(width):
             t = tri[row, col]
             if t < 0:
-                line[col, 0] = background[0]
-                line[col, 1] = background[1]
-                line[col, 2] = background[2]
+                _background_pixel(row, col, background, out)
                 continue
             corners = triangles.corners
             sign, m = facing(front[row, col], triangles.material[t], triangles.back_material[t])
@@ -128,10 +126,16 @@ def shade_pixels_phong(tri, front, bary, triangles, vertices, lighting, backgrou
 
 
 @jit
-def _empty_pixel(row, col, background, rgb, depth, face):
+def _background_pixel(row, col, background, rgb):
     rgb[row, col, 0] = background[0]
     rgb[row, col, 1] = background[1]
     rgb[row, col, 2] = background[2]
+
+
+@jit
+def _empty_pixel(row, col, background, rgb, depth, face):
+    """A pixel nothing covers: background, infinite depth, no face."""
+    _background_pixel(row, col, background, rgb)
     depth[row, col] = np.inf
     face[row, col] = -1
 
@@ -316,8 +320,7 @@ def interpolate_vertex_colors(tri, front, bary, triangles, colours, background, 
         for col in range(width):
             t = tri[row, col]
             if t < 0:
-                for c in range(3):
-                    out[row, col, c] = background[c]
+                _background_pixel(row, col, background, out)
                 continue
             r, g, b = gouraud_pixel(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t, front[row, col],
                                     triangles, colours)
@@ -335,8 +338,7 @@ def lookup_face_colors(tri, front, triangles, colours, background, out):
         for col in range(width):
             t = tri[row, col]
             if t < 0:
-                for c in range(3):
-                    out[row, col, c] = background[c]
+                _background_pixel(row, col, background, out)
                 continue
             sign, _ = facing(front[row, col], 0, triangles.back_material[t])
             f = triangles.face[t]
