@@ -27,7 +27,7 @@ Which code is twinned: the lighting leaves (`LIGHTING_MODULES`) and the
 shading drivers of `shading.shade_kernels` that reach them (`DRIVER_MODULES`); the
 drivers' resolve (coverage, depth, barycentrics) is called unchanged, in
 float64 and int64, and the barycentric weights enter float32 where the
-lighting starts (`shading.shade_kernels.phong_lit`'s `SHADING_FLOAT`). Each twin is
+lighting starts (`shading.shade_kernels.surface_point`'s `SHADING_FLOAT`). Each twin is
 a separate Numba function (`<name>_float32`), cached on disk like every
 kernel. On the NumPy path `python_function(float32_twin(fn))` is the same
 body as plain Python on float32 arrays.
