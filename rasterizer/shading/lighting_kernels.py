@@ -1,10 +1,11 @@
 """The lighting equation on a batch of surface points, in passes the CPU can vectorize.
 
 `shading.illumination.illuminate` lights one point (a Numba scalar) or an
-array (NumPy). Called once per pixel from a Numba loop it runs one pixel at
-a time: the light loop, the model choice and the specular exponent's
-squaring loop sit inside the pixel loop, so LLVM cannot vectorize it and
-every division and square root waits for the previous pixel's.
+array (NumPy). Called once per pixel from a Numba loop it would run one
+pixel at a time: the light loop, the model choice and the specular
+exponent's squaring loop would sit inside the pixel loop, so LLVM could not
+vectorize it and every division and square root would wait for the previous
+pixel's. So no kernel calls it; they all light in batches here.
 
 `light_points` computes the same thing for up to CHUNK points of one
 material with the loops turned inside out: every decision that is the same
