@@ -17,7 +17,7 @@ carry everything a shading kernel reads:
   Options         per render: the background colour and whether the depth
                   buffer already holds the fill's depths.
 
-They are built in one place, `shading.shade.kernel_bundles` (and
+They are built in one place, `ShadingInputs.kernel_bundles` (and
 `screen_geometry`), for renders and for the warm-up alike. A new per-light
 quantity (a shadow factor) is a new field of `Lighting` read by one leaf of
 the batched lighting (`lighting_kernels`); a new per-point one (a texture

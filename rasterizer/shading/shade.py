@@ -114,8 +114,11 @@ class ShadingInputs:
         """The shading kernels' bundles (`shading.bundles`) of these inputs:
         built here only, for renders and the warm-up alike."""
         triangles = Triangles(self.triangles, self.triangle_face, self.triangle_material, self.back_rows("triangle"))
-        return triangles, Vertices(self.positions, self.normals), Lighting(self.materials, self.lights, self.ambient(),
-                                                                           self.env())
+        return triangles, Vertices(self.positions, self.normals), self.lighting_bundle()
+
+    def lighting_bundle(self) -> Lighting:
+        """What the lighting equation reads, in the lighting precision."""
+        return Lighting(self.materials, self.lights, self.ambient(), self.env())
 
     def back_rows(self, which: str) -> np.ndarray:
         """Back material rows of 'triangle', 'face' or 'vertex'; -1 (one-sided) when not given."""
@@ -135,14 +138,14 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
     bg = np.ascontiguousarray(s.background, dtype=np.float64)
     env = s.env()
     front = np.ascontiguousarray(frags.front, dtype=np.bool_)
-    tri_back = s.back_rows("triangle")
+    triangles, vertices, lighting = s.kernel_bundles()
+    tri_back = triangles.back_material
     two_sided = bool((tri_back >= 0).any())
     if mode == "phong":
         lit = int(frags.covered.sum())
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            triangles, vertices, lighting = s.kernel_bundles()
             call_variant(for_precision(k.shade_pixels_phong, s.precision), s.variant, frags.triangle, front, frags.bary,
                          triangles, vertices, lighting, bg, out)
         else:
@@ -152,8 +155,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            k.interpolate_vertex_colors(frags.triangle, front, frags.bary, s.kernel_bundles()[0], (vertex_rgb, vertex_back),
-                                        bg, out)
+            k.interpolate_vertex_colors(frags.triangle, front, frags.bary, triangles, (vertex_rgb, vertex_back), bg, out)
         else:
             out[...] = bg
             cov = frags.covered
@@ -172,7 +174,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            k.lookup_face_colors(frags.triangle, front, s.kernel_bundles()[0], (face_rgb, face_back), bg, out)
+            k.lookup_face_colors(frags.triangle, front, triangles, (face_rgb, face_back), bg, out)
         else:
             out[...] = bg
             cov = frags.covered
@@ -258,7 +260,7 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
         from rasterizer.shading import shade_kernels as k
 
         call_variant(for_precision(k.light_points_in_parallel, s.precision), s.variant, p, n, material,
-                     s.kernel_bundles()[2], out)
+                     s.lighting_bundle(), out)
         return out
     _illuminate = _numpy_body(illuminate, s.precision)
     for m in np.unique(material):
