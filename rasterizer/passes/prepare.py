@@ -74,12 +74,18 @@ def load_kernels(frame) -> None:
 
 def downsample(frame) -> None:
     """Average s x s samples per pixel (supersampling); depth is the nearest
-    sample, the face id (and normal) that of the sample at the block's (s//2, s//2)."""
+    sample, the face id (and normal) that of the sample at the block's (s//2, s//2).
+
+    The mean is taken as the first sample plus the mean of the differences
+    from it, so a block of equal samples (the background, a flat-shaded
+    face) keeps exactly that value, as interpolation does (`visibility.edges.mix3`)."""
     s = frame.settings.samples
     if s == 1:
         return
     h, w = frame.rgb.shape[0] // s, frame.rgb.shape[1] // s
-    frame.rgb = frame.rgb.reshape(h, s, w, s, 3).mean(axis=(1, 3))
+    blocks = frame.rgb.reshape(h, s, w, s, 3)
+    first = blocks[:, :1, :, :1]
+    frame.rgb = first[:, 0, :, 0] + (blocks - first).mean(axis=(1, 3))
     frame.depth = frame.depth.reshape(h, s, w, s).min(axis=(1, 3))
     frame.face = frame.face.reshape(h, s, w, s)[:, s // 2, :, s // 2]
     if frame.normal is not None:

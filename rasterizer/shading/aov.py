@@ -62,11 +62,15 @@ def pixel_normals(triangle: np.ndarray, bary: np.ndarray, triangles: np.ndarray,
     rows, cols = np.nonzero(triangle >= 0)
     if len(rows) == 0:
         return out
+    # Imported here: the module itself stays free of Numba (it names the AOVs for the CLI).
+    from rasterizer.jit import python_function
+    from rasterizer.visibility.edges import mix3
+
     w = bary[rows, cols]
     corners = triangles[triangle[rows, cols]]
     n = normals
-    # Same summation order as Phong shading: w0 a0 + w1 a1 + w2 a2.
-    nrm = w[:, 0:1] * n[corners[:, 0]] + w[:, 1:2] * n[corners[:, 1]] + w[:, 2:3] * n[corners[:, 2]]
+    # Phong shading's interpolation (`visibility.edges.mix3`), in its order.
+    nrm = python_function(mix3)(w[:, 0:1], w[:, 1:2], w[:, 2:3], n[corners[:, 0]], n[corners[:, 1]], n[corners[:, 2]])
     length = np.sqrt(nrm[:, 0] * nrm[:, 0] + nrm[:, 1] * nrm[:, 1] + nrm[:, 2] * nrm[:, 2])
     # The guarded normalization of shade_point: zero stays zero.
     nrm *= (1.0 / np.maximum(length, 1e-300))[:, None]

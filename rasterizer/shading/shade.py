@@ -39,7 +39,10 @@ from rasterizer.shading.float32 import for_precision, shading_dtype
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
+from rasterizer.visibility.edges import mix3
 from rasterizer.visibility.fragments import Fragments
+
+_mix3 = python_function(mix3)
 
 _numpy_bodies: dict = {}
 
@@ -164,11 +167,8 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             w = frags.bary[cov]
             sign, _ = _numpy_body(facing, "float64")(front[cov], 0, tri_back[t])
             back = (sign < 0)[:, None]
-            for c in range(3):
-                rgb = np.where(back, vertex_back[corners[:, c]], vertex_rgb[corners[:, c]])
-                term = w[:, c : c + 1] * rgb
-                acc = term if c == 0 else acc + term
-            out[cov] = acc
+            rgb = [np.where(back, vertex_back[corners[:, c]], vertex_rgb[corners[:, c]]) for c in range(3)]
+            out[cov] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *rgb)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, backend, two_sided)
         if backend == "numba":
@@ -279,9 +279,9 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     corners = s.triangles[t]
     p = s.positions
     n = s.normals
-    # Same summation order as the Numba driver: w0 a0 + w1 a1 + w2 a2.
-    pos = w[:, 0:1] * p[corners[:, 0]] + w[:, 1:2] * p[corners[:, 1]] + w[:, 2:3] * p[corners[:, 2]]
-    nrm = w[:, 0:1] * n[corners[:, 0]] + w[:, 1:2] * n[corners[:, 1]] + w[:, 2:3] * n[corners[:, 2]]
+    w0, w1, w2 = w[:, 0:1], w[:, 1:2], w[:, 2:3]
+    pos = _mix3(w0, w1, w2, p[corners[:, 0]], p[corners[:, 1]], p[corners[:, 2]])
+    nrm = _mix3(w0, w1, w2, n[corners[:, 0]], n[corners[:, 1]], n[corners[:, 2]])
     sign, mat = _numpy_body(facing, s.precision)(front[rows, cols], s.triangle_material[t], tri_back[t])
     nrm = nrm * sign[:, None]
     _illuminate = _numpy_body(illuminate, s.precision)

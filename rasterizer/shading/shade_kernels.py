@@ -28,8 +28,8 @@ from rasterizer.jit import jit
 from rasterizer.shading.illumination import facing
 from rasterizer.shading.lighting_kernels import (B_B, B_G, B_NX, B_NY, B_NZ, B_PX, B_PY, B_PZ, B_R, BATCH_ROWS, CHUNK,
                                                  N_SCRATCH, light_points)
-from rasterizer.visibility.edges import screen_depth
-from rasterizer.visibility.raster_kernels import mix3, pixel_edges, run_end, run_geometry, run_pixel
+from rasterizer.visibility.edges import mix3, screen_depth
+from rasterizer.visibility.raster_kernels import pixel_edges, run_end, run_geometry, run_pixel
 
 #: The float type lighting runs in, and its float32 twins' value.
 SHADING_FLOAT = np.float64

@@ -19,9 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from rasterizer.jit import python_function
+
 from rasterizer.scene.schema import Material
 from rasterizer.shading.shade import ShadingInputs, shade
 from rasterizer.visibility.abuffer import FragmentLists
+from rasterizer.visibility.edges import mix3
 from rasterizer.visibility.fragments import Fragments
 from rasterizer.frontend.setup import ScreenTriangles
 from rasterizer.visibility.zbuffer import resolve_points
@@ -52,7 +55,7 @@ def fragment_opacity(source: np.ndarray, bary: np.ndarray, inputs: ShadingInputs
         corners = inputs.triangles[source[sel]]
         w = bary[sel]
         n = inputs.normals
-        normal = w[:, 0:1] * n[corners[:, 0]] + w[:, 1:2] * n[corners[:, 1]] + w[:, 2:3] * n[corners[:, 2]]
+        normal = python_function(mix3)(w[:, 0:1], w[:, 1:2], w[:, 2:3], n[corners[:, 0]], n[corners[:, 1]], n[corners[:, 2]])
         length = np.linalg.norm(normal, axis=1)
         nz = np.divide(normal[:, 2], length, out=np.zeros_like(length), where=length > 0)
         params = np.array([materials[m].transparency or (0, 0, 1) for m in range(len(materials))])[mat[sel]]

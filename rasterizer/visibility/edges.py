@@ -8,6 +8,8 @@ which decide nothing about coverage, are floating point.
 
 from __future__ import annotations
 
+import numpy as np
+
 from rasterizer.jit import jit
 
 
@@ -21,8 +23,30 @@ def edge_function(ax, ay, bx, by, px, py):
 def screen_depth(e0, e1, e2, z0, z1, z2, area):
     """Window depth, linear in screen space: sum_k (E_k / A) z_k (DESIGN section 3).
 
-    The evaluation order is fixed, so NumPy and Numba give the same bits."""
-    return (e0 * 1.0 * z0 + e1 * 1.0 * z1 + e2 * 1.0 * z2) / (area * 1.0)
+    Written as z0 + (E1 (z1 - z0) + E2 (z2 - z0)) / A, with E0 / A = 1 - (E1 + E2) / A
+    implied: a triangle of constant depth (z0 = z1 = z2) then has exactly
+    that depth at every pixel, so coplanar triangles facing the camera tie
+    exactly and the tie rule (earlier triangle wins) decides, identically on
+    every path. The result is clamped to the corners' depth range: the exact
+    value lies in it wherever the triangle covers a sample, so the clamp
+    only removes rounding (and bounds the A-buffer's extrapolated depths of
+    partial-coverage fragments). The evaluation order is fixed, so NumPy
+    and Numba give the same bits."""
+    d = z0 + (e1 * 1.0 * (z1 - z0) + e2 * 1.0 * (z2 - z0)) / (area * 1.0)
+    lo = np.minimum(z0, np.minimum(z1, z2))
+    hi = np.maximum(z0, np.maximum(z1, z2))
+    return np.minimum(np.maximum(d, lo), hi)
+
+
+@jit
+def mix3(w0, w1, w2, a0, a1, a2):
+    """Barycentric interpolation w0 a0 + w1 a1 + w2 a2, every attribute's.
+
+    Written as a0 + w1 (a1 - a0) + w2 (a2 - a0) (w0 = 1 - w1 - w2 implied),
+    so a constant attribute (a0 = a1 = a2) is returned exactly, whatever
+    rounding the weights carry; otherwise within a few ulps of the exact
+    value. Scalars (Numba) and arrays (NumPy) alike, in the same order."""
+    return a0 + w1 * (a1 - a0) + w2 * (a2 - a0)
 
 
 @jit

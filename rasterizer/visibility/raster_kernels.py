@@ -14,7 +14,7 @@ import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
 from rasterizer.jit import jit
-from rasterizer.visibility.edges import edge_function, perspective_weights, screen_depth
+from rasterizer.visibility.edges import edge_function, mix3, perspective_weights, screen_depth
 
 ROWS_PER_BAND = 16
 
@@ -127,12 +127,6 @@ def pixel_edges(x, y, t, col, row):
     e1 = edge_function(x[t, 2], y[t, 2], x[t, 0], y[t, 0], px, py)
     e2 = edge_function(x[t, 0], y[t, 0], x[t, 1], y[t, 1], px, py)
     return e0, e1, e2
-
-
-@jit
-def mix3(w0, w1, w2, a0, a1, a2):
-    """w0 a0 + w1 a1 + w2 a2, in that order: every barycentric interpolation."""
-    return w0 * a0 + w1 * a1 + w2 * a2
 
 
 @jit

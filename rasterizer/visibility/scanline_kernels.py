@@ -21,7 +21,11 @@ Beyond the textbook's no-penetration assumption: when the nearest polygon
 differs between a span's two ends, two planes cross inside it
 (interpenetration, cyclic overlap), and the span is split: depths are
 evaluated per pixel there. When the nearest is the same at both ends, it is
-nearest across the whole span, because depth is linear along the row.
+nearest across the whole span, because depth is linear along the row --
+provided it is nearer by more than the rounding of the computed depths
+(`_rounding_margin`); coplanar and nearly coplanar polygons (decals,
+coincident sheets) are split too, so every pixel gets exactly the
+z-buffer's choice, ties included.
 
 Depth at a pixel is `visibility.edges.screen_depth` of the polygon's vertex
 triple, the z-buffer's own formula, and ties go to the lower polygon id, as
@@ -43,6 +47,8 @@ SINGLE, KEPT_FRONT, ENDS_AGREE, SPLIT, REUSED = 0, 1, 2, 3, 4
 # Stats slots.
 S_DEPTH_EVALS, S_SPANS, S_REUSED_ORDERS, S_REUSED_SPANS, S_SPLIT_SPANS, S_KEPT_FRONT, S_AET_MAX = range(7)
 N_STATS = 7
+#: Four times the per-depth rounding bound, in units of max|z| (`_rounding_margin`).
+TIE_MARGIN = 64.0 * 2.0 ** -53
 
 
 @jit
@@ -58,16 +64,40 @@ def polygon_depth(p, col, row, px_, py_, pz_, parea):
 
 @jit
 def _nearest(act, n_act, col, row, px_, py_, pz_, parea):
-    """Nearest active polygon at one pixel; ties to the lower id."""
+    """Nearest active polygon at one pixel, ties to the lower id, and its
+    margin: how much nearer it is than the next one (inf when alone)."""
     best = -1
     best_d = np.inf
+    second_d = np.inf
     for i in range(n_act):
         p = act[i]
         d = polygon_depth(p, col, row, px_, py_, pz_, parea)
         if d < best_d or (d == best_d and p < best):
+            second_d = best_d
             best_d = d
             best = p
-    return best
+        elif d < second_d:
+            second_d = d
+    return best, second_d - best_d
+
+
+@jit
+def _rounding_margin(act, n_act, z_min, z_max):
+    """A margin that a computed depth gap must exceed at both ends of a span
+    for the nearest polygon to be the nearest at every pixel between them.
+
+    The exact depths are linear along the row, so a gap that is positive at
+    both ends is positive in between; the computed ones carry a rounding
+    error of at most 16 u max|z| each (u = 2^-53, `screen_depth` evaluates
+    one difference, a product, a sum, a division and an addition). A
+    computed gap above four times that bound at both ends keeps every
+    computed gap in the span positive, so the per-pixel choice (the
+    z-buffer's) is the same; below it the span is decided per pixel."""
+    z_abs = 0.0
+    for i in range(n_act):
+        p = act[i]
+        z_abs = max(z_abs, max(abs(z_min[p]), abs(z_max[p])))
+    return TIE_MARGIN * z_abs
 
 
 @jit
@@ -224,10 +254,10 @@ def scan_band(
                 cur_valid[k] = 1
                 stats[S_KEPT_FRONT] += 1
             else:
-                left = _nearest(act, n_act, x0, row, px_, py_, pz_, parea)
-                right = _nearest(act, n_act, x1 - 1, row, px_, py_, pz_, parea)
+                left, gap_left = _nearest(act, n_act, x0, row, px_, py_, pz_, parea)
+                right, gap_right = _nearest(act, n_act, x1 - 1, row, px_, py_, pz_, parea)
                 evals = 2 * n_act
-                if left == right:
+                if left == right and min(gap_left, gap_right) > _rounding_margin(act, n_act, z_min, z_max):
                     visible = left
                     kind = ENDS_AGREE
                     cur_valid[k] = 1 if _separated(left, act, n_act, z_min, z_max) else 0
@@ -237,7 +267,7 @@ def scan_band(
                     stats[S_SPLIT_SPANS] += 1
             if visible == -2:
                 for col in range(x0, x1):
-                    out[row - row_lo, col] = _nearest(act, n_act, col, row, px_, py_, pz_, parea)
+                    out[row - row_lo, col] = _nearest(act, n_act, col, row, px_, py_, pz_, parea)[0]
                 evals += (x1 - x0 - 2) * n_act if x1 - x0 > 2 else 0
                 front = out[row - row_lo, x1 - 1]
             else:

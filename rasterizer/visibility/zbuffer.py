@@ -25,6 +25,7 @@ from rasterizer.frontend.setup import ScreenTriangles
 _edge = python_function(edges.edge_function)
 _depth = python_function(edges.screen_depth)
 _weights = python_function(edges.perspective_weights)
+_mix3 = python_function(edges.mix3)
 
 #: Candidate (triangle, pixel) pairs per NumPy chunk: bounds memory to ~0.5 GB.
 CHUNK_CANDIDATES = 1 << 22
@@ -157,7 +158,7 @@ def resolve_points(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row:
     corner = screen.bary[t]
     bary = np.empty((len(t), 3))
     for k in range(3):
-        bary[:, k] = w0 * corner[:, 0, k] + w1 * corner[:, 1, k] + w2 * corner[:, 2, k]
+        bary[:, k] = _mix3(w0, w1, w2, corner[:, 0, k], corner[:, 1, k], corner[:, 2, k])
     return depth, bary, screen.source[t]
 
 
