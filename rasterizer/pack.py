@@ -38,6 +38,11 @@ class PackedScene:
     def n_triangles(self) -> int:
         return len(self.triangles)
 
+    def faces_of(self, triangle: np.ndarray) -> np.ndarray:
+        """Face id of each packed triangle id in `triangle` (any shape), -1
+        where the id is negative (nothing drawn); also when there are no triangles."""
+        return np.append(self.triangle_face, -1)[np.where(triangle >= 0, triangle, -1)]
+
 
 def material_rows(scene: Scene) -> dict[str, int]:
     """Row of each material in the packed table: 0 is the default material,

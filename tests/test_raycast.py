@@ -80,3 +80,19 @@ def test_supersampled_ray_cast_averages_samples():
     assert four.shape == one.shape
     edge = (one[..., 0] == 0) & (four[..., 0] > 0)  # pixels the outline only partly covers
     assert edge.any()
+
+
+def test_the_normal_aov_is_the_exact_surface_normal_and_agrees_with_the_rasterizer():
+    """Orthographic view of the unit sphere: the view-space normal at pixel
+    (x, y) is (x, y, sqrt(1 - x^2 - y^2)); the tessellated z-buffer's normal
+    AOV lies within a few degrees of it."""
+    s = scene([{"mesh": "sphere", "subdivisions": 5}])
+    ray = rz.render(s, visibility="raycast", aovs=("normal",))
+    ras = rz.render(s, visibility="zbuffer", aovs=("normal",))
+    hit = ray.face >= 0
+    assert hit.sum() > 700  # pi / 16 of the 64 x 64 pixels
+    np.testing.assert_array_equal(ray.normal[~hit], 0.0)
+    np.testing.assert_allclose(np.linalg.norm(ray.normal[hit], axis=1), 1.0, atol=1e-12)
+    both = hit & (ras.face >= 0)
+    cos = np.einsum("ij,ij->i", ray.normal[both], ras.normal[both])
+    assert np.all(cos > np.cos(np.radians(3.0)))

@@ -40,7 +40,7 @@ class ABufferPass(VisibilityPass):
         frame.inputs = frame_shading_inputs(frame)
         frame.rgb, frame.depth, nearest, frame.shade_stats = shade_lists(
             frame.visible, frame.screen, frame.inputs, frame.packed.materials, frame.settings.shading, frame.backend)
-        frame.face = np.where(nearest >= 0, frame.packed.triangle_face[np.maximum(nearest, 0)], -1)
+        frame.face = frame.packed.faces_of(nearest)
 
     def resolve(self, frame) -> None:
         if "normal" in frame.aovs:

@@ -73,7 +73,7 @@ class OpaqueRasterPass(VisibilityPass):
         from rasterizer.shading.aov import fragment_normals
 
         frags = frame.visible
-        frame.face = np.where(frags.covered, frame.packed.triangle_face[np.maximum(frags.triangle, 0)], -1)
+        frame.face = frame.packed.faces_of(np.where(frags.covered, frags.triangle, -1))
         frame.depth = frags.depth
         if "normal" in frame.aovs:
             frame.normal = fragment_normals(frags, frame.inputs)

@@ -3,7 +3,7 @@
 One ray per sample, intersected with the exact shapes the primitives
 approximate (`visibility.raycast`), lit with the same lighting equation
 (`shading.shade.shade_points`, NumPy). Opaque surfaces only; faces are
-reported per object. It needs no screen triangles, so the front end does
+reported per object, and the normal AOV is the exact surface normal. It needs no screen triangles, so the front end does
 not run for it."""
 
 from __future__ import annotations
@@ -54,6 +54,9 @@ class RaycastPass(VisibilityPass):
         frame.depth = np.where(hit, window_depth(hits.z_view, scene), np.inf).reshape(h, w)
         first_face = np.r_[0, np.cumsum(np.bincount(frame.packed.face_object, minlength=len(scene.objects)))]
         frame.face = np.where(hit, first_face[np.maximum(hits.obj, 0)], -1).reshape(h, w)
+        if "normal" in frame.aovs:
+            # The exact surface normal of the hit (view space, unit), zero where nothing is hit.
+            frame.normal = np.where(hit[:, None], hits.n_view, 0.0).reshape(h, w, 3)
 
     def summary(self, frame) -> dict:
         settings, hits = frame.settings, frame.visible

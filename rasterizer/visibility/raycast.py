@@ -13,6 +13,9 @@ moving the ray instead of the surface:
   anything else       its triangles (Moller-Trumbore), normals interpolated
                       from the vertex normals like Phong shading
 
+An object with `cull = true` shows only the outside of its surface, as when
+rasterizing: a ray that would first meet the inside passes through.
+
 Everything is float64 NumPy; the cost is O(objects x pixels) for analytic
 shapes and O(triangles x pixels) for meshes, fine for reference images.
 Nearest hit ties go to the earlier object (and triangle), as in the
@@ -27,7 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from rasterizer.geometry.transforms import normal_matrix, world_from_object
+from rasterizer.jit import python_function
 from rasterizer.scene.schema import Scene
+from rasterizer.visibility.edges import mix3
+
+_mix3 = python_function(mix3)
 
 ANALYTIC = ("sphere", "uv-sphere", "cube", "plane")
 
@@ -67,8 +74,9 @@ def _to_object(m: np.ndarray, o: np.ndarray, d: np.ndarray):
     return o @ inv[:3, :3].T + inv[:3, 3], d @ inv[:3, :3].T
 
 
-def _sphere(o, d, radius):
-    # |o + t d|^2 = r^2; d is not unit in object space.
+def _sphere(o, d, radius, cull=False):
+    # |o + t d|^2 = r^2; d is not unit in object space. The entry t0 is where
+    # the ray meets the outside (front) of the surface, the exit t1 its inside.
     a = np.einsum("ij,ij->i", d, d)
     b = np.einsum("ij,ij->i", o, d)
     c = np.einsum("ij,ij->i", o, o) - radius * radius
@@ -76,13 +84,13 @@ def _sphere(o, d, radius):
     root = np.sqrt(np.maximum(disc, 0.0))
     t0 = (-b - root) / a
     t1 = (-b + root) / a
-    t = np.where(t0 > 0, t0, t1)
+    t = np.where(t0 > 0, t0, np.inf if cull else t1)
     t = np.where((disc >= 0) & (t > 0), t, np.inf)
     n = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
     return t, n
 
 
-def _box(o, d, half):
+def _box(o, d, half, cull=False):
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / d
         t_lo = (-half - o) * inv
@@ -93,7 +101,7 @@ def _box(o, d, half):
     t_max = np.where(np.isnan(t_max), np.inf, t_max)
     enter = t_min.max(axis=1)
     leave = t_max.min(axis=1)
-    t = np.where(enter > 0, enter, leave)
+    t = np.where(enter > 0, enter, np.inf if cull else leave)  # leaving: the inside (back) of a face
     hit = (enter <= leave) & (t > 0)
     t = np.where(hit, t, np.inf)
     axis = np.where(enter > 0, t_min.argmax(axis=1), t_max.argmin(axis=1))
@@ -104,18 +112,23 @@ def _box(o, d, half):
     return t, n
 
 
-def _plane(o, d, half):
+def _plane(o, d, half, cull=False):
     with np.errstate(divide="ignore", invalid="ignore"):
         t = -o[:, 1] / d[:, 1]
     p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
     inside = (np.abs(p[:, 0]) <= half) & (np.abs(p[:, 2]) <= half) & (t > 0) & np.isfinite(t)
+    if cull:
+        inside &= d[:, 1] < 0  # the +y side is the front
     t = np.where(inside, t, np.inf)
     n = np.tile([0.0, 1.0, 0.0], (len(o), 1))
     return t, n
 
 
-def _mesh(o, d, mesh):
-    """Moller-Trumbore over every triangle; the nearest hit per ray."""
+def _mesh(o, d, mesh, cull=False):
+    """Moller-Trumbore over every triangle; the nearest hit per ray.
+
+    det = e1 . (d x e2) = -d . (e1 x e2) is positive where the ray meets the
+    counter-clockwise (front) side, so culling keeps det > 0 only."""
     best_t = np.full(len(o), np.inf)
     best_n = np.zeros_like(o)
     p, nrm = mesh.positions, mesh.normals
@@ -131,11 +144,12 @@ def _mesh(o, d, mesh):
             qv = np.cross(tv, e1)
             v = np.einsum("ij,ij->i", d, qv) * inv
             t = (qv @ e2) * inv
-        hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < best_t)
+        hit = ((det > 0) if cull else (det != 0)) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < best_t)
         if hit.any():
             best_t[hit] = t[hit]
-            w = np.stack([1 - u[hit] - v[hit], u[hit], v[hit]], axis=1)
-            best_n[hit] = w[:, 0:1] * nrm[tri[0]] + w[:, 1:2] * nrm[tri[1]] + w[:, 2:3] * nrm[tri[2]]
+            # The rasterizer's interpolation (exact for equal corner normals).
+            w1, w2 = u[hit][:, None], v[hit][:, None]
+            best_n[hit] = _mix3(1.0 - w1 - w2, w1, w2, nrm[tri[0]], nrm[tri[1]], nrm[tri[2]])
     return best_t, best_n
 
 
@@ -152,15 +166,19 @@ def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, 
         m = view_from_world @ world_from_object(obj.transform)
         oo, dd = _to_object(m, o, d)
         spec = obj.mesh
+        # Facing is decided in object space: pack keeps faces counter-clockwise
+        # seen from outside under mirrors too, so the object-space side is the
+        # side the rasterizer culls.
+        cull = obj.cull_backfaces
         kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
         if kind in ("sphere", "uv-sphere"):
-            t, n_obj = _sphere(oo, dd, float(spec.params.get("radius", 1.0)))
+            t, n_obj = _sphere(oo, dd, float(spec.params.get("radius", 1.0)), cull)
         elif kind == "cube":
-            t, n_obj = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
+            t, n_obj = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0, cull)
         elif kind == "plane":
-            t, n_obj = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
+            t, n_obj = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0, cull)
         else:
-            t, n_obj = _mesh(oo, dd, mesh_from_spec(spec))
+            t, n_obj = _mesh(oo, dd, mesh_from_spec(spec), cull)
         # t is the same parameter in object and view space (the ray is mapped
         # linearly), so hits of different objects compare directly.
         nearer = t < best_t
