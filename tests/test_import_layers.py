@@ -29,6 +29,7 @@ LAYERS = {
     "rasterizer.geometry.assemble": 0,
     "rasterizer.geometry.normals": 0,
     "rasterizer.geometry.triangulate": 0,
+    "rasterizer.geometry.polygon_crossings": 0,  # the scene validation rejects self-crossing faces
     "rasterizer.scene": 1,
     "rasterizer.geometry": 2,
     "rasterizer.pack": 2,

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rasterizer.geometry.polygon_crossings import crossing_polygons
 from rasterizer.scene import SceneError
 from rasterizer.scene.obj import MAX_ERRORS, ObjData, parse_obj, read_obj
 
@@ -250,8 +251,18 @@ def test_round_trip(mesh):
     for face, neg in zip(faces, negative):
         idx = [str(i - len(pts)) if neg else str(i + 1) for i in face]
         lines.append("f " + " ".join(idx))
+    positions = np.array(pts, dtype=np.float64).reshape(-1, 3)
+    crossing = crossing_polygons(positions, faces)
+    if crossing:
+        # Random corners often make faces whose edges cross: rejected, each at its own line.
+        with pytest.raises(SceneError) as e:
+            parse_obj("\n".join(lines))
+        want = [f"<obj>:{len(pts) + f + 1}:" for f, _, _ in crossing][:MAX_ERRORS]
+        assert [line.split(" ", 1)[0] for line in e.value.errors[:len(want)]] == want
+        assert all("crosses itself" in line for line in e.value.errors[:len(want)])
+        return
     data = parse_obj("\n".join(lines))
-    assert np.array_equal(data.positions, np.array(pts, dtype=np.float64).reshape(-1, 3))
+    assert np.array_equal(data.positions, positions)
     assert data.faces == tuple(tuple(f) for f in faces)
 
 

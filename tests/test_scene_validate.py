@@ -673,13 +673,13 @@ def test_inline_arrays_are_copied_and_read_only():
 
 
 def test_faces_as_list_of_arrays_and_ragged_object_array():
-    rows = [np.array([0, 1, 2]), np.array([0, 2, 3, 1])]
+    rows = [np.array([0, 1, 2]), np.array([0, 3, 2, 1])]
     ragged = np.empty(2, dtype=object)
     ragged[:] = rows
     pos = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
     for faces in (rows, ragged):
         spec = scene_from_dict({"objects": [{"mesh": {"positions": pos, "faces": faces}}]}).objects[0].mesh
-        assert spec.faces == ((0, 1, 2), (0, 2, 3, 1))
+        assert spec.faces == ((0, 1, 2), (0, 3, 2, 1))
 
 
 def test_boolean_arrays_are_not_numbers():

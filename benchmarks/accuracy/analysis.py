@@ -44,9 +44,30 @@ def _pct(a: float, b: float) -> float:
     return 100.0 * (a / b - 1.0)
 
 
-def _costs(t: float, t_ref: float) -> str:
-    d = _pct(t, t_ref)
+def _noise_ms(r: dict) -> float:
+    """A row's timing noise: the interquartile range of its timed runs."""
+    return r.get("time_iqr_ms") or 0.0
+
+
+def resolved(a: dict, b: dict) -> bool:
+    """The two rows' times differ by more than their noise (the sum of their
+    interquartile ranges): only then does the reading call one faster.
+    Rows timed once have no noise estimate and are never resolved."""
+    if a.get("runs", 1) < 2 or b.get("runs", 1) < 2:
+        return False
+    return abs(a["time_ms"] - b["time_ms"]) > _noise_ms(a) + _noise_ms(b)
+
+
+def _costs(a: dict, b: dict) -> str:
+    """How a's time compares with b's, "within noise" when it is."""
+    if not resolved(a, b):
+        return "takes the same time, within noise, as"
+    d = _pct(a["time_ms"], b["time_ms"])
     return f"costs {d:.0f}% more time than" if d >= 0 else f"takes {-d:.0f}% less time than"
+
+
+def _within_noise(a: dict, b: dict) -> str:
+    return "" if resolved(a, b) else ", within noise"
 
 
 def _removed(err: float, base_err: float) -> float:
@@ -67,10 +88,11 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             g, p, f = (pick(rows, name, "tessellation", level, m) for m in ("gouraud", "phong", "flat"))
             if g and p:
                 out.append(
-                    f"**{name}, {sc.level_name} {level}**: Phong shading {_costs(p['time_ms'], g['time_ms'])} "
+                    f"**{name}, {sc.level_name} {level}**: Phong shading {_costs(p, g)} "
                     f"Gouraud ({p['time_ms']:.1f} vs {g['time_ms']:.1f} ms) and removes "
                     f"{_removed(p['rmse'], g['rmse']):.0f}% of its RMSE ({g['rmse']:.4f} -> {p['rmse']:.4f}); "
-                    + (f"flat shading's RMSE is {f['rmse']:.4f} at {f['time_ms']:.1f} ms." if f else ""))
+                    + (f"flat shading's RMSE is {f['rmse']:.4f} at {f['time_ms']:.1f} ms (it {_costs(f, g)} "
+                       f"Gouraud)." if f else ""))
         tess = sorted((r for r in rows if r["scene"] == name and r["knob"] == "tessellation" and r["series"] == "phong"),
                       key=lambda r: int(r["value"]))
         if len(tess) >= 2:
@@ -126,7 +148,7 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             same = "the same error" if abs(z["rmse"] - s["rmse"]) <= 1e-12 * max(z["rmse"], 1e-300) else \
                 f"RMSE {s['rmse']:.5f} vs {z['rmse']:.5f}"
             txt = (f"**{name}, visibility**: scanline and z-buffer give {same} ({s['time_ms']:.1f} vs "
-                   f"{z['time_ms']:.1f} ms); the A-buffer (one coverage sample) costs {a['time_ms']:.1f} ms for RMSE "
+                   f"{z['time_ms']:.1f} ms{_within_noise(s, z)}); the A-buffer (one coverage sample) costs {a['time_ms']:.1f} ms for RMSE "
                    f"{a['rmse']:.4f}; the ray cast costs {rc['time_ms']:.1f} ms "
                    f"({rc['time_ms'] / z['time_ms']:.1f}x the z-buffer) for RMSE {rc['rmse']:.4f}")
             if sc and sc.analytic:
@@ -144,8 +166,9 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
                 txt += (f"; against the float64-shaded image its largest difference is {p32['vs_float64_max']:.1e} "
                         f"(relative {p32['vs_float64_rel']:.1e}), and {100 * p32['vs_float64_8bit']:.3f}% of pixels "
                         "change their 8-bit sRGB value (by one step)")
-            txt += (f". It takes {p32['time_ms']:.1f} ms against {p64['time_ms']:.1f} ms here (each setting timed on "
-                    "its own; docs/performance.md, \"Float32 shading\", times the two alternating, at 1080p).")
+            txt += (f". It takes {p32['time_ms']:.1f} ms against {p64['time_ms']:.1f} ms here{_within_noise(p32, p64)} "
+                    "(each setting timed on its own; docs/performance.md, \"Float32 shading\", times the two "
+                    "alternating, at 1080p).")
             out.append(txt)
         mods = {m: pick(rows, name, "model", m) for m in MODELS}
         if all(mods.values()):
@@ -155,7 +178,8 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
             bestm = min(mods.values(), key=lambda r: r["rmse"])
             out.append(
                 f"**{name}, reflection model** (each against its own reference): times range from "
-                f"{fastest['time_ms']:.1f} ms ({fastest['value']}) to {slowest['time_ms']:.1f} ms ({slowest['value']}); "
+                f"{fastest['time_ms']:.1f} ms ({fastest['value']}) to {slowest['time_ms']:.1f} ms ({slowest['value']})"
+                f"{_within_noise(fastest, slowest)}; "
                 f"RMSE from {bestm['rmse']:.4f} ({bestm['value']}) to {worst['rmse']:.4f} ({worst['value']}), PSNR "
                 f"from {min(r['psnr'] for r in mods.values()):.1f} to {max(r['psnr'] for r in mods.values()):.1f} dB. "
                 f"The error follows the look: brighter, sharper highlights (the normalized lobes exceed 1) weigh "

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.accuracy.analysis import pareto_front, pareto_points, reading, short_label
-from benchmarks.accuracy.study import CSV_COLUMNS, KNOBS, PARETO_KNOBS, SCENES, Study
+from benchmarks.accuracy.study import (
+    CSV_COLUMNS, KNOBS, MAX_REPEATS, MIN_TIMED_S, PARETO_KNOBS, SCENES, Config, Study, knob_settings,
+)
 
 #: Where the report goes by default (`--docs`).
 DOCS = Path(__file__).resolve().parents[2] / "docs"
@@ -39,7 +41,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
             w.writerow([r["knob"], r["value"], r["scene"], _fmt(r["time_ms"], ".3f"), _fmt(r["rmse"], ".6g"),
                         _fmt(r["max_error"], ".6g"), _fmt(r["psnr"], ".3f"), r["series"], _fmt(r["compile_ms"], ".1f"),
                         r["runs"], "" if r.get("dropped_fragments") is None else r["dropped_fragments"],
-                        _fmt(r.get("time_spread"), ".3f"), r["settings"]])
+                        _fmt(r.get("time_spread"), ".3f"), _fmt(r.get("time_iqr_ms"), ".3f"), r["settings"]])
 
 
 def write_png(path: Path, rgb_linear: np.ndarray) -> None:
@@ -197,6 +199,11 @@ def table(rows: list[dict], scene: str, knob: str) -> str:
     return markdown_table(header, body)
 
 
+def _runs_text(rows: list[dict]) -> str:
+    runs = [r["runs"] for r in rows if r.get("runs", 1) > 1]
+    return f"{min(runs)} to {max(runs)} runs per setting" if runs else "one run per setting"
+
+
 def _threads_text(threads: dict | None) -> str:
     import numba
 
@@ -223,6 +230,7 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
     compiles = [r for r in rows if r.get("compile_ms") is not None]
     slowest_compile = max(compiles, key=lambda r: r["compile_ms"]) if compiles else None
     spreads = [r["time_spread"] for r in rows if r.get("runs", 1) > 1 and "time_spread" in r]
+    swept_samples = ", ".join(v for v, _, _ in knob_settings(SCENES["spheres"], "supersampling", Config(), st["quick"]))
     lines = [
         "# Accuracy versus time",
         "",
@@ -251,15 +259,19 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "z-buffer, Numba backend, the scene's Blinn-Phong material, float64.",
         f"- **Time**: `result.stats[\"time\"][\"render\"]` (the sum of the pipeline's stages, from packing the "
         f"scene -- which builds the meshes, so finer tessellation pays for its mesh -- to the box filter), the "
-        f"median of {st['repeats']} runs after one warm-up run. The Numba compile (or cache load) of the first "
+        f"median of at least {st['repeats']} runs after one warm-up run"
+        + ("" if st["quick"] else f", and of more (up to {MAX_REPEATS}) until {MIN_TIMED_S:g} s of timed runs "
+                                  "have run") + f" ({_runs_text(rows)}). The Numba compile (or cache load) of the first "
         "call is excluded and reported apart (`compile_ms` in the CSV; kernels compile or load from the cache "
         "once per process, so only the first setting to use a kernel shows it"
         + (f": at most {slowest_compile['compile_ms']:.0f} ms, for {slowest_compile['scene']} "
            f"{slowest_compile['knob']} = {slowest_compile['value']}" if slowest_compile else "") + "). Rows marked "
         "\"(1 run)\" were timed once: ray casting a mesh (every triangle against every ray) and the reference."
-        + (f" Run-to-run spread of a setting (slowest minus fastest run, over the median; `time_spread` in the "
-           f"CSV) has a median of {100 * statistics.median(spreads):.0f}% over the settings: time differences "
-           f"smaller than that are noise." if spreads else ""),
+        + (f" **Noise**: a setting's run-to-run spread is the interquartile range of its timed runs "
+           f"(`time_iqr_ms` in the CSV; over the median, `time_spread`): {100 * statistics.median(spreads):.1f}% "
+           f"at the median over the settings, {100 * max(spreads):.1f}% at most. The reading calls two "
+           f"settings' times different only where they differ by more than the sum of their interquartile "
+           f"ranges, and says \"within noise\" where they do not." if spreads else ""),
         "- **Threads**: " + _threads_text(threads),
         "- **Error** (`rasterizer.image.compare.image_errors`): RMSE and maximum absolute error of linear RGB "
         "against the reference, and PSNR of the two images' 8-bit sRGB encodings. The maximum error is "
@@ -268,7 +280,7 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "(`rasterizer/shading/float32.py`); geometry, coverage and depth stay int64 / float64, so only colours "
         "change.",
         "- **Knobs**: shading (flat, Gouraud, Phong); tessellation (sphere subdivisions / teapot level, swept "
-        "for each shading mode); supersampling 1, 2, 4, 8 per axis (box filter); A-buffer coverage masks 1, 2, "
+        "for each shading mode); supersampling " + swept_samples + " per axis (box filter); A-buffer coverage masks 1, 2, "
         "4, 8 per axis (`visibility=\"abuffer\"`: edge coverage only, one shade per fragment); visibility "
         "(scanline, z-buffer, A-buffer, ray cast); precision; reflection model (Phong, Blinn-Phong, their "
         "normalized forms, Cook-Torrance with the same colours and shininess); backend (Numba, NumPy).",

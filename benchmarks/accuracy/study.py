@@ -19,13 +19,21 @@ from typing import Callable
 
 import numpy as np
 
-FULL_SIZE = (256, 192)
+#: 720p: a render takes tens of milliseconds, so the differences the study
+#: reads are larger than the machine's run-to-run noise (at 256x192 a render
+#: took 1-4 ms and the spread was about 20%).
+FULL_SIZE = (1280, 720)
 QUICK_SIZE = (96, 72)
-FULL_REPEATS = 5
+#: Timed runs per setting after the warm-up: at least this many, then more
+#: until MIN_TIMED_S of timed renders have run (at most MAX_REPEATS).
+FULL_REPEATS = 7
 QUICK_REPEATS = 5
-#: Reference supersampling per axis. Full: twice the largest swept sample count,
-#: so no swept setting samples the same points as its reference.
-FULL_REF_SAMPLES = 16
+MIN_TIMED_S = 1.0
+MAX_REPEATS = 31
+#: Reference supersampling per axis: above every swept sample count, so no
+#: swept setting samples the same points as its reference. 6x6 at 720p is
+#: 33M rays for the ray-cast reference (memory, not time, is what bounds it).
+FULL_REF_SAMPLES = 6
 QUICK_REF_SAMPLES = 8
 
 SHADINGS = ("flat", "gouraud", "phong")
@@ -40,7 +48,7 @@ KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
 PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
 CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
-               "dropped_fragments", "time_spread", "settings")
+               "dropped_fragments", "time_spread", "time_iqr_ms", "settings")
 
 
 # --------------------------------------------------------------------------
@@ -143,7 +151,8 @@ class Measured:
     compile_s: float | None
     runs: int
     dropped: int | None = None  # A-buffer fragments dropped by full lists (layers)
-    spread: float = 0.0  # (slowest - fastest) / median of the timed runs
+    spread: float = 0.0  # interquartile range / median of the timed runs
+    iqr_s: float = 0.0  # interquartile range of the timed runs, seconds
     stages: dict = field(default_factory=dict)  # per-stage median seconds of the timed runs
 
 
@@ -168,19 +177,32 @@ def _render(scene_dict: dict, cfg: Config, width: int, height: int):
     return rz.render(scene, **kw)
 
 
-def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int, warmup: bool = True) -> Measured:
-    """One warm-up render (its compile time kept), then the median of
-    `repeats` renders' stats["time"]["render"]."""
+def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int, warmup: bool = True,
+            min_timed_s: float = 0.0) -> Measured:
+    """One warm-up render (its compile time kept), then the median of the
+    renders' stats["time"]["render"]: `repeats` of them, and more until
+    `min_timed_s` of timed renders have run (at most MAX_REPEATS), so fast
+    settings get the repetitions that bring their noise down."""
     first = _render(scene_dict, cfg, width, height)
     compile_s = first.stats["time"].get("compile")
     runs = [first.stats["time"]] if not warmup else []
-    for _ in range(repeats - len(runs)):
+    while len(runs) < repeats or (sum(t["render"] for t in runs) < min_timed_s and len(runs) < MAX_REPEATS):
         runs.append(_render(scene_dict, cfg, width, height).stats["time"])
     times = [t["render"] for t in runs]
     med = statistics.median(times)
+    iqr = _iqr(times)
     stages = {k: statistics.median(t.get(k, 0.0) for t in runs) for k in runs[0] if k not in ("render", "compile")}
     return Measured(first.rgb, med, compile_s, len(times), first.stats.get("dropped_fragments"),
-                    (max(times) - min(times)) / med if med > 0 else 0.0, stages)
+                    iqr / med if med > 0 else 0.0, iqr, stages)
+
+
+def _iqr(times: list[float]) -> float:
+    """Interquartile range (0 for fewer than 2 runs): the spread of the middle
+    half, which one run slowed by other work on the machine does not move."""
+    if len(times) < 2:
+        return 0.0
+    q = statistics.quantiles(times, n=4, method="inclusive")
+    return q[2] - q[0]
 
 
 def _precision_change(rgb: np.ndarray, rgb64: np.ndarray) -> dict:
@@ -206,7 +228,8 @@ def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[
         levels = sc.levels_quick if quick else sc.levels
         return [(str(k), m, r(base, shading=m, level=k)) for m in SHADINGS for k in levels]
     if knob == "supersampling":
-        return [(str(s), "", r(base, samples=s)) for s in SAMPLES]
+        ref = QUICK_REF_SAMPLES if quick else FULL_REF_SAMPLES
+        return [(str(s), "", r(base, samples=s)) for s in SAMPLES if quick or s < ref]
     if knob == "coverage":
         return [(str(c), "", r(base, visibility="abuffer", coverage=c)) for c in COVERAGES]
     if knob == "visibility":
@@ -275,7 +298,8 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                         # seconds per frame, so it is timed once, without a warm-up (no compile).
                         slow = cfg.visibility == "raycast" and not sc.analytic
                         cache[cfg] = measure(sc.build(width, height, cfg.level, cfg.model), cfg, width, height,
-                                             1 if slow else repeats, warmup=not slow)
+                                             1 if slow else repeats, warmup=not slow,
+                                             min_timed_s=0.0 if slow or quick else MIN_TIMED_S)
                     m = cache[cfg]
                 from rasterizer.image.compare import image_errors
 
@@ -285,6 +309,7 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     "rmse": err["rmse"], "max_error": err["max_error"], "psnr": err["psnr"], "series": series,
                     "compile_ms": None if m.compile_s is None else m.compile_s * 1e3, "runs": m.runs,
                     "settings": cfg.label(sc), "dropped_fragments": m.dropped, "time_spread": m.spread,
+                    "time_iqr_ms": m.iqr_s * 1e3,
                     "stages_ms": {k: v * 1e3 for k, v in m.stages.items()},
                     "base": cfg == base,
                 }

@@ -180,6 +180,13 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
                 bad(start, f"{what} index {over[0] + 1} out of range ({count} {_PLURAL[what]} defined)",
                     range_errors)
 
+    pos = np.array(positions, dtype=np.float64).reshape(n_vertices, 3)
+    if not range_errors:
+        from rasterizer.geometry.polygon_crossings import crossing_polygons, describe_crossing
+
+        for f, i, j in crossing_polygons(pos, [vidx for _, vidx, _, _ in faces]):
+            bad(faces[f][0], describe_crossing(len(faces[f][1]), i, j), range_errors)
+
     if errors or range_errors:
         merged = sorted(errors + range_errors, key=lambda e: e[0])
         dropped += max(0, len(merged) - MAX_ERRORS)
@@ -188,7 +195,6 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
             lines.append(f"{source}: ... and {dropped} more bad lines")
         raise SceneError(lines)
 
-    pos = np.array(positions, dtype=np.float64).reshape(n_vertices, 3)
     pos.flags.writeable = False
     return ObjData(
         positions=pos,

@@ -45,6 +45,8 @@ def check_inline_mesh(v: Validator, t: Mapping, path: tuple) -> Any:
             )
     if positions is INVALID or faces is INVALID or normals is INVALID:
         return INVALID
+    if not _simple_faces(v, positions, faces, path + ("faces",)):
+        return INVALID
     return MeshSpec(kind="inline", positions=positions, faces=faces, normals=normals)
 
 
@@ -151,6 +153,18 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
     if bad:
         return INVALID
     return tuple(out)
+
+
+def _simple_faces(v: Validator, positions: np.ndarray, faces: tuple, path: tuple) -> bool:
+    """Reject faces whose edges cross (bow-ties, pentagrams): they have no
+    well-defined inside (`geometry.polygon_crossings`)."""
+    from rasterizer.geometry.polygon_crossings import crossing_polygons, describe_crossing
+
+    crossing = crossing_polygons(positions, faces)
+    for f, i, j in crossing[:MAX_ROW_ERRORS]:
+        v.err.add(path + (f,), describe_crossing(len(faces[f]), i, j))
+    _too_many(v, path, len(crossing), "faces")
+    return not crossing
 
 
 def _index_range(n_vertices: int | None) -> str:
