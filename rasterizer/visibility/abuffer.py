@@ -146,9 +146,9 @@ def fragments_of(screen: ScreenTriangles, samples: int, bbox: np.ndarray):
     e0 = _edge(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py)
     e1 = _edge(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py)
     e2 = _edge(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py)
-    # Clamped to each triangle's depth range, like the kernels' extrapolated
-    # centre depths of partial-coverage fragments.
     d = _depth(e0, e1, e2, z[:, 0], z[:, 1], z[:, 2], screen.area[t])
+    outside = (e0 < 0) | (e1 < 0) | (e2 < 0)
+    d = np.where(outside, np.clip(d, z.min(axis=1), z.max(axis=1)), d)
     return t, col, row, mask, d
 
 

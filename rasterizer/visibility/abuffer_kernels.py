@@ -60,10 +60,14 @@ def _centre_depth(x0, y0, x1, y1, x2, y2, z0, z1, z2, area, col, row):
     e0 = edge_function(x1, y1, x2, y2, px, py)
     e1 = edge_function(x2, y2, x0, y0, px, py)
     e2 = edge_function(x0, y0, x1, y1, px, py)
-    # Inside: exactly the z-buffer's value. Extrapolated (only partial-coverage
-    # fragments): `screen_depth` keeps it in the triangle's own depth range,
-    # so a sliver cannot jump in front.
-    return screen_depth(e0, e1, e2, z0, z1, z2, area)
+    d = screen_depth(e0, e1, e2, z0, z1, z2, area)
+    if e0 >= 0 and e1 >= 0 and e2 >= 0:
+        return d  # interpolated: exactly the z-buffer's value
+    # Extrapolated (only partial-coverage fragments): keep it in the
+    # triangle's own depth range so a sliver cannot jump in front.
+    lo = min(z0, min(z1, z2))
+    hi = max(z0, max(z1, z2))
+    return min(max(d, lo), hi)
 
 
 @jit

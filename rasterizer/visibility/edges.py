@@ -8,9 +8,11 @@ which decide nothing about coverage, are floating point.
 
 from __future__ import annotations
 
-import numpy as np
-
 from rasterizer.jit import jit
+
+#: Bound on the rounding of `screen_depth` at a covered pixel centre, in
+#: units of the triangle's largest |corner depth| (16 u, u = 2^-53).
+DEPTH_ROUNDING = 16.0 * 2.0**-53
 
 
 @jit
@@ -27,15 +29,12 @@ def screen_depth(e0, e1, e2, z0, z1, z2, area):
     implied: a triangle of constant depth (z0 = z1 = z2) then has exactly
     that depth at every pixel, so coplanar triangles facing the camera tie
     exactly and the tie rule (earlier triangle wins) decides, identically on
-    every path. The result is clamped to the corners' depth range: the exact
-    value lies in it wherever the triangle covers a sample, so the clamp
-    only removes rounding (and bounds the A-buffer's extrapolated depths of
-    partial-coverage fragments). The evaluation order is fixed, so NumPy
-    and Numba give the same bits."""
-    d = z0 + (e1 * 1.0 * (z1 - z0) + e2 * 1.0 * (z2 - z0)) / (area * 1.0)
-    lo = np.minimum(z0, np.minimum(z1, z2))
-    hi = np.maximum(z0, np.maximum(z1, z2))
-    return np.minimum(np.maximum(d, lo), hi)
+    every path. At a covered pixel centre the result is within DEPTH_ROUNDING
+    max|z_k| of the exact value (one difference, a product, a sum, a
+    division and an addition, each rounding by at most u = 2^-53 of values
+    no larger than max|z_k|). The evaluation order is fixed, so NumPy and
+    Numba give the same bits."""
+    return z0 + (e1 * 1.0 * (z1 - z0) + e2 * 1.0 * (z2 - z0)) / (area * 1.0)
 
 
 @jit

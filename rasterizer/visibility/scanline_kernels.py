@@ -40,7 +40,7 @@ import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
 from rasterizer.jit import jit
-from rasterizer.visibility.edges import edge_function, screen_depth
+from rasterizer.visibility.edges import DEPTH_ROUNDING, edge_function, screen_depth
 
 # Decision kinds recorded per span (trace and stats).
 SINGLE, KEPT_FRONT, ENDS_AGREE, SPLIT, REUSED = 0, 1, 2, 3, 4
@@ -48,7 +48,7 @@ SINGLE, KEPT_FRONT, ENDS_AGREE, SPLIT, REUSED = 0, 1, 2, 3, 4
 S_DEPTH_EVALS, S_SPANS, S_REUSED_ORDERS, S_REUSED_SPANS, S_SPLIT_SPANS, S_KEPT_FRONT, S_AET_MAX = range(7)
 N_STATS = 7
 #: Four times the per-depth rounding bound, in units of max|z| (`_rounding_margin`).
-TIE_MARGIN = 64.0 * 2.0 ** -53
+TIE_MARGIN = 4.0 * DEPTH_ROUNDING
 
 
 @jit
@@ -88,8 +88,7 @@ def _rounding_margin(act, n_act, z_min, z_max):
 
     The exact depths are linear along the row, so a gap that is positive at
     both ends is positive in between; the computed ones carry a rounding
-    error of at most 16 u max|z| each (u = 2^-53, `screen_depth` evaluates
-    one difference, a product, a sum, a division and an addition). A
+    error of at most DEPTH_ROUNDING max|z| each (`edges.screen_depth`). A
     computed gap above four times that bound at both ends keeps every
     computed gap in the span positive, so the per-pixel choice (the
     z-buffer's) is the same; below it the span is decided per pixel."""
@@ -102,10 +101,16 @@ def _rounding_margin(act, n_act, z_min, z_max):
 
 @jit
 def _separated(front, act, n_act, z_min, z_max):
-    """True when `front` lies wholly in front of every other active polygon."""
+    """True when `front` lies wholly in front of every other active polygon:
+    its largest corner depth is below their smallest by more than the
+    rounding of the computed depths (`edges.DEPTH_ROUNDING`), so its computed
+    depth is below theirs at every pixel, as the z-buffer would find."""
     for i in range(n_act):
         p = act[i]
-        if p != front and not (z_max[front] < z_min[p]):
+        if p == front:
+            continue
+        slack = DEPTH_ROUNDING * (max(abs(z_min[front]), abs(z_max[front])) + max(abs(z_min[p]), abs(z_max[p])))
+        if not (z_max[front] + slack < z_min[p]):
             return False
     return True
 
