@@ -22,8 +22,10 @@ accuracy), backend.
 
 Every setting is measured by `result.stats["time"]["render"]` (the sum of
 the pipeline's stages, Numba compile excluded; the compile or cache load of
-the first call is reported apart), the median of `repeats` runs after one
-warm-up run, and by its error against the reference
+the first call is reported apart), the median of at least `repeats` runs
+after one warm-up run (more, up to MAX_REPEATS, until MIN_TIMED_S of timed
+runs), the settings of one knob interleaved (`study.measure_together`), with
+the interquartile range as its noise; and by its error against the reference
 (`rasterizer.image.compare.image_errors`: RMSE and max error of linear RGB,
 PSNR of the 8-bit sRGB encodings).
 

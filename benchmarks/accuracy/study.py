@@ -179,21 +179,42 @@ def _render(scene_dict: dict, cfg: Config, width: int, height: int):
 
 def measure(scene_dict: dict, cfg: Config, width: int, height: int, repeats: int, warmup: bool = True,
             min_timed_s: float = 0.0) -> Measured:
-    """One warm-up render (its compile time kept), then the median of the
-    renders' stats["time"]["render"]: `repeats` of them, and more until
-    `min_timed_s` of timed renders have run (at most MAX_REPEATS), so fast
-    settings get the repetitions that bring their noise down."""
-    first = _render(scene_dict, cfg, width, height)
-    compile_s = first.stats["time"].get("compile")
-    runs = [first.stats["time"]] if not warmup else []
-    while len(runs) < repeats or (sum(t["render"] for t in runs) < min_timed_s and len(runs) < MAX_REPEATS):
-        runs.append(_render(scene_dict, cfg, width, height).stats["time"])
-    times = [t["render"] for t in runs]
-    med = statistics.median(times)
-    iqr = _iqr(times)
-    stages = {k: statistics.median(t.get(k, 0.0) for t in runs) for k in runs[0] if k not in ("render", "compile")}
-    return Measured(first.rgb, med, compile_s, len(times), first.stats.get("dropped_fragments"),
-                    iqr / med if med > 0 else 0.0, iqr, stages)
+    """`measure_together` of one setting."""
+    return measure_together([(scene_dict, cfg)], width, height, repeats, warmup, min_timed_s)[0]
+
+
+def measure_together(jobs: list[tuple[dict, Config]], width: int, height: int, repeats: int, warmup: bool = True,
+                     min_timed_s: float = 0.0) -> list[Measured]:
+    """Time settings that are compared with each other, interleaved.
+
+    One warm-up render each (its compile time and image kept), then rounds
+    that render every setting once, until each has `repeats` runs and
+    `min_timed_s` of timed renders (at most MAX_REPEATS). Interleaving puts
+    the machine's slow drifts (other work on shared cores, over minutes) on
+    all the compared settings alike, where timing one setting after another
+    would put them on whichever ran at the time; what is left is each
+    setting's interquartile range. The time of a setting is the median of
+    its runs' stats["time"]["render"]."""
+    first = [_render(d, cfg, width, height) for d, cfg in jobs]
+    runs: list[list[dict]] = [[r.stats["time"]] if not warmup else [] for r in first]
+
+    def wanted(k: int) -> bool:
+        done = runs[k]
+        return len(done) < repeats or (sum(t["render"] for t in done) < min_timed_s and len(done) < MAX_REPEATS)
+
+    while any(wanted(k) for k in range(len(jobs))):
+        for k, (d, cfg) in enumerate(jobs):
+            if wanted(k):
+                runs[k].append(_render(d, cfg, width, height).stats["time"])
+    out = []
+    for r, timed in zip(first, runs):
+        times = [t["render"] for t in timed]
+        med = statistics.median(times)
+        iqr = _iqr(times)
+        stages = {k: statistics.median(t.get(k, 0.0) for t in timed) for k in timed[0] if k not in ("render", "compile")}
+        out.append(Measured(r.rgb, med, r.stats["time"].get("compile"), len(times), r.stats.get("dropped_fragments"),
+                            iqr / med if med > 0 else 0.0, iqr, stages))
+    return out
 
 
 def _iqr(times: list[float]) -> float:
@@ -272,7 +293,7 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
     for sc in scenes:
         base = Config(level=sc.base_level)
         refs: dict[str, np.ndarray] = {}
-        cache: dict[Config, Measured] = {}
+        images: dict[Config, Measured] = {}
 
         def reference(model: str) -> np.ndarray:
             if model not in refs:
@@ -284,7 +305,23 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
             return refs[model]
 
         for knob in knobs:
-            for value, series, cfg in knob_settings(sc, knob, base, quick):
+            settings = knob_settings(sc, knob, base, quick)
+            # The settings a knob compares are timed together, interleaved; ray casting a mesh is
+            # brute force (every triangle against every ray): seconds per frame, so it is timed once,
+            # on its own, without a warm-up (no compile).
+            timed: dict[Config, Measured] = {}
+            if knob != "reference":
+                slow = {cfg for _, _, cfg in settings if cfg.visibility == "raycast" and not sc.analytic}
+                together = list(dict.fromkeys(cfg for _, _, cfg in settings if cfg not in slow))
+                measured = measure_together([(sc.build(width, height, c.level, c.model), c) for c in together],
+                                            width, height, repeats, min_timed_s=0.0 if quick else MIN_TIMED_S)
+                timed.update(zip(together, measured))
+                for cfg in slow:
+                    timed[cfg] = measure(sc.build(width, height, cfg.level, cfg.model), cfg, width, height, 1,
+                                         warmup=False)
+                for cfg, m in timed.items():
+                    images.setdefault(cfg, m)  # the first measurement's image stands for the setting
+            for value, series, cfg in settings:
                 if knob == "reference":
                     # The reference rendered once more (timed once): the truth's own cost, and error 0.
                     rcfg, level = _reference_config(sc, base.model, quick, ref_samples)
@@ -293,14 +330,7 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     cfg = rcfg
                 else:
                     truth = reference(cfg.model)
-                    if cfg not in cache:
-                        # Ray casting a mesh is brute force (every triangle against every ray):
-                        # seconds per frame, so it is timed once, without a warm-up (no compile).
-                        slow = cfg.visibility == "raycast" and not sc.analytic
-                        cache[cfg] = measure(sc.build(width, height, cfg.level, cfg.model), cfg, width, height,
-                                             1 if slow else repeats, warmup=not slow,
-                                             min_timed_s=0.0 if slow or quick else MIN_TIMED_S)
-                    m = cache[cfg]
+                    m = timed[cfg]
                 from rasterizer.image.compare import image_errors
 
                 err = image_errors(m.rgb, truth)
@@ -315,7 +345,7 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                 }
                 if knob == "precision":
                     # Against the float64 render of the same setting: what float32 lighting itself changes.
-                    m64 = cache.get(dataclasses.replace(cfg, precision="float64"))
+                    m64 = images.get(dataclasses.replace(cfg, precision="float64"))
                     if m64 is not None:
                         row.update(_precision_change(m.rgb, m64.rgb))
                 study.rows.append(row)
