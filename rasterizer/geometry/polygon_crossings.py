@@ -27,10 +27,9 @@ from __future__ import annotations
 import numpy as np
 
 from rasterizer.geometry.normals import cross3
-
-#: Relative tolerance of the orientation tests (against the squared size of
-#: the face), the triangulator's: turns this close to zero are straight.
-_STRAIGHT_RELATIVE = 1024.0 * np.finfo(np.float64).eps
+# The triangulator's relative tolerance of orientation tests (against the
+# squared size of the face): turns this close to zero are straight.
+from rasterizer.geometry.triangulate import _STRAIGHT_RELATIVE
 #: Faces up to this many corners are tested all pairs at once.
 SMALL_FACE = 32
 #: Faces per vectorized batch (bounds memory to a few tens of MB).
