@@ -44,18 +44,20 @@ def _pct(a: float, b: float) -> float:
     return 100.0 * (a / b - 1.0)
 
 
-def _noise_ms(r: dict) -> float:
-    """A row's timing noise: the interquartile range of its timed runs."""
-    return r.get("time_iqr_ms") or 0.0
+def _notch_ms(r: dict) -> float:
+    """Half-width of the uncertainty of a row's median time: McGill's notch,
+    1.57 IQR / sqrt(runs), roughly a 95% interval for the median. It narrows
+    with more runs, where the spread itself (the IQR) does not."""
+    return 1.57 * (r.get("time_iqr_ms") or 0.0) / math.sqrt(r.get("runs", 1))
 
 
 def resolved(a: dict, b: dict) -> bool:
-    """The two rows' times differ by more than their noise (the sum of their
-    interquartile ranges): only then does the reading call one faster.
-    Rows timed once have no noise estimate and are never resolved."""
+    """The two rows' median times differ by more than their uncertainties
+    (their notches do not overlap): only then does the reading call one
+    faster. Rows timed once have no noise estimate and are never resolved."""
     if a.get("runs", 1) < 2 or b.get("runs", 1) < 2:
         return False
-    return abs(a["time_ms"] - b["time_ms"]) > _noise_ms(a) + _noise_ms(b)
+    return abs(a["time_ms"] - b["time_ms"]) > _notch_ms(a) + _notch_ms(b)
 
 
 def _costs(a: dict, b: dict) -> str:

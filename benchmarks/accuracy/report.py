@@ -272,8 +272,9 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         + (f" **Noise**: a setting's run-to-run spread is the interquartile range of its timed runs "
            f"(`time_iqr_ms` in the CSV; over the median, `time_spread`): {100 * statistics.median(spreads):.1f}% "
            f"at the median over the settings, {100 * max(spreads):.1f}% at most. The reading calls two "
-           f"settings' times different only where they differ by more than the sum of their interquartile "
-           f"ranges, and says \"within noise\" where they do not." if spreads else ""),
+           f"settings' times different only where their medians differ by more than the medians' "
+           f"uncertainties (McGill's notches, 1.57 IQR / sqrt(runs) each, roughly 95% intervals: the notched "
+           f"box plot's test), and says \"within noise\" where they do not." if spreads else ""),
         "- **Threads**: " + _threads_text(threads),
         "- **Error** (`rasterizer.image.compare.image_errors`): RMSE and maximum absolute error of linear RGB "
         "against the reference, and PSNR of the two images' 8-bit sRGB encodings. The maximum error is "
