@@ -44,6 +44,11 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     with frame.stage("resolve"):
         visibility.resolve(frame)
         prepare.downsample(frame)
+        frame.stats.update(visibility.summary(frame))
+        # Freeing the per-frame buffers (screen triangles, fragments) takes
+        # time in proportion to the scene; it belongs to a timed stage, not
+        # to the untimed rest of render().
+        frame.release_intermediates()
     return _finish(frame)
 
 
@@ -57,7 +62,6 @@ def _finish(frame: Frame) -> Result:
     stats.update(frame.pass_stats)
     stats.update(frame.shade_stats)
     stats["plan"] = frame.plan.as_dict()
-    stats.update(frame.visibility_pass.summary(frame))
     stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)
     return Result(rgb=frame.rgb, depth=frame.depth, face=frame.face, stats=stats, output=frame.settings.output,
                   normal=frame.normal)

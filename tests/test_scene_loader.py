@@ -183,4 +183,4 @@ def test_inline_mesh_from_toml_is_a_read_only_array(tmp_path):
     p.write_text('[[objects]]\nmesh = { positions = [[0,0,0],[1,0,0],[0,1,0]], faces = [[0,1,2]] }\n')
     spec = load_scene(p).objects[0].mesh
     assert spec.positions.dtype == np.float64 and not spec.positions.flags.writeable
-    assert spec.faces == ((0, 1, 2),)
+    assert spec.faces.dtype == np.int64 and spec.faces.tolist() == [[0, 1, 2]] and not spec.faces.flags.writeable

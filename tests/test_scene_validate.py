@@ -212,7 +212,9 @@ def test_inline_mesh():
     assert spec.kind == "inline"
     assert spec.positions.dtype == np.float64 and spec.positions.shape == (4, 3)
     assert not spec.positions.flags.writeable
-    assert spec.faces == ((0, 1, 2, 3),) and all(type(i) is int for i in spec.faces[0])
+    # Faces of one corner count become a read-only int64 array, as array input does.
+    assert spec.faces.dtype == np.int64 and spec.faces.tolist() == [[0, 1, 2, 3]]
+    assert not spec.faces.flags.writeable
     assert spec.normals is None
 
 
@@ -655,8 +657,8 @@ def test_numpy_arrays_are_accepted_everywhere():
     assert scene.materials["m"].diffuse == (1.0, 0.0, 0.0)
     spec = scene.objects[0].mesh
     assert spec.positions.dtype == np.float64 and np.array_equal(spec.positions, positions)
-    assert spec.faces == ((0, 1, 2), (0, 2, 3))
-    assert all(type(i) is int for f in spec.faces for i in f)
+    assert spec.faces.dtype == np.int64 and spec.faces.tolist() == [[0, 1, 2], [0, 2, 3]]
+    assert not spec.faces.flags.writeable
     assert spec.normals.dtype == np.float64 and not spec.normals.flags.writeable
     assert scene.objects[1].mesh.params["subdivisions"] == 2
     assert type(scene.objects[1].mesh.params["subdivisions"]) is int
@@ -665,11 +667,15 @@ def test_numpy_arrays_are_accepted_everywhere():
 
 def test_inline_arrays_are_copied_and_read_only():
     positions = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
-    spec = scene_from_dict({"objects": [{"mesh": {"positions": positions, "faces": np.array([[0, 1, 2]])}}]}).objects[0].mesh
+    faces = np.array([[0, 1, 2]], dtype=np.int64)
+    spec = scene_from_dict({"objects": [{"mesh": {"positions": positions, "faces": faces}}]}).objects[0].mesh
     positions[0, 0] = 99.0
-    assert spec.positions[0, 0] == 0.0
+    faces[0, 0] = 1
+    assert spec.positions[0, 0] == 0.0 and spec.faces[0, 0] == 0
     with pytest.raises(ValueError):
         spec.positions[0, 0] = 1.0
+    with pytest.raises(ValueError):
+        spec.faces[0, 0] = 1
 
 
 def test_faces_as_list_of_arrays_and_ragged_object_array():
@@ -679,7 +685,9 @@ def test_faces_as_list_of_arrays_and_ragged_object_array():
     pos = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
     for faces in (rows, ragged):
         spec = scene_from_dict({"objects": [{"mesh": {"positions": pos, "faces": faces}}]}).objects[0].mesh
+        # Faces of different corner counts stay a tuple of index tuples.
         assert spec.faces == ((0, 1, 2), (0, 3, 2, 1))
+        assert all(type(i) is int for f in spec.faces for i in f)
 
 
 def test_boolean_arrays_are_not_numbers():

@@ -62,10 +62,13 @@ def crossing_faces(positions, face_indices, face_offsets) -> list[tuple[int, int
 
 
 def crossing_polygons(positions, faces) -> list[tuple[int, int, int]]:
-    """`crossing_faces` of faces given as index sequences (a scene's or an OBJ's)."""
+    """`crossing_faces` of faces given as index sequences or an (F, k) array (a scene's or an OBJ's)."""
     from rasterizer.geometry.assemble import pack_faces
 
-    if not any(len(f) > 3 for f in faces):
+    if isinstance(faces, np.ndarray) and faces.ndim == 2:
+        if faces.shape[1] <= 3:
+            return []
+    elif not any(len(f) > 3 for f in faces):
         return []  # triangles cannot cross themselves
     return crossing_faces(positions, *pack_faces(faces))
 

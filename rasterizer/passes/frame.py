@@ -86,6 +86,12 @@ class Frame:
     def backend(self) -> str:
         return self.scene.render.backend
 
+    def release_intermediates(self) -> None:
+        """Drop what only the passes needed (projected vertices, screen
+        triangles, the visibility pass's buffers, shading inputs); the packed
+        scene stays cached for the next render (`pack.packed_scene`)."""
+        self.projected = self.screen = self.visible = self.inputs = None
+
     def stage(self, name: str):
         """A context manager timing stage `name`."""
         return self.clock(name)

@@ -172,9 +172,10 @@ class MeshSpec:
       plane:     size (> 0, default 1), divisions (int >= 1, default 1): in the
                  xz plane, normal +y, centred on the origin
       teapot:    level (int 1..64, default 8): samples per patch side
-    kind == "inline": `positions` (V, 3) float64 read-only array, `faces` a
-    tuple of index tuples (each >= 3 indices, all in range), optional
-    `normals` (V, 3).
+    kind == "inline": `positions` (V, 3) float64 read-only array, `faces`
+    (each >= 3 indices, all in range) a read-only (F, k) int64 array when all
+    faces have k corners, else a tuple of index tuples, optional `normals`
+    (V, 3) float64 read-only array.
     kind == "file": `path` an existing file (resolved against the scene's
     directory).
     """
@@ -183,7 +184,7 @@ class MeshSpec:
     primitive: str | None = None
     params: Mapping[str, float | int] = field(default_factory=lambda: MappingProxyType({}))
     positions: np.ndarray | None = None
-    faces: tuple[tuple[int, ...], ...] | None = None
+    faces: np.ndarray | tuple[tuple[int, ...], ...] | None = None
     normals: np.ndarray | None = None
     path: Path | None = None
 

@@ -106,7 +106,10 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
 
 
 def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> Any:
-    """A tuple of index tuples, each of 3 or more indices in [0, n_vertices) (n_vertices None: >= 0)."""
+    """Faces of 3 or more indices in [0, n_vertices) (n_vertices None: >= 0):
+    a read-only (F, k) int64 array when every face has k corners (always for
+    an integer array), else a tuple of index tuples. Arrays stay arrays, so a
+    million-face mesh from NumPy costs no per-face Python object."""
     expected = "a list of faces (lists of 3 or more vertex indices) or an (F, k) integer array"
     if isinstance(value, np.ndarray):
         if value.dtype.kind in "iu" and value.ndim == 2:
@@ -123,7 +126,8 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
             _too_many(v, path, len(bad_rows), "faces")
             if len(bad_rows):
                 return INVALID
-            return tuple(map(tuple, arr.tolist()))
+            arr.flags.writeable = False
+            return arr
         if value.dtype.kind == "O" and value.ndim == 1:
             value = list(value)
         else:
@@ -152,6 +156,10 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
     _too_many(v, path, bad, "faces")
     if bad:
         return INVALID
+    if out and all(len(f) == len(out[0]) for f in out):
+        arr = np.array(out, dtype=np.int64)
+        arr.flags.writeable = False
+        return arr
     return tuple(out)
 
 
