@@ -52,8 +52,18 @@ def check_extension(path) -> str:
 
 
 def display_uint8(rgb_linear, output: OutputSettings) -> np.ndarray:
-    """The (H, W, 3) uint8 pixels an 8-bit PNG of this radiance would hold."""
-    return to_uint8(to_display(rgb_linear, output), dither=output.dither, seed=output.dither_seed)
+    """The (H, W, 3) uint8 pixels an 8-bit PNG of this radiance would hold.
+
+    Without dither, tone curve or normalization, through the threshold
+    table of `image.uint8_table` (the same bytes as the chain below, found
+    from it)."""
+    from rasterizer.image.uint8_table import display_bytes
+
+    rgb = _check_image(rgb_linear)
+    fast = display_bytes(rgb, output)
+    if fast is not None:
+        return fast
+    return to_uint8(to_display(rgb, output), dither=output.dither, seed=output.dither_seed)
 
 
 def display_uint16(rgb_linear, output: OutputSettings) -> np.ndarray:

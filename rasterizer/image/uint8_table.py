@@ -1,0 +1,159 @@
+"""8-bit display pixels through a table of thresholds: the encode of `display_uint8`, fast.
+
+Without dither, tone curve or normalization, each channel value goes to its
+byte on its own, through a fixed chain: exposure, clamp, transfer curve,
+`floor(y * 255 + 0.5)` (`image.encode`, `image.quantize`). Every step is
+non-decreasing in x, so the chain is a staircase: byte k is reached at one
+threshold T_k, the smallest float64 x with f(x) >= k, and
+
+    f(x) = number of k in 1..255 with T_k <= x     (NaN: f(0), as map_range does).
+
+`thresholds(output)` finds the 255 T_k by bisection over the float64 values
+(in their bit order), evaluating the reference chain itself, so the table
+reproduces its rounding exactly (`reference_bytes` says how, given that
+NumPy's SIMD power and libm's can differ in the last bit).
+The kernel then finds each value's byte from its float bits: the top
+mantissa bits pick a bucket, whose first byte a second table holds, and one
+comparison (rarely two) with the next threshold finishes it, instead of a
+power per value: at 1920x1080 the reference chain takes about 200 ms of
+NumPy temporaries on this machine, the table 27-46 ms (2 threads, with a
+test run beside it).
+
+`tests/test_uint8_table.py` compares the two on random values, on the floats
+next to every threshold and on NaN, infinities, signed zeros, negative and
+huge values, for every transfer curve and tone curve.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from rasterizer.scene.schema import OutputSettings
+
+#: Bytes above 0: one threshold each.
+LEVELS = 255
+
+
+def table_applies(output: OutputSettings) -> bool:
+    """Whether each value's byte is a non-decreasing function of that value
+    alone: no dither, no normalization, and no tone curve. (The Reinhard
+    curve x / (1 + x) is not monotone in the last bit: 1 + x rounds up
+    where x does not, and where the encoded value lands exactly on a
+    half-byte, one float can round up and the next one down.)"""
+    from rasterizer.image.quantize import dither_method
+
+    return output.range == "clamp" and output.tone == "none" and dither_method(output.dither) == "none"
+
+
+#: Copies of each value the reference chain evaluates together (see `reference_bytes`).
+_COPIES = 16
+
+
+def reference_bytes(values: np.ndarray, output: OutputSettings) -> np.ndarray:
+    """The reference chain (`image.encode`, `image.quantize`) on a 1-D array
+    of channel values, each evaluated as one of `_COPIES` equal neighbours.
+
+    NumPy's power is a SIMD routine where the CPU has one (AVX-512 here),
+    whose last bit can differ from the scalar libm pow it uses for an
+    array's tail elements, so the same value can round to two bytes by its
+    position in the array when it lies within an ulp of a byte boundary.
+    Evaluated among equal neighbours, every value takes the SIMD path (or
+    the scalar one everywhere, on a CPU without it): one function of the
+    value, which the table then applies to every pixel alike."""
+    from rasterizer.image.encode import to_display
+    from rasterizer.image.quantize import to_uint8
+
+    v = np.asarray(values, dtype=np.float64).reshape(-1, 1, 1)
+    pixels = np.repeat(v, _COPIES, axis=1)
+    pixels = np.repeat(pixels, 3, axis=2)
+    return to_uint8(to_display(pixels, output), dither=False)[:, 0, 0]
+
+
+def _as_ordered(x: np.ndarray) -> np.ndarray:
+    """Non-negative float64 values as int64 keys in the same order."""
+    return np.ascontiguousarray(x, dtype=np.float64).view(np.int64)
+
+
+def _as_float(keys: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(keys, dtype=np.int64).view(np.float64)
+
+
+@functools.lru_cache(maxsize=16)
+def _thresholds(exposure: float, tone: str, encoding: str, gamma: float) -> np.ndarray:
+    output = OutputSettings(exposure=exposure, tone=tone, encoding=encoding, gamma=gamma)
+    k = np.arange(1, LEVELS + 1)
+    # Invariant: f(lo) < k <= f(hi) while hi - lo > 1, over the bit patterns of
+    # non-negative floats (f(0) = 0 < k; f(+inf) = 255 >= k, as clamp makes it).
+    lo = np.zeros(LEVELS, dtype=np.int64)
+    hi = np.full(LEVELS, _as_ordered(np.array([np.inf]))[0], dtype=np.int64)
+    while True:
+        open_ = hi - lo > 1
+        if not open_.any():
+            break
+        mid = lo + (hi - lo) // 2
+        reached = reference_bytes(_as_float(mid), output) >= k
+        hi = np.where(open_ & reached, mid, hi)
+        lo = np.where(open_ & ~reached, mid, lo)
+    table = np.empty(LEVELS + 1, dtype=np.float64)
+    table[0] = -np.inf  # unused: the search counts thresholds 1..255
+    table[1:] = _as_float(hi)
+    # The staircase holds at its edges: the float before each threshold has
+    # the byte below it. (Elsewhere monotone steps keep it; the tests probe.)
+    before = reference_bytes(np.nextafter(table[1:], -np.inf), output)
+    if np.any(np.diff(table[1:]) <= 0) or np.any(before != k - 1) or np.any(reference_bytes(table[1:], output) != k):
+        return None
+    table.flags.writeable = False
+    return table
+
+
+def thresholds(output: OutputSettings) -> np.ndarray | None:
+    """(256,) float64: entry k (1..255) is the smallest value whose byte is k
+    (entry 0 unused); None if the chain is not a staircase at its edges."""
+    return _thresholds(float(output.exposure), output.tone, output.encoding, float(output.gamma))
+
+
+#: Mantissa bits of a value that pick its bucket: buckets 2^-10 wide relative
+#: to the value, narrower than the thresholds' spacing on the usual curves.
+BUCKET_BITS = 10
+#: A curve whose thresholds span so many octaves that the buckets would
+#: outgrow this is searched with fewer bits.
+MAX_BUCKETS = 1 << 20
+
+
+@functools.lru_cache(maxsize=16)
+def _buckets(exposure: float, tone: str, encoding: str, gamma: float):
+    """(buckets, base, shift) for `bytes_by_thresholds`: the count of thresholds
+    at or below the first float64 of every bucket from table[1]'s to table[255]'s."""
+    table = _thresholds(exposure, tone, encoding, gamma)
+    ends = _as_ordered(table[[1, 255]])
+    bits = BUCKET_BITS
+    while bits > 0 and (ends[1] >> (52 - bits)) - (ends[0] >> (52 - bits)) + 1 > MAX_BUCKETS:
+        bits -= 1
+    shift = 52 - bits
+    base = int(ends[0] >> shift)
+    starts = _as_float((np.arange(base, int(ends[1] >> shift) + 1, dtype=np.int64) << shift))
+    counts = np.searchsorted(table[1:], starts, side="right").astype(np.uint8)  # 0..254: a small, cached table
+    counts.flags.writeable = False
+    return counts, base, shift
+
+
+def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray | None:
+    """(H, W, 3) uint8 of linear radiance through `thresholds(output)`, or
+    None where the table does not apply (`table_applies`, `thresholds`)."""
+    from rasterizer.image.uint8_kernels import bytes_by_thresholds
+
+    table = thresholds(output) if table_applies(output) else None
+    if table is None:
+        return None
+    rgb = np.ascontiguousarray(rgb_linear, dtype=np.float64)
+    out = np.empty(rgb.shape, dtype=np.uint8)
+    nan_byte = int(reference_bytes(np.array([np.nan]), output)[0])
+    buckets, base, shift = _buckets(float(output.exposure), output.tone, output.encoding, float(output.gamma))
+    values = rgb.reshape(-1)
+    bytes_by_thresholds(values, values.view(np.int64), table, buckets, base, shift, nan_byte, out.reshape(-1))
+    return out
+
+
+__all__ = ["LEVELS", "display_bytes", "reference_bytes", "table_applies", "thresholds"]
