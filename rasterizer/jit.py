@@ -63,31 +63,3 @@ def python_function(fn):
         elif isinstance(value, types.ModuleType) and value.__name__.startswith("rasterizer."):
             env[name] = _PythonModule(value)
     return plain
-
-
-_variant_entries: dict = {}
-
-
-def call_variant(kernel, variant: int, *args):
-    """`kernel(*args, variant)` for a kernel that makes `variant` a literal
-    (`numba.literally`), without paying for dispatch on every call.
-
-    Numba's dispatcher retries typing with the literal each time it is
-    called with a plain int (tens of milliseconds); after the first call
-    compiled (or loaded from the cache) the literal specialization, its
-    entry point is called directly. The entry point still checks argument
-    types (a mismatch raises TypeError, it never misreads memory)."""
-    entry = _variant_entries.get((kernel, variant))
-    if entry is not None:
-        return entry(*args, variant)
-    result = kernel(*args, variant)
-    overloads = getattr(kernel, "overloads", None)
-    if overloads:  # None under NUMBA_DISABLE_JIT: plain Python, nothing to cache
-        import numba
-
-        for sig, compiled in overloads.items():
-            last = sig.args[-1] if hasattr(sig, "args") else sig[-1]
-            if isinstance(last, numba.types.IntegerLiteral) and last.literal_value == variant:
-                _variant_entries[(kernel, variant)] = compiled.entry_point
-                break
-    return result

@@ -39,7 +39,8 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     `method` with shading `mode`, kernel `variant`, the fused resolve-and-shade
     pass or not (`fused`) and lighting in `precision` (`shading.float32`);
     0 when this process already has them."""
-    key = (method, mode, variant, fused, precision)
+    # The variant is a run-time argument of the shading kernels: one compile serves them all.
+    key = (method, mode, fused, precision)
     if key in _done:
         return 0.0
     from rasterizer.passes.registry import VISIBILITY_PASSES

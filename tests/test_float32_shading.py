@@ -44,9 +44,8 @@ def test_float32_image_is_the_float64_one_up_to_float32_rounding(name, shading):
     and the specular lobe x^n multiplies the base's relative error by n, so
     the error grows like eps (n + a constant number of steps). Measured on
     these scenes: at most 0.2 eps (n + 32); asserted: 4 eps (n + 32).
-    Rendered with every term compiled in (`prune=False`): one kernel per
-    mode and precision serves every scene, instead of one compile per
-    scene's variant (pruning gives the same bits; tests/test_plan.py)."""
+    Rendered with every term evaluated (`prune=False`; pruning gives the
+    same bits, tests/test_plan.py)."""
     scene = rz.load_scene(ROOT / "scenes" / f"{name}.toml")
     w, h = scene.render.width // 4, scene.render.height // 4
     a = rz.render(scene, width=w, height=h, shading=shading, prune=False)
@@ -104,7 +103,7 @@ f = np.float32
 mats = np.zeros((1, MATERIAL_COLUMNS), f)
 lights = np.zeros((1, LIGHT_COLUMNS), f)
 env = np.zeros(ENV_COLUMNS, f)
-# A variant that is not a literal: every term's code is compiled.
+# A run-time variant (every kernel takes it so): every term's code is compiled.
 f32.float32_twin(illuminate)(f(0), f(0), f(-1), f(0), f(0), f(1), mats, 0, lights, f(0.1), f(0.1), f(0.1), env, 1023)
 from rasterizer.shading.bundles import Lighting
 lighting = Lighting(mats, lights, np.zeros(3, f), env)

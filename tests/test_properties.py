@@ -191,15 +191,14 @@ def test_submission_order_does_not_matter_for_distinct_depths(path, backend, tri
 # -- whole scenes ---------------------------------------------------------------------------
 
 
-# Whole-scene properties render with prune=False: the unpruned plan uses one
-# shading-kernel variant, compiled (or loaded) once, where random scenes
-# would otherwise compile a variant per combination of lighting terms; the
-# plan's own tests check that pruning never changes the image.
+# Whole-scene properties render with the plan's pruning, as users do (one
+# compiled shading kernel serves every variant); the plan's own tests check
+# that pruning never changes the image.
 
 
 def render_all(scene_dict, **kw):
     scene = rz.scene_from_dict(scene_dict)
-    return {(p, b): rz.render(scene, visibility=p, backend=b, prune=False, **kw) for p, b in COMBOS}
+    return {(p, b): rz.render(scene, visibility=p, backend=b, **kw) for p, b in COMBOS}
 
 
 @pytest.mark.stability

@@ -51,7 +51,7 @@ def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shadi
 
 def planned_materials(materials, render_plan):
     """Materials as the kernels should see them: a specular term the plan
-    dropped is compiled out by running the Lambert variant, which adds the
+    dropped is skipped by running the Lambert model, which adds the
     same exact zero the dropped term would have."""
     out = []
     for m in materials:

@@ -88,8 +88,8 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
     """Linear RGB radiance leaving view-space point p with normal n toward the
     eye, with the scene-wide options of `env` (`tables.environment_table`).
 
-    `variant` (`shading.variants`) names the terms compiled in; in kernels it
-    is a literal, so the terms it leaves out cost nothing."""
+    `variant` (`shading.variants`) names the terms evaluated; the others are
+    skipped (a branch on a value fixed for the whole render)."""
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]

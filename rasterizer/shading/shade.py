@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rasterizer.jit import call_variant, python_function
+from rasterizer.jit import python_function
 from rasterizer.shading.bundles import Lighting, Options, Triangles, Vertices, screen_geometry
 from rasterizer.shading.float32 import for_precision, shading_dtype
 from rasterizer.shading.illumination import facing, illuminate
@@ -149,8 +149,8 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
-            call_variant(for_precision(k.shade_pixels_phong, s.precision), s.variant, frags.triangle, front, frags.bary,
-                         triangles, vertices, lighting, bg, out)
+            for_precision(k.shade_pixels_phong, s.precision)(frags.triangle, front, frags.bary, triangles, vertices,
+                                                             lighting, bg, out, s.variant)
         else:
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
     elif mode == "gouraud":
@@ -208,8 +208,8 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
     two_sided = bool((triangles.back_material >= 0).any())
     geometry = screen_geometry(screen)
     if mode == "phong":
-        call_variant(for_precision(k.resolve_shade_phong, s.precision), s.variant, ids, geometry, triangles, vertices,
-                     lighting, options, rgb, depth, face)
+        for_precision(k.resolve_shade_phong, s.precision)(ids, geometry, triangles, vertices, lighting, options,
+                                                          rgb, depth, face, s.variant)
         lit = -1  # counted below, from the face ids
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
@@ -259,8 +259,7 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     if backend == "numba":
         from rasterizer.shading import shade_kernels as k
 
-        call_variant(for_precision(k.light_points_in_parallel, s.precision), s.variant, p, n, material,
-                     s.lighting_bundle(), out)
+        for_precision(k.light_points_in_parallel, s.precision)(p, n, material, s.lighting_bundle(), out, s.variant)
         return out
     _illuminate = _numpy_body(illuminate, s.precision)
     for m in np.unique(material):

@@ -14,9 +14,9 @@ the batched formulation (`light_batch`, then
 points gathered per row (Phong) or per vertex and face (Gouraud, flat);
 the two-sided choice is `illumination.facing`, shared with NumPy. The
 arguments travel in the bundles of `shading.bundles`. The lighting drivers
-take the plan's `variant` bits as a compile-time literal
-(`numba.literally`): one cached compilation per variant a scene uses, with
-the terms it switches off compiled out (`shading.variants`).
+take the plan's `variant` bits as a run-time argument (`shading.variants`):
+one cached compilation per kernel and precision serves every scene, and the
+terms a variant switches off are skipped, never evaluated.
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ def light_points_in_parallel(p, n, material, lighting, out, variant):
     centroids for flat) with normals `n` and material rows `material`, in
     batches of `lighting_kernels.CHUNK` points (`light_batch`), the batches
     in parallel."""
-    numba.literally(variant)
     count = p.shape[0]
     for c in numba.prange((count + CHUNK - 1) // CHUNK):
         batch, group, scratch, index, rows_m, picked = batch_buffers()
@@ -100,7 +99,6 @@ def gouraud_pixel(w0, w1, w2, t, front, triangles, colours):
 def shade_pixels_phong(tri, front, bary, triangles, vertices, lighting, background, out, variant):
     """Phong shading of resolved fragments: each row's covered pixels are
     gathered into batches and lit together, as in `resolve_shade_phong`."""
-    numba.literally(variant)
     height, width = tri.shape
     for row in numba.prange(height):
         batch, group, scratch, cols, rows_m, picked = batch_buffers()
@@ -168,7 +166,6 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
     full and at the end of the row. `options.depth_known`: `depth` already
     holds the fill's depths (the z-buffer's, the same values the resolve
     computes)."""
-    numba.literally(variant)
     g = geometry
     background, depth_known = options.background, options.depth_known
     height, width = ids.shape

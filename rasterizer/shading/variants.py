@@ -1,12 +1,14 @@
-"""Kernel variants: which lighting terms a shading kernel compiles in.
+"""Kernel variants: which lighting terms a shading kernel evaluates.
 
 The render plan (`rasterizer.plan`) decides which terms can contribute;
-`variant_flags` turns that into a bit set passed to the shading kernels as
-a compile-time literal (`numba.literally`), so Numba compiles one kernel
-per variant a scene actually uses -- cached on disk like every kernel, and
-never the combinatorial set at import -- with the switched-off terms'
-code removed, not skipped at run time. The NumPy path receives the same
-bits as a plain int and branches on them once per material and light.
+`variant_flags` turns that into a bit set passed to the shading kernels
+(Numba and NumPy alike) as a plain run-time int. The kernels branch on it
+once per batch of points, material and light, outside the per-point loops
+(LLVM unswitches the loops on these loop-invariant tests), so a
+switched-off term costs nothing per pixel and one compiled kernel serves
+every variant. (Until issue 15 the bits were a compile-time literal, one
+compile of the whole shading kernel, 20-50 s, per variant a scene used,
+for no speed measurable against the machine's noise: docs/architecture.md.)
 
 A term is switched off only when its contribution is exactly zero (or its
 factor exactly one) everywhere, so every variant gives the same bits as
