@@ -8,15 +8,19 @@ read when Numba and Mesa load) renders every case with both renderers, in
 one process, alternating ours and the peer frame by frame after one
 warm-up frame of each, and keeps the medians:
 
-  ours  `rasterizer.render(scene)`'s `stats["time"]["render"]`: the sum of
-        its stages pack, transform, setup, visibility, shade, resolve.
-        Kernel compile (or cache load) is excluded (`stats["time"]
-        ["compile"]`, measured once per process); scene validation
-        (`scene_from_dict`) is done once per case, outside the timing.
-        The wall time of the whole call is kept too, as a check.
-  peer  clear + draw + ctx.finish() + fbo.read() of a float RGB image
-        (`benchmarks.peers.opengl`); vertex and index buffers are uploaded
-        once per case, outside the timing.
+  ours  the wall time of `rasterizer.render(scene)` plus
+        `Result.to_uint8()` (the 8-bit sRGB pixels a PNG holds), as a user
+        times it, on a scene built once per case (`scene_from_dict`,
+        outside the timing); the same for the mesh passed as NumPy arrays
+        (`scenes.array_scene`). Beside it: the stage sum
+        (`stats["time"]["render"]`), the encode, and the rest of the call
+        (wall minus stages minus compile). Kernels are compiled (or loaded)
+        once per process, before the cases.
+  peer  clear + draw + ctx.finish() + fbo.read() into RGBA8, sRGB-encoded
+        in the fragment shader, read as RGBA bytes: llvmpipe at its fastest
+        for a PNG (`benchmarks.peers.opengl`); and, as a second column, the
+        same into RGBA32F read as float RGB. Vertex and index buffers are
+        uploaded once per case, outside the timing.
 
 Then, in this process: the wall time of a process that renders
 scenes/teapot.toml at 512x512 through the `rasterizer` command with a warm
@@ -47,6 +51,9 @@ from benchmarks import scenes as S
 ROOT = Path(__file__).resolve().parents[1]
 COLORS = {("ours", "phong"): "C0", ("ours", "gouraud"): "C9", ("peer", "phong"): "C3", ("peer", "gouraud"): "C1"}
 CHEAP_CASE_S = 1.0
+#: Issue 15's targets for ours / peer (wall + encode against RGBA8 llvmpipe).
+TARGET_GEOMEAN = 0.6
+TARGET_WORST = 1.25
 STAGES = ("pack", "transform", "setup", "visibility", "shade", "resolve")
 
 QUICK_SIZES = ((256, 256), (480, 270))
@@ -136,7 +143,8 @@ def run_worker(threads: int, quick: bool, frames: int, json_path: Path, only: st
         out["cases"].append(rec)
         peer_ms = f"{rec['peer_ms']:8.1f}" if rec.get("peer_ms") is not None else "     n/a"
         print(f"[{threads} threads {i + 1:2d}/{len(cases)}] {case.name:36s} ours {rec['ours_ms']:8.1f} ms"
-              f"  peer {peer_ms} ms  mad {rec.get('mad', float('nan')):.2g}", flush=True)
+              f" (stages {rec['ours_stages_ms']:.1f}, arrays {rec['arrays_ms']:.1f})  peer rgba8 {peer_ms} ms"
+              f"  max byte diff {rec.get('max_byte_diff', 'n/a')}", flush=True)
         json_path.write_text(json.dumps(out))  # partial results survive a crash
         gc.collect()
     if not only:
@@ -175,54 +183,83 @@ def measure_precision(rz, case: S.Case, frames: int) -> dict:
 
 
 def measure_case(rz, peer, case: S.Case, frames: int) -> dict:
+    """One case, frame by frame alternating: ours on the primitive scene, ours
+    on the same mesh as arrays, the peer into RGBA8 and into RGBA32F.
+
+    Ours is timed as a user times it: the wall time of `render()` on a scene
+    built once, plus `Result.to_uint8()` (the 8-bit sRGB pixels a PNG holds);
+    the stage sum (`stats["time"]["render"]`) and the encode are kept apart."""
     scene = S.scene(case)
+    arrays = S.array_scene(case)
     rec = {"name": case.name, "geometry": case.geometry, "kind": case.kind, "params": case.p,
            "width": case.width, "height": case.height, "shading": case.shading, "pixels": case.pixels,
            "tags": list(case.tags)}
-    result = rz.render(scene)  # warm-up frame (also any per-shape first-call cost)
+    result = rz.render(scene)  # warm-up frames (also any per-shape first-call cost)
+    result.to_uint8()
+    rz.render(arrays).to_uint8()
     rec.update(triangles=int(result.stats["triangles_in"]), visibility=result.stats["visibility"],
                triangles_rasterized=int(result.stats["triangles_rasterized"]))
-    frame = None
+    frames_of = {}
     if peer is not None:
-        try:
-            t = time.perf_counter()
-            frame = peer.prepare(scene)
-            rec["peer_prepare_ms"] = (time.perf_counter() - t) * 1e3
-            frame.draw()  # warm-up frame (llvmpipe compiles its shaders here)
-        except Exception as exc:
-            rec["peer_error"] = f"{type(exc).__name__}: {exc}"
-            frame = None
-    ours, ours_wall, peer_t, peer_read = [], [], [], []
+        for target in ("rgba8", "rgba32f"):
+            try:
+                t = time.perf_counter()
+                frames_of[target] = peer.prepare(scene, target=target)
+                rec[f"peer_{target}_prepare_ms"] = (time.perf_counter() - t) * 1e3
+                frames_of[target].draw()  # warm-up frame (llvmpipe compiles its shaders here)
+            except Exception as exc:
+                rec["peer_error"] = f"{target}: {type(exc).__name__}: {exc}"
+    series = {k: [] for k in ("ours", "ours_render_wall", "ours_stages", "ours_encode", "ours_overhead", "arrays",
+                              "arrays_overhead", "peer", "peer_read", "peer32", "peer32_read")}
     stages = {k: [] for k in STAGES}
     case_start = time.perf_counter()
     n = 0
-    # At least `frames` frame pairs; cheap cases get more (up to 3x, while the
+    # At least `frames` frame rounds; cheap cases get more (up to 3x, while the
     # case has taken under CHEAP_CASE_S), so one stray slow frame on the
     # shared machine does not move the median.
     while n < frames or (n < 3 * frames and time.perf_counter() - case_start < CHEAP_CASE_S):
         n += 1
-        t = time.perf_counter()
+        t0 = time.perf_counter()
         result = rz.render(scene)
-        ours_wall.append(time.perf_counter() - t)
-        ours.append(result.stats["time"]["render"])
+        t1 = time.perf_counter()
+        pixels = result.to_uint8()
+        t2 = time.perf_counter()
+        times = result.stats["time"]
+        series["ours"].append(t2 - t0)
+        series["ours_render_wall"].append(t1 - t0)
+        series["ours_stages"].append(times["render"])
+        series["ours_encode"].append(t2 - t1)
+        series["ours_overhead"].append(t1 - t0 - times["render"] - times.get("compile", 0.0))
         for k in STAGES:
-            stages[k].append(result.stats["time"][k])
-        if frame is not None:
-            peer_t.append(frame.draw())
-            peer_read.append(frame.read_seconds)
+            stages[k].append(times[k])
+        t0 = time.perf_counter()
+        from_arrays = rz.render(arrays)
+        t1 = time.perf_counter()
+        from_arrays.to_uint8()
+        series["arrays"].append(time.perf_counter() - t0)
+        series["arrays_overhead"].append(t1 - t0 - from_arrays.stats["time"]["render"]
+                                         - from_arrays.stats["time"].get("compile", 0.0))
+        for target, key in (("rgba8", "peer"), ("rgba32f", "peer32")):
+            if target in frames_of:
+                series[key].append(frames_of[target].draw())
+                series[f"{key}_read"].append(frames_of[target].read_seconds)
     med = statistics.median
     rec["frames"] = n
-    rec["ours_ms"] = med(ours) * 1e3
-    rec["ours_wall_ms"] = med(ours_wall) * 1e3
-    rec["ours_frames_ms"] = [t * 1e3 for t in ours]
+    for key, values in series.items():
+        if values:
+            rec[f"{key}_ms"] = med(values) * 1e3
+    rec["ours_frames_ms"] = [t * 1e3 for t in series["ours"]]
     rec["stages_ms"] = {k: med(v) * 1e3 for k, v in stages.items()}
-    if frame is not None:
-        rec["peer_ms"] = med(peer_t) * 1e3
-        rec["peer_frames_ms"] = [t * 1e3 for t in peer_t]
-        rec["peer_read_ms"] = med(peer_read) * 1e3
-        diff = np.abs(frame.image() - result.rgb)
+    if "rgba8" in frames_of:
+        rec["peer_frames_ms"] = [t * 1e3 for t in series["peer"]]
+        diff = np.abs(frames_of["rgba8"].pixels().astype(np.int16) - pixels.astype(np.int16))
+        rec["max_byte_diff"] = int(diff.max())
+        rec["bytes_differing"] = float((diff > 0).mean())
+    if "rgba32f" in frames_of:
+        diff = np.abs(frames_of["rgba32f"].image() - result.rgb)
         rec["mad"] = float(diff.mean())
         rec["max_diff"] = float(diff.max())
+    for frame in frames_of.values():
         frame.release()
     return rec
 
@@ -318,8 +355,10 @@ def _f(x, fmt="{:.1f}") -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else fmt.format(x)
 
 
-def _ratio(c):
-    return c["ours_ms"] / c["peer_ms"] if c.get("peer_ms") else None
+def _ratio(c, ours="ours_ms", peer="peer_ms"):
+    """ours / peer for one case: by default our wall time with the 8-bit
+    encode against llvmpipe into RGBA8."""
+    return c[ours] / c[peer] if c.get(peer) and c.get(ours) else None
 
 
 def plot_scaling(runs: list[dict], quick: bool, img_dir: Path) -> dict:
@@ -434,17 +473,25 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         + ", Phong shading (per-pixel Blinn-Phong) and Gouraud shading, one point light with attenuation "
         "1/(1 + 0.01 d^2), a Blinn-Phong material with emission, ambient, diffuse and specular terms, local viewer.")
     L.append(
-        "- **Ours**: `rasterizer.render(scene)` with `visibility = \"auto\"` (the plan picks scanline or z-buffer; "
-        "column *vis*); frame time = `result.stats[\"time\"][\"render\"]`, the sum of the stages pack, transform, "
-        "setup, visibility, shade and resolve, compile excluded. The scene is validated once per case, outside the "
-        "timing. Pack (meshes to world-space arrays) runs on the warm-up frame; later frames of the same scene "
-        "reuse its arrays (`pack.packed_scene`), as the peer uploads its vertex buffers once per case, "
-        "so *ours w/o pack* now differs from *ours* only by that lookup.")
+        "- **Ours**, timed as a user times it: the wall time of `rasterizer.render(scene)` (with `visibility = "
+        "\"auto\"`: the plan picks scanline or z-buffer, column *vis*) plus `result.to_uint8()`, the 8-bit sRGB "
+        "pixels a PNG holds. The scene is built once per case (`scene_from_dict`, outside the timing), as a "
+        "primitive (`mesh = \"uv-sphere\"`, `\"teapot\"`, an inline quad list) and again as one inline mesh of "
+        "NumPy arrays (`benchmarks.scenes.array_scene`: the packed world-space positions, triangles and normals), "
+        "the way a Python user who builds meshes in NumPy renders in a loop (*arrays* columns). Beside it: the "
+        "stage sum `result.stats[\"time\"][\"render\"]` (pack, transform, setup, plan, visibility, shade, "
+        "resolve), the encode, and the rest of the `render()` call (wall minus stages minus compile: scene hash, "
+        "plan bookkeeping, the result). Kernels are compiled or loaded once per process before the cases "
+        "(reported above, excluded). Pack runs on the warm-up frame; later frames of the same scene reuse its "
+        "arrays (`pack.packed_scene`), as the peer uploads its vertex buffers once per case.")
     L.append(
         "- **Peer** (`benchmarks/peers/opengl.py`): moderngl on Mesa llvmpipe through EGL, GLSL 330 shaders with the "
         "same lighting formulas, the same packed world-space triangles and normals (float32), the same view and "
-        "projection matrices; depth test on, culling off; an RGBA32F colour target. Frame time = clear + draw + "
-        "`ctx.finish()` + `fbo.read()` (float RGB); buffers uploaded once per case. `LP_NUM_THREADS` = our Numba "
+        "projection matrices; depth test on, culling off. Its configuration for a PNG, and the fastest we found: an "
+        "RGBA8 colour target, the fragment shader clamping and applying the sRGB curve, read back as RGBA bytes "
+        "(the layout llvmpipe stores, so the read is a copy; reading RGB converts every pixel). Second column: "
+        "the same into an RGBA32F target read as float RGB, as this benchmark measured before. Frame time = "
+        "clear + draw + `ctx.finish()` + `fbo.read()`; buffers uploaded once per case. `LP_NUM_THREADS` = our Numba "
         "thread count, set before Mesa loads. llvmpipe forward-shades every fragment that passes the depth test "
         "(far-to-near quads shade K times per pixel); our renderer resolves visibility first and shades each pixel "
         "once.")
@@ -455,8 +502,9 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "OPENBLAS_NUM_THREADS = the thread count, so \"1 thread\" also keeps NumPy's BLAS to one thread "
         "(llvmpipe's LP_NUM_THREADS counts its rasterizer threads; vertex processing and binning run on the "
         "calling thread). *ratio* = ours / peer (above 1: ours is slower). Mpixel/s = image pixels / frame time; "
-        "Mtriangle/s = input triangles / frame time. *MAD* = mean absolute difference of the two linear RGB "
-        "images (over all pixels and channels, values roughly 0..1), a check that both drew the same scene.\n")
+        "Mtriangle/s = input triangles / frame time. *MAD* = mean absolute difference of our linear RGB image and "
+        "the RGBA32F peer's (over all pixels and channels, values roughly 0..1), and *max byte diff* the largest "
+        "difference of our 8-bit pixels and the RGBA8 peer's: checks that both drew the same scene.\n")
 
     # Summary
     L.append("## Summary\n")
@@ -468,13 +516,34 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
             continue
         worst = max(rs, key=lambda x: x[1])
         best = min(rs, key=lambda x: x[1])
-        nopack = [(c["ours_ms"] - c["stages_ms"]["pack"]) / c["peer_ms"] for c, _ in rs]
-        sphere_mad = [c["mad"] for c, _ in rs if c["kind"] == "sphere"]
-        rows.append([run["threads"], f"{geomean([r for _, r in rs]):.2f}", f"{geomean(nopack):.2f}",
-                     f"{worst[1]:.1f} ({worst[0]['name']})", f"{best[1]:.2f} ({best[0]['name']})",
-                     f"{max(sphere_mad):.2g}" if sphere_mad else "n/a"])
-    L.append(markdown_table(["threads", "geomean ratio ours/peer", "geomean ratio, ours without pack",
-                             "worst case (ratio)", "best case (ratio)", "max MAD on spheres"], rows))
+        arrays = [_ratio(c, "arrays_ms") for c, _ in rs]
+        worst_arrays = max(arrays)
+        stages = [_ratio(c, "ours_stages_ms") for c, _ in rs]
+        vs32 = [_ratio(c, "ours_ms", "peer32_ms") for c, _ in rs if c.get("peer32_ms")]
+        overhead = max(max(c["ours_overhead_ms"], c["arrays_overhead_ms"]) for c, _ in rs)
+        sphere_mad = [c["mad"] for c, _ in rs if c["kind"] == "sphere" and "mad" in c]
+        bytes_off = max((c.get("max_byte_diff", 0) for c, _ in rs), default=0)
+        rows.append([run["threads"], f"{geomean([r for _, r in rs]):.2f}", f"{worst[1]:.2f} ({worst[0]['name']})",
+                     f"{geomean(arrays):.2f} (worst {worst_arrays:.2f})", f"{geomean(stages):.2f}",
+                     f"{geomean(vs32):.2f}" if vs32 else "n/a", f"{best[1]:.2f} ({best[0]['name']})",
+                     f"{overhead:.1f}", f"{max(sphere_mad):.2g}" if sphere_mad else "n/a", bytes_off])
+    L.append(markdown_table(["threads", "geomean ours/peer (wall + encode vs RGBA8)", "worst case",
+                             "same, mesh as arrays", "stage sum vs RGBA8", "wall + encode vs RGBA32F", "best case",
+                             "render() wall - stages - compile, max ms", "max MAD on spheres (linear, vs RGBA32F)",
+                             "max byte difference (vs RGBA8)"], rows))
+    L.append("")
+    for run in runs:
+        rs = [c for c in run["cases"] if _ratio(c) and "pixel-sweep" not in c["tags"]]
+        if not rs:
+            continue
+        both = [max(_ratio(c), _ratio(c, "arrays_ms")) for c in rs]
+        above = [c["name"] for c, r in zip(rs, both) if r > TARGET_WORST]
+        g = geomean(both)
+        verdict = "met" if g <= TARGET_GEOMEAN and not above else "**not met**"
+        L.append(f"- {run['threads']} thread(s), the targets of issue 15 (geometric mean at most {TARGET_GEOMEAN}, no "
+                 f"case above {TARGET_WORST}; each case's slower of primitive and arrays, wall + encode against RGBA8): "
+                 f"{verdict}: geometric mean {g:.2f}, {len(above)} case(s) above {TARGET_WORST}"
+                 + (f" ({', '.join(above)})" if above else "") + ".")
     L.append("")
     L.append("Geometric mean of the ratio by group:\n")
     groups = [("spheres", lambda c: c["kind"] == "sphere"), ("quads far to near", lambda c: c["geometry"].endswith("f2n")),
@@ -520,16 +589,16 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
                 continue
             r = _ratio(c)
             peer = c.get("peer_ms")
-            nopack = c["ours_ms"] - c["stages_ms"]["pack"]
             rows.append([
-                c["name"], c["triangles"], c["visibility"], _f(c["ours_ms"]), _f(nopack), _f(peer), _f(r, "{:.2f}"),
+                c["name"], c["triangles"], c["visibility"], _f(c["ours_ms"]), _f(c["ours_stages_ms"]),
+                _f(c["ours_encode_ms"]), _f(c["arrays_ms"]), _f(peer), _f(c.get("peer32_ms")), _f(r, "{:.2f}"),
+                _f(_ratio(c, "arrays_ms"), "{:.2f}"), _f(_ratio(c, "ours_ms", "peer32_ms"), "{:.2f}"),
                 _f(c["pixels"] / c["ours_ms"] / 1e3, "{:.1f}"), _f(c["pixels"] / peer / 1e3 if peer else None, "{:.1f}"),
-                _f(c["triangles"] / c["ours_ms"] / 1e3, "{:.2f}"),
-                _f(c["triangles"] / peer / 1e3 if peer else None, "{:.2f}"),
-                _f(c.get("mad"), "{:.1e}"),
+                _f(c.get("mad"), "{:.1e}"), c.get("max_byte_diff", "n/a"),
             ])
-        L.append(markdown_table(["case", "triangles", "vis", "ours ms", "ours w/o pack ms", "peer ms", "ratio",
-                                 "ours Mpix/s", "peer Mpix/s", "ours Mtri/s", "peer Mtri/s", "MAD"], rows))
+        L.append(markdown_table(["case", "triangles", "vis", "ours ms", "of which stages", "of which encode",
+                                 "ours, arrays ms", "peer RGBA8 ms", "peer RGBA32F ms", "ratio", "ratio, arrays",
+                                 "ratio vs RGBA32F", "ours Mpix/s", "peer Mpix/s", "MAD", "max byte diff"], rows))
         errs = [c for c in run["cases"] if c.get("peer_error")]
         for c in errs:
             L.append(f"\nPeer failed on {c['name']}: {c['peer_error']}")
@@ -577,9 +646,10 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         st = c["stages_ms"]
         total = sum(st.values())
         rows.append([run["threads"]] + [f"{st[k]:.1f} ({100 * st[k] / total:.0f}%)" for k in STAGES]
-                    + [_f(c["ours_ms"]), _f(c["ours_wall_ms"]), _f(c.get("peer_ms")), _f(c.get("peer_read_ms"))])
-    L.append(markdown_table(["threads"] + list(STAGES) + ["render (sum)", "render() wall", "peer frame",
-                                                          "of which peer fbo.read"], rows))
+                    + [_f(c["ours_stages_ms"]), _f(c["ours_render_wall_ms"]), _f(c["ours_encode_ms"]),
+                       _f(c.get("peer_ms")), _f(c.get("peer_read_ms"))])
+    L.append(markdown_table(["threads"] + list(STAGES) + ["render (sum)", "render() wall", "to_uint8",
+                             "peer RGBA8 frame", "of which peer fbo.read"], rows))
     L.append("")
     L.append(
         "pack: the meshes as world-space arrays, reused from the first frame (near zero); "

@@ -184,7 +184,6 @@ def scene_dict(case: Case) -> dict:
             "background": list(BACKGROUND),
             "visibility": "auto",
             "shading": case.shading,
-            "output": {"encoding": "linear"},
         },
         "camera": dict(camera),
         "ambient": {"color": list(GLOBAL_AMBIENT)},
@@ -199,3 +198,18 @@ def scene(case: Case):
     from rasterizer import scene_from_dict
 
     return scene_from_dict(scene_dict(case), source=f"benchmarks.scenes {case.name}")
+
+
+def array_scene(case: Case):
+    """The same scene with its geometry passed as NumPy arrays, as a Python
+    user who builds meshes in NumPy does: one inline mesh of the packed
+    world-space positions, triangles and normals (identity transform), so
+    it renders the same triangles in the same order."""
+    from rasterizer import scene_from_dict
+    from rasterizer.pack import pack_scene
+
+    packed = pack_scene(scene(case))
+    d = scene_dict(case)
+    obj = {"name": d["objects"][0]["name"], "material": "bench",
+           "mesh": {"positions": packed.positions, "faces": packed.triangles, "normals": packed.normals}}
+    return scene_from_dict({**d, "objects": [obj]}, source=f"benchmarks.scenes {case.name} (arrays)")

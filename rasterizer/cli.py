@@ -288,6 +288,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML), or an OBJ file")
     c.set_defaults(func=cmd_check)
+
+    w = sub.add_parser(
+        "warmup",
+        help="compile every kernel now, so that no later render waits for it",
+        description="Compile (or load from Numba's cache) every kernel a render can use: each visibility "
+        "path, shading mode and precision, the front end and the 8-bit encode. Later processes load "
+        "them from the cache.",
+    )
+    w.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    w.set_defaults(func=cmd_warmup)
     return parser
 
 
@@ -422,6 +432,11 @@ class _Progress:
             self.close()
             self.enabled = False
 
+    def clear(self) -> None:
+        """Take the bar off the line so a message can be printed."""
+        if self._bar is not None:
+            self._bar.clear()
+
     def close(self) -> None:
         if self._bar is not None:
             self._bar.close()
@@ -438,6 +453,47 @@ def _check_output_path(out: Path) -> None:
         raise OutputError(f"cannot write '{out}': directory '{parent}' does not exist")
     if out.is_dir():
         raise OutputError(f"cannot write '{out}': it is a directory")
+
+
+def _compiling_notice(quiet: bool, progress):
+    """What the command says, once, when kernels take longer to load than a cache load."""
+    def say() -> None:
+        if quiet:
+            return
+        progress.clear()
+        print("compiling kernels, first run only (later runs load them from Numba's cache; "
+              "`rasterizer warmup` compiles them all ahead)", file=sys.stderr, flush=True)
+
+    return say
+
+
+def cmd_warmup(args) -> int:
+    """Compile every kernel with a progress bar (`rasterizer.warmup.warm_all`)."""
+    from rasterizer import warmup
+
+    _modules_loaded()
+    bar = None
+    if not args.quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=1, file=sys.stderr, unit="kernel set", leave=False)
+
+    def progress(name: str, done: int, total: int) -> None:
+        if bar is None:
+            return
+        bar.total = total
+        bar.set_description_str(name, refresh=False)
+        bar.update(done - bar.n)
+
+    try:
+        seconds = warmup.warm_all(progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        print(f"kernels ready ({len(warmup.every_plan())} kernel sets, front end and 8-bit encode) in "
+              f"{seconds:.1f} s", file=sys.stderr)
+    return EX_OK
 
 
 def cmd_render(args) -> int:
@@ -489,8 +545,14 @@ def cmd_render(args) -> int:
             return EX_DATAERR
     progress = _Progress(args.quiet)
     t0 = time.perf_counter()
+    from rasterizer import warmup
+
+    notice = warmup.compile_notice(_compiling_notice(args.quiet, progress))
     try:
-        result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune)
+        with notice:
+            result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune)
+            if out.suffix.lower() == ".png":
+                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode()
     except SceneError as exc:
         # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
         _print_scene_error(exc)

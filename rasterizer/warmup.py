@@ -1,5 +1,8 @@
 """Compile (or load from Numba's cache) the kernels a render needs, on a tiny input.
 
+`warm_all()` loads every kernel (`rasterizer warmup`); `compile_notice`
+lets the command line say, once, that a first run is compiling.
+
 The pipeline calls `warm_front_end()` before the front end and
 `warm_up(method, mode, variant, fused, precision)` once the plan is made,
 so the first-call cost is reported as `stats["time"]["compile"]` and never
@@ -13,11 +16,54 @@ tests/test_warmup_coverage.py checks that none does.
 
 from __future__ import annotations
 
+import contextlib
+import threading
 import time
 
 from rasterizer.shading.variants import ALL
 
 _done: set = set()
+#: Called once, from a timer thread, when loading kernels has taken longer
+#: than a cache load does: they are being compiled (`compile_notice`).
+_notice: list = []
+
+#: Seconds after which a kernel load counts as a compile (a warm cache loads
+#: every kernel of a render in well under this).
+COMPILE_NOTICE_AFTER_S = 1.0
+
+
+@contextlib.contextmanager
+def compile_notice(callback, after_s: float = COMPILE_NOTICE_AFTER_S):
+    """Within the block, `callback()` is called once (from a timer thread) if
+    compiling or loading kernels takes longer than `after_s`: a cold cache,
+    so the caller can say why the first run waits."""
+    _notice[:] = [callback, after_s, False]
+    try:
+        yield
+    finally:
+        _notice.clear()
+
+
+@contextlib.contextmanager
+def _loading():
+    """Times a kernel load against `compile_notice`'s threshold."""
+    if not _notice or _notice[2]:
+        yield
+        return
+    callback, after_s = _notice[0], _notice[1]
+
+    def fire():
+        if _notice and not _notice[2]:
+            _notice[2] = True
+            callback()
+
+    timer = threading.Timer(after_s, fire)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def warm_front_end() -> float:
@@ -28,7 +74,8 @@ def warm_front_end() -> float:
     from rasterizer.frontend.screen import load_kernels
 
     start = time.perf_counter()
-    load_kernels()
+    with _loading():
+        load_kernels()
     _done.add("front end")
     return time.perf_counter() - start
 
@@ -47,7 +94,62 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
 
     start = time.perf_counter()
     warm_front_end()
-    for kernel in VISIBILITY_PASSES[method].kernels(mode, variant, fused, precision):
-        kernel.load()
+    with _loading():
+        for kernel in VISIBILITY_PASSES[method].kernels(mode, variant, fused, precision):
+            kernel.load()
     _done.add(key)
+    return time.perf_counter() - start
+
+
+def warm_encode() -> float:
+    """Seconds to compile or load the 8-bit encode kernel (`image.uint8_table`); 0 once loaded."""
+    if "encode" in _done:
+        return 0.0
+    import numpy as np
+
+    from rasterizer.image.write import display_uint8
+    from rasterizer.scene.schema import OutputSettings
+
+    start = time.perf_counter()
+    with _loading():
+        display_uint8(np.zeros((2, 2, 3)), OutputSettings())
+    _done.add("encode")
+    return time.perf_counter() - start
+
+
+def every_plan() -> list[tuple[str, str, bool, str]]:
+    """(visibility, shading, fused, precision) of every kernel set a render can
+    load: with the variant a run-time argument, these are all the kernels."""
+    from rasterizer.passes.registry import VISIBILITY_PASSES
+    from rasterizer.scene.schema import SHADING_MODES, SHADING_PRECISIONS
+
+    plans = []
+    for method, chosen in VISIBILITY_PASSES.items():
+        for mode in SHADING_MODES:
+            for fused in (True, False):
+                for precision in SHADING_PRECISIONS:
+                    if chosen.kernels(mode, ALL, fused, precision):
+                        plans.append((method, mode, fused, precision))
+    return plans
+
+
+def warm_all(progress=None) -> float:
+    """Compile (or load) every kernel any render can use, and the 8-bit
+    encode: what `rasterizer warmup` runs. `progress(name, done, total)`
+    is called before each step. Returns the seconds spent."""
+    plans = every_plan()
+    total = len(plans) + 2
+    start = time.perf_counter()
+    if progress:
+        progress("front end", 0, total)
+    warm_front_end()
+    for i, (method, mode, fused, precision) in enumerate(plans, start=1):
+        if progress:
+            progress(f"{method} {mode}{' fused' if fused else ''} {precision}", i, total)
+        warm_up(method, mode, ALL, fused=fused, precision=precision)
+    if progress:
+        progress("8-bit encode", total - 1, total)
+    warm_encode()
+    if progress:
+        progress("done", total, total)
     return time.perf_counter() - start

@@ -86,6 +86,10 @@ def fake_render(monkeypatch):
     module = types.ModuleType("rasterizer.pipeline")
     module.render = render
     monkeypatch.setitem(sys.modules, "rasterizer.pipeline", module)
+    # The 8-bit encode kernel is loaded before a PNG is written; it counts as compile time.
+    from rasterizer import warmup
+
+    monkeypatch.setattr(warmup, "warm_encode", lambda: 0.0)
     return calls
 
 

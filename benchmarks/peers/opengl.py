@@ -3,7 +3,8 @@
     peer = OpenGLPeer(threads=2)        # sets LP_NUM_THREADS before Mesa loads
     frame = peer.prepare(scene)          # a validated rasterizer Scene
     seconds = frame.draw()               # render + ctx.finish() + fbo.read()
-    rgb = frame.image()                  # (H, W, 3) float64 linear RGB, row 0 on top
+    pixels = frame.pixels()              # (H, W, 3) uint8 sRGB (the default "rgba8" target), row 0 on top
+    rgb = frame.image()                  # (H, W, 3) float64 linear RGB (the "rgba32f" target)
     frame.release()
 
 What is shared with our renderer, by construction:
@@ -28,9 +29,19 @@ equation in NumPy/Numba):
 evaluated per fragment in eye space ("phong": position and normal
 interpolated perspective-correctly, the normal renormalized) or per vertex
 ("gouraud": colours interpolated). Depth test GL_LESS on, face culling off
-(our renderer culls nothing by default), no sRGB: the colour target is an
-RGBA32F renderbuffer, read back as float RGB, so both sides compare linear
-radiance without 8-bit quantization.
+(our renderer culls nothing by default).
+
+Two colour targets (`prepare(..., target=)`):
+
+- "rgba8" (the default, what a user who writes a PNG renders into): the
+  fragment shader clamps to [0, 1] and applies the sRGB curve of IEC
+  61966-2-1, and the RGBA8 renderbuffer is read back as RGBA bytes, the
+  format llvmpipe stores, so the read is a copy (`pixels()` drops alpha
+  after the timing). This is llvmpipe at its fastest for a PNG: its
+  fragment shaders run on 8-bit unorm colour, and reading RGB instead of
+  RGBA converts every pixel on the way out.
+- "rgba32f": linear radiance into an RGBA32F renderbuffer, read back as
+  float RGB, for comparing images without 8-bit quantization (`image()`).
 
 Timed per frame: clear + draw + `ctx.finish()` + `fbo.read()`. The vertex
 and index buffers are uploaded once in `prepare` (what an OpenGL
@@ -107,13 +118,29 @@ void main() {
 }
 """
 
+# The output step of each colour target: linear radiance as is (RGBA32F), or
+# clamped and sRGB-encoded for an 8-bit unorm target (IEC 61966-2-1).
+_OUTPUT = {
+    "rgba32f": """
+vec4 output_color(vec3 c) { return vec4(c, 1.0); }
+""",
+    "rgba8": """
+vec4 output_color(vec3 c) {
+    c = clamp(c, 0.0, 1.0);
+    vec3 curve = 1.055 * pow(max(c, vec3(0.0031308)), vec3(1.0 / 2.4)) - 0.055;
+    return vec4(mix(12.92 * c, curve, step(vec3(0.0031308), c)), 1.0);
+}
+""",
+}
+TARGETS = tuple(_OUTPUT)
+
 _FRAGMENT_PHONG = """#version 330
 in vec3 v_position;
 in vec3 v_normal;
 out vec4 f_color;
-""" + _LIGHTING + """
+""" + _LIGHTING + """%s
 void main() {
-    f_color = vec4(illuminate(v_position, v_normal), 1.0);
+    f_color = output_color(illuminate(v_position, v_normal));
 }
 """
 
@@ -135,8 +162,9 @@ void main() {
 _FRAGMENT_GOURAUD = """#version 330
 in vec3 v_color;
 out vec4 f_color;
+%s
 void main() {
-    f_color = vec4(v_color, 1.0);
+    f_color = output_color(v_color);
 }
 """
 
@@ -177,16 +205,19 @@ class OpenGLPeer:
     def describe(self) -> str:
         return f"{self.renderer}, OpenGL {self.version}, moderngl {self.moderngl.__version__}, LP_NUM_THREADS={self.threads}"
 
-    def program(self, shading: str):
+    def program(self, shading: str, target: str = "rgba8"):
         if shading not in SHADERS:
             raise ValueError(f"the OpenGL peer has no {shading!r} shading (only {', '.join(SHADERS)})")
-        if shading not in self._programs:
+        if target not in _OUTPUT:
+            raise ValueError(f"the OpenGL peer has no {target!r} target (only {', '.join(TARGETS)})")
+        if (shading, target) not in self._programs:
             vs, fs = SHADERS[shading]
-            self._programs[shading] = self.ctx.program(vertex_shader=vs, fragment_shader=fs)
-        return self._programs[shading]
+            self._programs[shading, target] = self.ctx.program(vertex_shader=vs, fragment_shader=fs % _OUTPUT[target])
+        return self._programs[shading, target]
 
-    def prepare(self, scene, packed=None) -> "PeerFrame":
-        """Upload the scene's packed geometry and set the uniforms of its camera, light and material."""
+    def prepare(self, scene, packed=None, target: str = "rgba8") -> "PeerFrame":
+        """Upload the scene's packed geometry and set the uniforms of its camera,
+        light and material, for colour target `target` (see the module docstring)."""
         from rasterizer.geometry.transforms import apply_directions, apply_points, clip_from_view, view_from_world
         from rasterizer.pack import pack_scene
 
@@ -206,7 +237,7 @@ class OpenGLPeer:
         width, height = settings.width, settings.height
         view = view_from_world(scene.camera)
         projection = clip_from_view(scene.camera, width / height)
-        prog = self.program(settings.shading)
+        prog = self.program(settings.shading, target)
         prog["modelview"].write(_gl_matrix(view))
         prog["projection"].write(_gl_matrix(projection))
         prog["normal_matrix"].write(_gl_matrix(view[:3, :3]))
@@ -242,18 +273,26 @@ class OpenGLPeer:
         ibo = ctx.buffer(indices.tobytes())
         vao = ctx.vertex_array(prog, [(vbo, "3f 3f", "in_position", "in_normal")], index_buffer=ibo,
                                index_element_size=4)
-        color = ctx.renderbuffer((width, height), components=4, dtype="f4")
+        color = ctx.renderbuffer((width, height), components=4, dtype="f1" if target == "rgba8" else "f4")
         depth = ctx.depth_renderbuffer((width, height))
         fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-        return PeerFrame(self, vao, fbo, (vbo, ibo, vao, color, depth, fbo), width, height,
-                         tuple(float(x) for x in settings.background), packed.n_triangles)
+        background = tuple(float(x) for x in settings.background)
+        if target == "rgba8":
+            # The clear colour is written as is: encode it as the shader encodes fragments.
+            from rasterizer.image.encode import srgb_encode
+
+            background = tuple(float(x) for x in srgb_encode(np.clip(background, 0.0, 1.0)))
+        return PeerFrame(self, vao, fbo, (vbo, ibo, vao, color, depth, fbo), width, height, background,
+                         packed.n_triangles, target)
 
 
 class PeerFrame:
     """One prepared scene: draw it, time it, read it back."""
 
-    def __init__(self, peer: OpenGLPeer, vao, fbo, resources, width, height, background, n_triangles):
+    def __init__(self, peer: OpenGLPeer, vao, fbo, resources, width, height, background, n_triangles,
+                 target: str = "rgba8"):
         self.peer, self.vao, self.fbo = peer, vao, fbo
+        self.target = target
         self._resources = resources
         self.width, self.height = width, height
         self.background = background
@@ -262,7 +301,7 @@ class PeerFrame:
         self.read_seconds = float("nan")  # the fbo.read() part of the last draw()
 
     def draw(self) -> float:
-        """Seconds for one frame: clear, draw, ctx.finish(), fbo.read() (float RGB)."""
+        """Seconds for one frame: clear, draw, ctx.finish(), fbo.read() (RGBA bytes or float RGB)."""
         ctx = self.peer.ctx
         start = time.perf_counter()
         self.fbo.use()
@@ -273,17 +312,33 @@ class PeerFrame:
         self.vao.render(self.peer.moderngl.TRIANGLES)
         ctx.finish()
         drawn = time.perf_counter()
-        self.last = self.fbo.read(components=3, dtype="f4")
+        if self.target == "rgba8":
+            self.last = self.fbo.read(components=4, dtype="f1")
+        else:
+            self.last = self.fbo.read(components=3, dtype="f4")
         end = time.perf_counter()
         self.read_seconds = end - drawn
         return end - start
 
     def image(self) -> np.ndarray:
-        """The last frame (drawing one if none yet) as (H, W, 3) float64, row 0 on top."""
+        """The last frame of an "rgba32f" target (drawing one if none yet) as
+        (H, W, 3) float64 linear RGB, row 0 on top."""
+        if self.target != "rgba32f":
+            raise ValueError("image() reads linear radiance: prepare the frame with target='rgba32f'")
         if self.last is None:
             self.draw()
         rgb = np.frombuffer(self.last, dtype="f4").reshape(self.height, self.width, 3)
         return rgb[::-1].astype(np.float64)
+
+    def pixels(self) -> np.ndarray:
+        """The last frame of an "rgba8" target (drawing one if none yet) as
+        (H, W, 3) uint8 sRGB, row 0 on top."""
+        if self.target != "rgba8":
+            raise ValueError("pixels() reads bytes: prepare the frame with target='rgba8'")
+        if self.last is None:
+            self.draw()
+        rgba = np.frombuffer(self.last, dtype=np.uint8).reshape(self.height, self.width, 4)
+        return np.ascontiguousarray(rgba[::-1, :, :3])
 
     def release(self) -> None:
         for r in reversed(self._resources):

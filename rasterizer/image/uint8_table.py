@@ -21,7 +21,7 @@ test run beside it).
 
 `tests/test_uint8_table.py` compares the two on random values, on the floats
 next to every threshold and on NaN, infinities, signed zeros, negative and
-huge values, for every transfer curve and tone curve.
+huge values, for every transfer curve and several exposures.
 """
 
 from __future__ import annotations
@@ -144,7 +144,11 @@ def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray 
     None where the table does not apply (`table_applies`, `thresholds`)."""
     from rasterizer.image.uint8_kernels import bytes_by_thresholds
 
-    table = thresholds(output) if table_applies(output) else None
+    import numba
+
+    # Under NUMBA_DISABLE_JIT the kernel is a Python loop per value: the
+    # chain's NumPy passes are faster then.
+    table = thresholds(output) if table_applies(output) and not numba.config.DISABLE_JIT else None
     if table is None:
         return None
     rgb = np.ascontiguousarray(rgb_linear, dtype=np.float64)
