@@ -26,7 +26,7 @@ OUTPUTS = [
 
 def _hard_values(output: OutputSettings) -> np.ndarray:
     """The floats around every threshold, special values and a random spread."""
-    t = thresholds(output)[1:]
+    t = thresholds(output)[1:256]
     t = t[np.isfinite(t)]
     near = [t]
     for direction in (-np.inf, np.inf):
@@ -61,7 +61,9 @@ def test_reinhard_is_no_staircase_so_it_takes_the_chain():
 
 def test_thresholds_are_the_first_value_of_each_byte():
     output = OutputSettings()
-    t = thresholds(output)[1:]
+    table = thresholds(output)
+    assert table.shape == (257,) and np.isnan(table[256])
+    t = table[1:256]
     assert np.all(np.diff(t) > 0)
     np.testing.assert_array_equal(reference_bytes(t, output), np.arange(1, 256))
     np.testing.assert_array_equal(reference_bytes(np.nextafter(t, -np.inf), output), np.arange(0, 255))

@@ -13,28 +13,23 @@ _CHUNK = 1 << 14
 @jit(parallel=True)
 def bytes_by_thresholds(values, bits, table, buckets, base, shift, nan_byte, out):
     """out[i] = the number of k in 1..255 with table[k] <= values[i] (table:
-    256 increasing float64, entry 0 unused); NaN gets `nan_byte`.
+    257 float64, increasing from entry 1 to 255, entry 256 NaN); NaN gets
+    `nan_byte`.
 
-    `bits` is `values` seen as int64. Between table[1] and table[255] the
-    value's bits shifted right by `shift`, minus `base`, index `buckets`:
-    the count at the start of that bucket of float64 values, which the
-    value's own count exceeds only by the thresholds inside the bucket
-    (rarely more than one), counted on from there."""
+    `bits` is `values` seen as int64. The value's bits shifted right by
+    `shift`, minus `base`, index `buckets` (clamped to its ends: below the
+    first bucket lie only values under table[1], negative ones included,
+    beyond the last only values at or over table[255]): the count at the
+    bucket's first float64, which the value's own count exceeds by the one
+    threshold the bucket may hold."""
     n = values.shape[0]
-    first, last = table[1], table[255]
+    last = buckets.shape[0] - 1
     for c in numba.prange((n + _CHUNK - 1) // _CHUNK):
         start = c * _CHUNK
         stop = min(n, start + _CHUNK)
         for i in range(start, stop):
             x = values[i]
-            if x != x:
-                out[i] = nan_byte
-            elif x < first:
-                out[i] = 0
-            elif x >= last:
-                out[i] = 255
-            else:
-                b = buckets[(bits[i] >> shift) - base]
-                while table[b + 1] <= x:
-                    b += 1
-                out[i] = b
+            k = min(max((bits[i] >> shift) - base, 0), last)
+            b = numba.int64(buckets[k])
+            b += table[b + 1] <= x
+            out[i] = b if x == x else nan_byte

@@ -12,10 +12,11 @@ threshold T_k, the smallest float64 x with f(x) >= k, and
 (in their bit order), evaluating the reference chain itself, so the table
 reproduces its rounding exactly (`reference_bytes` says how, given that
 NumPy's SIMD power and libm's can differ in the last bit).
-The kernel then finds each value's byte from its float bits: the top
-mantissa bits pick a bucket, whose first byte a second table holds, and one
-comparison (rarely two) with the next threshold finishes it, instead of a
-power per value: at 1920x1080 the reference chain takes about 200 ms of
+The kernel then finds each value's byte from its float bits: the exponent
+and the top mantissa bits pick a bucket (narrow enough to hold at most one
+threshold), whose first byte a second table holds, and one comparison with
+the next threshold finishes it, without a branch, instead of a power per
+value: at 1920x1080 the reference chain takes about 200 ms of
 NumPy temporaries on this machine, the table 27-46 ms (2 threads, with a
 test run beside it).
 
@@ -96,47 +97,64 @@ def _thresholds(exposure: float, tone: str, encoding: str, gamma: float) -> np.n
         reached = reference_bytes(_as_float(mid), output) >= k
         hi = np.where(open_ & reached, mid, hi)
         lo = np.where(open_ & ~reached, mid, lo)
-    table = np.empty(LEVELS + 1, dtype=np.float64)
+    table = np.empty(LEVELS + 2, dtype=np.float64)
     table[0] = -np.inf  # unused: the search counts thresholds 1..255
-    table[1:] = _as_float(hi)
+    table[1:LEVELS + 1] = _as_float(hi)
+    table[LEVELS + 1] = np.nan  # compares false: a count of 255 stays 255
     # The staircase holds at its edges: the float before each threshold has
     # the byte below it. (Elsewhere monotone steps keep it; the tests probe.)
-    before = reference_bytes(np.nextafter(table[1:], -np.inf), output)
-    if np.any(np.diff(table[1:]) <= 0) or np.any(before != k - 1) or np.any(reference_bytes(table[1:], output) != k):
+    steps = table[1:LEVELS + 1]
+    before = reference_bytes(np.nextafter(steps, -np.inf), output)
+    if np.any(np.diff(steps) <= 0) or np.any(before != k - 1) or np.any(reference_bytes(steps, output) != k):
         return None
     table.flags.writeable = False
     return table
 
 
 def thresholds(output: OutputSettings) -> np.ndarray | None:
-    """(256,) float64: entry k (1..255) is the smallest value whose byte is k
-    (entry 0 unused); None if the chain is not a staircase at its edges."""
+    """(257,) float64: entry k (1..255) is the smallest value whose byte is k
+    (entry 0 unused, entry 256 NaN); None if the chain is not a staircase at
+    its edges."""
     return _thresholds(float(output.exposure), output.tone, output.encoding, float(output.gamma))
 
 
-#: Mantissa bits of a value that pick its bucket: buckets 2^-10 wide relative
-#: to the value, narrower than the thresholds' spacing on the usual curves.
-BUCKET_BITS = 10
-#: A curve whose thresholds span so many octaves that the buckets would
-#: outgrow this is searched with fewer bits.
+#: Mantissa bits of a value that pick its bucket, tried from the fewest: the
+#: first count that leaves at most one threshold in every bucket is used.
+BUCKET_BITS = range(6, 17)
+#: Buckets at most (one byte each); a curve that needs more keeps the chain.
 MAX_BUCKETS = 1 << 20
 
 
 @functools.lru_cache(maxsize=16)
 def _buckets(exposure: float, tone: str, encoding: str, gamma: float):
-    """(buckets, base, shift) for `bytes_by_thresholds`: the count of thresholds
-    at or below the first float64 of every bucket from table[1]'s to table[255]'s."""
+    """(buckets, base, shift) for `bytes_by_thresholds`, or None: buckets[i]
+    is the number of thresholds below the first float64 of bucket i, for the
+    buckets from the one before table[1]'s to table[255]'s, each holding at
+    most one threshold."""
     table = _thresholds(exposure, tone, encoding, gamma)
+    if table is None:
+        return None
     ends = _as_ordered(table[[1, 255]])
-    bits = BUCKET_BITS
-    while bits > 0 and (ends[1] >> (52 - bits)) - (ends[0] >> (52 - bits)) + 1 > MAX_BUCKETS:
-        bits -= 1
-    shift = 52 - bits
-    base = int(ends[0] >> shift)
-    starts = _as_float((np.arange(base, int(ends[1] >> shift) + 1, dtype=np.int64) << shift))
-    counts = np.searchsorted(table[1:], starts, side="right").astype(np.uint8)  # 0..254: a small, cached table
-    counts.flags.writeable = False
-    return counts, base, shift
+    for bits in BUCKET_BITS:
+        shift = 52 - bits
+        base = int(ends[0] >> shift) - 1  # bucket 0 lies wholly below table[1]
+        size = int(ends[1] >> shift) - base + 1
+        if size > MAX_BUCKETS:
+            return None
+        starts = _as_float(np.arange(base, base + size, dtype=np.int64) << shift)
+        counts = np.searchsorted(table[1:LEVELS + 1], starts, side="right")
+        inside = np.append(np.diff(counts), LEVELS - counts[-1])
+        if inside.max() <= 1:
+            counts = counts.astype(np.uint8)  # 0..255: a small table that stays in the L1 cache
+            counts.flags.writeable = False
+            return counts, base, shift
+    return None
+
+
+@functools.lru_cache(maxsize=16)
+def _nan_byte(exposure: float, tone: str, encoding: str, gamma: float) -> int:
+    output = OutputSettings(exposure=exposure, tone=tone, encoding=encoding, gamma=gamma)
+    return int(reference_bytes(np.array([np.nan]), output)[0])
 
 
 def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray | None:
@@ -148,13 +166,16 @@ def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray 
 
     # Under NUMBA_DISABLE_JIT the kernel is a Python loop per value: the
     # chain's NumPy passes are faster then.
-    table = thresholds(output) if table_applies(output) and not numba.config.DISABLE_JIT else None
-    if table is None:
+    if not table_applies(output) or numba.config.DISABLE_JIT:
+        return None
+    key = (float(output.exposure), output.tone, output.encoding, float(output.gamma))
+    table, found = _thresholds(*key), _buckets(*key)
+    if table is None or found is None:
         return None
     rgb = np.ascontiguousarray(rgb_linear, dtype=np.float64)
     out = np.empty(rgb.shape, dtype=np.uint8)
-    nan_byte = int(reference_bytes(np.array([np.nan]), output)[0])
-    buckets, base, shift = _buckets(float(output.exposure), output.tone, output.encoding, float(output.gamma))
+    nan_byte = _nan_byte(*key)
+    buckets, base, shift = found
     values = rgb.reshape(-1)
     bytes_by_thresholds(values, values.view(np.int64), table, buckets, base, shift, nan_byte, out.reshape(-1))
     return out
