@@ -278,6 +278,16 @@ def _env(threads: int, **extra) -> dict:
     return env
 
 
+def typical_kernels() -> list[str]:
+    """The kernel groups a render of scenes/teapot.toml to a PNG loads (`pipeline.planned_kernels`)."""
+    import rasterizer as rz
+    from rasterizer.pipeline import planned_kernels
+    from rasterizer.plan import plan
+
+    scene = rz.load_scene(ROOT / "scenes" / "teapot.toml")
+    return list(planned_kernels(scene, plan(scene))) + ["8-bit encode (`image.uint8_table`)"]
+
+
 def teapot_process(threads: int, warm_runs: int, cold_runs: int) -> dict:
     """Wall time of `rasterizer render scenes/teapot.toml --size 512x512` as a new process."""
     exe = [sys.executable, "-m", "rasterizer", "render", str(ROOT / "scenes" / "teapot.toml"), "--size", "512x512",
@@ -559,6 +569,11 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
             rows.append(row)
     L.append(markdown_table(["threads", "shading"] + [g for g, _ in groups], rows))
     L.append("")
+    kernels = typical_kernels()
+    L.append(f"**Kernels a typical scene loads**: `scenes/teapot.toml` loads {len(kernels)} kernel groups, compiled on "
+             "the first run and loaded from Numba's cache after it: " + "; ".join(kernels) + ". With the shading "
+             "variant a run-time argument, every scene with the same visibility path, shading mode and precision "
+             "loads the same ones; `rasterizer warmup` compiles all of them ahead.\n")
     if teapot:
         w, c = teapot["warm_s"], teapot["cold_s"]
         L.append(

@@ -7,7 +7,20 @@ import numba
 from rasterizer.jit import jit
 
 #: Values per parallel chunk.
-_CHUNK = 1 << 14
+_CHUNK = 1 << 16
+
+
+@jit
+def _bytes_of_range(values, bits, table, buckets, base, shift, nan_byte, out, start, stop):
+    """`bytes_by_thresholds` for values[start:stop]: a plain loop of its own
+    (inside the parallel loop's body LLVM kept it scalar, four times slower)."""
+    last = buckets.shape[0] - 1
+    for i in range(start, stop):
+        x = values[i]
+        k = min(max((bits[i] >> shift) - base, 0), last)
+        b = numba.int64(buckets[k])
+        b += table[b + 1] <= x
+        out[i] = b if x == x else nan_byte
 
 
 @jit(parallel=True)
@@ -23,13 +36,6 @@ def bytes_by_thresholds(values, bits, table, buckets, base, shift, nan_byte, out
     bucket's first float64, which the value's own count exceeds by the one
     threshold the bucket may hold."""
     n = values.shape[0]
-    last = buckets.shape[0] - 1
     for c in numba.prange((n + _CHUNK - 1) // _CHUNK):
         start = c * _CHUNK
-        stop = min(n, start + _CHUNK)
-        for i in range(start, stop):
-            x = values[i]
-            k = min(max((bits[i] >> shift) - base, 0), last)
-            b = numba.int64(buckets[k])
-            b += table[b + 1] <= x
-            out[i] = b if x == x else nan_byte
+        _bytes_of_range(values, bits, table, buckets, base, shift, nan_byte, out, start, min(n, start + _CHUNK))
