@@ -297,11 +297,15 @@ def teapot_process(threads: int, warm_runs: int, cold_runs: int) -> dict:
         png = str(Path(tmp) / "t.png")
 
         def run(env):
+            # Python's bytecode cache on, as a pip-installed package has it
+            # (pip byte-compiles at install; PYTHONDONTWRITEBYTECODE would make
+            # every process compile the package's source again).
+            env.pop("PYTHONDONTWRITEBYTECODE", None)
             t = time.perf_counter()
             subprocess.run(exe + ["-o", png], env=env, check=True, capture_output=True)
             return time.perf_counter() - t
 
-        run(_env(threads))  # make sure the default cache is populated
+        run(_env(threads))  # make sure the Numba and bytecode caches are populated
         for _ in range(warm_runs):
             out["warm_s"].append(run(_env(threads)))
         for k in range(cold_runs):
@@ -449,7 +453,8 @@ def plot_scaling(runs: list[dict], quick: bool, img_dir: Path) -> dict:
     return {"slopes": slopes, "images": [tri_png, px_png]}
 
 
-def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elapsed) -> None:
+def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elapsed,
+                 raw_process_command: str | None = None) -> None:
     from benchmarks.common import markdown_table
 
     sizes = QUICK_SIZES if quick else S.SIZES
@@ -578,7 +583,9 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         w, c = teapot["warm_s"], teapot["cold_s"]
         L.append(
             f"**Process wall time**, `{teapot['command']}` (a new Python process: interpreter start, imports, scene "
-            f"load, kernel cache load or compile, render, PNG write; NUMBA_NUM_THREADS={teapot['threads']}): "
+            f"load, kernel cache load or compile, render, PNG write; NUMBA_NUM_THREADS={teapot['threads']}; Python's "
+            f"bytecode cache on, as after `pip install`"
+            + (f"; measured again by `{raw_process_command}`" if raw_process_command else "") + "): "
             f"warm Numba cache **{statistics.median(w):.2f} s** (median of {len(w)}: "
             + ", ".join(f"{x:.2f}" for x in w) + f"), cold cache (NUMBA_CACHE_DIR an empty temporary directory) "
             f"**{statistics.median(c):.1f} s** (median of {len(c)}: " + ", ".join(f"{x:.1f}" for x in c) + ").\n")
@@ -763,6 +770,9 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "performance.md")
     ap.add_argument("--only", default=None, help="only cases whose name contains this (development)")
     ap.add_argument("--no-process", action="store_true", help="skip the teapot process and peak memory runs")
+    ap.add_argument("--process-only", type=Path, default=None, metavar="JSON",
+                    help="measure only the teapot process and peak memory again, into a previous run's raw "
+                         "results (docs/performance.json), and re-write the report")
     ap.add_argument("--report-from", type=Path, default=None,
                     help="re-write the report from a previous run's raw results (docs/performance.json)")
     ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
@@ -774,11 +784,21 @@ def main(argv=None):
         run_worker(args.worker, args.quick, frames, args.json, args.only)
         return
 
+    if args.process_only is not None:
+        raw = json.loads(args.process_only.read_text())
+        tmax = max(r["threads"] for r in raw["runs"])
+        raw["teapot"] = teapot_process(tmax, warm_runs=5, cold_runs=1 if raw["quick"] else 3)
+        mc = memory_case(raw["quick"])
+        raw["memory"] = {"case": mc.name, "threads": tmax, "ours": peak_memory(mc, tmax, "ours"),
+                         "peer": peak_memory(mc, tmax, "peer")}
+        raw["process_command"] = f"python -m benchmarks.performance --process-only {args.process_only}"
+        args.process_only.write_text(json.dumps(raw, indent=1) + "\n")
+        args.report_from = args.process_only
     if args.report_from is not None:
         raw = json.loads(args.report_from.read_text())
         scaling = plot_scaling(raw["runs"], raw["quick"], args.out.parent / "img")
         write_report(args.out, raw["runs"], raw["teapot"], raw["memory"], scaling, raw["quick"], raw["command"],
-                     raw["elapsed_s"])
+                     raw["elapsed_s"], raw.get("process_command"))
         print(f"re-wrote {args.out} from {args.report_from}")
         return
 

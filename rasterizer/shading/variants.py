@@ -2,11 +2,11 @@
 
 The render plan (`rasterizer.plan`) decides which terms can contribute;
 `variant_flags` turns that into a bit set passed to the shading kernels
-(Numba and NumPy alike) as a plain run-time int. The kernels branch on it
-once per batch of points, material and light, outside the per-point loops
-(LLVM unswitches the loops on these loop-invariant tests), so a
-switched-off term costs nothing per pixel and one compiled kernel serves
-every variant. (Until issue 15 the bits were a compile-time literal, one
+(Numba and NumPy alike) as a plain run-time int. The kernels test its bits
+per batch of points, material and light, some inside the per-point loops;
+each test has one outcome for the whole render (a perfectly predicted
+branch), so a switched-off term is skipped, never evaluated, and one
+compiled kernel serves every variant. (Until issue 15 the bits were a compile-time literal, one
 compile of the whole shading kernel, 20-50 s, per variant a scene used,
 for no speed measurable against the machine's noise: docs/architecture.md.)
 
