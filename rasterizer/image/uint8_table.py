@@ -128,7 +128,7 @@ MAX_BUCKETS = 1 << 20
 @functools.lru_cache(maxsize=16)
 def _buckets(exposure: float, tone: str, encoding: str, gamma: float):
     """(buckets, base, shift) for `bytes_by_thresholds`, or None: buckets[i]
-    is the number of thresholds below the first float64 of bucket i, for the
+    is the number of thresholds at or below the first float64 of bucket i, for the
     buckets from the one before table[1]'s to table[255]'s, each holding at
     most one threshold."""
     table = _thresholds(exposure, tone, encoding, gamma)
@@ -160,9 +160,9 @@ def _nan_byte(exposure: float, tone: str, encoding: str, gamma: float) -> int:
 def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray | None:
     """(H, W, 3) uint8 of linear radiance through `thresholds(output)`, or
     None where the table does not apply (`table_applies`, `thresholds`)."""
-    from rasterizer.image.uint8_kernels import bytes_by_thresholds
-
     import numba
+
+    from rasterizer.image.uint8_kernels import bytes_by_thresholds
 
     # Under NUMBA_DISABLE_JIT the kernel is a Python loop per value: the
     # chain's NumPy passes are faster then.
