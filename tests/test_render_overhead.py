@@ -140,3 +140,22 @@ def test_hash_memo_follows_the_scene_object():
     assert a is not b and digest.scene_hash(a) == digest.scene_hash(b)
     moved = dict(d, objects=[{**d["objects"][0], "transform": {"translate": [0, 0, 1]}}])
     assert digest.scene_hash(scene_from_dict(moved)) != digest.scene_hash(a)
+
+
+def test_hash_memo_of_a_scene_object_depends_on_the_scene_folder(tmp_path):
+    # A mesh file's path is hashed relative to the scene's folder: the same
+    # SceneObject in a Scene read from elsewhere must not reuse the memo.
+    import dataclasses
+
+    import rasterizer as rz
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "a" / "m.toml").write_text('[[objects]]\nfile = "tri.obj"\n')
+    scene = rz.load_scene(tmp_path / "a" / "m.toml")
+    assert scene.objects[0].mesh.kind == "file"
+    elsewhere = dataclasses.replace(scene, base_dir=tmp_path)
+    first, second = digest.scene_hash(scene), digest.scene_hash(elsewhere)
+    fresh = dataclasses.replace(elsewhere, objects=tuple(dataclasses.replace(o) for o in elsewhere.objects))
+    assert first != second and second == digest.scene_hash(fresh)
+    assert '"@file":"a/tri.obj"' in digest.canonical_json(elsewhere)

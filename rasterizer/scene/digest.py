@@ -90,7 +90,7 @@ class _IdentityMemo:
 
 
 _scene_hashes = _IdentityMemo()
-#: The canonical text of each SceneObject (the part that holds meshes).
+#: The canonical text of each SceneObject (the part that holds meshes), per scene folder.
 _object_texts = _IdentityMemo()
 
 
@@ -104,16 +104,20 @@ def _text(value: Any, base_dir: Path | None) -> str:
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         name = type(value).__name__
         if name == "SceneObject":
-            known = _object_texts.get(value)
-            if known is not None:
-                return known
+            # Per scene folder: a mesh file's path is written relative to it.
+            texts = _object_texts.get(value)
+            if texts is not None and base_dir in texts:
+                return texts[base_dir]
         skip = _EXCLUDED_FIELDS.get(name, ())
         items = [("@type", json.dumps(name, ensure_ascii=False))]
         items += [(f.name, _text(getattr(value, f.name), base_dir)) for f in dataclasses.fields(value)
                   if f.name not in skip]
         text = _object(items)
         if name == "SceneObject":
-            _object_texts.put(value, text)
+            if texts is None:
+                texts = {}
+                _object_texts.put(value, texts)
+            texts[base_dir] = text
         return text
     if isinstance(value, np.ndarray):
         a = np.ascontiguousarray(value)
