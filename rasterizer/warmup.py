@@ -95,6 +95,11 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     start = time.perf_counter()
     warm_front_end()
     with _loading():
+        if precision != "float64" and VISIBILITY_PASSES[method].needs_screen:
+            from rasterizer.frontend.screen import load_view_kernels
+            from rasterizer.shading.float32 import shading_dtype
+
+            load_view_kernels(shading_dtype(precision))  # the view-space pass in the shading float type
         for kernel in VISIBILITY_PASSES[method].kernels(mode, variant, fused, precision):
             kernel.load()
     _done.add(key)

@@ -89,16 +89,30 @@ def scene_screen_triangles(scene) -> ScreenTriangles:
                             Viewport(settings.width * s, settings.height * s), "numpy")
 
 
+_TINY_POSITIONS = np.array([[0.0, 0.0, -2.0], [1.0, 0.0, -2.0], [0.0, 1.0, -2.0], [0.0, 0.0, 5.0]])
+
+
+def _tiny_clip_from_world() -> np.ndarray:
+    m = np.eye(4)
+    m[3] = [0.0, 0.0, -1.0, 0.0]
+    return m
+
+
 def load_kernels() -> None:
     """Compile (or load from Numba's cache) the Numba front end and the
-    view-space pass, on one triangle inside the view and one crossing the
-    near plane (so the clipping path is loaded too)."""
+    float64 view-space pass, on one triangle inside the view and one
+    crossing the near plane (so the clipping path is loaded too)."""
+    clip_from_world = _tiny_clip_from_world()
+    vertices = transform_vertices(clip_from_world, _TINY_POSITIONS, 2, 2)
+    setup_vertices(vertices, np.array([[0, 1, 2], [0, 1, 3]]), np.zeros(2, bool))
+    load_view_kernels(np.float64)
+
+
+def load_view_kernels(dtype) -> None:
+    """Compile (or load) the view-space pass writing `dtype` (the shading
+    precision's float type: float32 only for `shading_precision = "float32"`,
+    so a float64 scene's first run does not compile it)."""
     from rasterizer.frontend.view_space import view_attributes
 
-    positions = np.array([[0.0, 0.0, -2.0], [1.0, 0.0, -2.0], [0.0, 1.0, -2.0], [0.0, 0.0, 5.0]])
-    clip_from_world = np.eye(4)
-    clip_from_world[3] = [0.0, 0.0, -1.0, 0.0]
-    vertices = transform_vertices(clip_from_world, positions, 2, 2)
-    setup_vertices(vertices, np.array([[0, 1, 2], [0, 1, 3]]), np.zeros(2, bool))
-    for dtype in (np.float64, np.float32):  # view-space attributes, in either shading precision
-        view_attributes(clip_from_world, positions, positions, np.empty((4, 3), dtype), np.empty((4, 3), dtype))
+    p = _TINY_POSITIONS
+    view_attributes(_tiny_clip_from_world(), p, p, np.empty((4, 3), dtype), np.empty((4, 3), dtype))
