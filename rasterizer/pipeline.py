@@ -44,12 +44,12 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     with frame.stage("resolve"):
         visibility.resolve(frame)
         prepare.downsample(frame)
-        frame.stats.update(visibility.summary(frame))
+        summary = visibility.summary(frame)  # read before the buffers it counts are released
         # Freeing the per-frame buffers (screen triangles, fragments) takes
         # time in proportion to the scene; it belongs to a timed stage, not
         # to the untimed rest of render().
         frame.release_intermediates()
-    return _finish(frame)
+    return _finish(frame, summary)
 
 
 def _begin(scene: Scene, aovs: tuple[str, ...], prune: bool, progress: Progress | None) -> Frame:
@@ -57,11 +57,12 @@ def _begin(scene: Scene, aovs: tuple[str, ...], prune: bool, progress: Progress 
     return Frame(scene=scene, aovs=aovs, prune=prune, stats=stats, clock=StageClock(stats["time"], progress))
 
 
-def _finish(frame: Frame) -> Result:
+def _finish(frame: Frame, summary: dict) -> Result:
     stats = frame.stats
     stats.update(frame.pass_stats)
     stats.update(frame.shade_stats)
     stats["plan"] = frame.plan.as_dict()
+    stats.update(summary)
     stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)
     return Result(rgb=frame.rgb, depth=frame.depth, face=frame.face, stats=stats, output=frame.settings.output,
                   normal=frame.normal)
