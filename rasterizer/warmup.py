@@ -23,8 +23,20 @@ import time
 from rasterizer.shading.variants import ALL
 
 _done: set = set()
-#: Called once, from a timer thread, when loading kernels has taken longer
-#: than a cache load does: they are being compiled (`compile_notice`).
+class _Notice:
+    """A callback to call once, from a timer thread, when loading kernels
+    takes longer than a cache load does: they are being compiled."""
+
+    def __init__(self, callback, after_s: float):
+        self.callback, self.after_s, self.fired = callback, after_s, False
+
+    def fire(self) -> None:
+        if not self.fired:
+            self.fired = True
+            self.callback()
+
+
+#: The notice of the innermost `compile_notice` block, if any.
 _notice: list = []
 
 #: Seconds after which a kernel load counts as a compile (a warm cache loads
@@ -37,27 +49,21 @@ def compile_notice(callback, after_s: float = COMPILE_NOTICE_AFTER_S):
     """Within the block, `callback()` is called once (from a timer thread) if
     compiling or loading kernels takes longer than `after_s`: a cold cache,
     so the caller can say why the first run waits."""
-    _notice[:] = [callback, after_s, False]
+    _notice.append(_Notice(callback, after_s))
     try:
         yield
     finally:
-        _notice.clear()
+        _notice.pop()
 
 
 @contextlib.contextmanager
 def _loading():
     """Times a kernel load against `compile_notice`'s threshold."""
-    if not _notice or _notice[2]:
+    notice = _notice[-1] if _notice else None
+    if notice is None or notice.fired:
         yield
         return
-    callback, after_s = _notice[0], _notice[1]
-
-    def fire():
-        if _notice and not _notice[2]:
-            _notice[2] = True
-            callback()
-
-    timer = threading.Timer(after_s, fire)
+    timer = threading.Timer(notice.after_s, notice.fire)
     timer.daemon = True
     timer.start()
     try:
