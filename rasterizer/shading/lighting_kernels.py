@@ -48,10 +48,12 @@ BATCH_ROWS = 9
 # Scratch rows: unit normal, unit V, N.V, fog factor and depth cue; the
 # current light's unit L, its distance, attenuation, N.L and Lambert term;
 # the specular lobe (its base, then the lobe itself), the halfway vector,
-# and the flag of points outside `unit`'s direct range.
+# the flag of points outside `unit`'s direct range, and the light's sum
+# before attenuation.
 NX, NY, NZ, VX, VY, VZ, NDV, FOG, CUE = range(9)
 LX, LY, LZ, DL, ATT, NDL, DIFF, BASE, SPEC, HX, HY, HZ, OUT = range(9, 22)
-N_SCRATCH = 22
+SUM_R, SUM_G, SUM_B = range(22, 25)
+N_SCRATCH = 25
 
 
 @jit
@@ -124,10 +126,14 @@ def light_points(n, batch, m, lighting, variant, scratch):
 
     # Emission, then the fog factor of the eye distance (seed 000, 003).
     e_r, e_g, e_b = mats[m, tb.M_EMISSION], mats[m, tb.M_EMISSION + 1], mats[m, tb.M_EMISSION + 2]
-    for k in range(n):
-        if variant & vr.EMISSION:
+    # Every test of the variant's bits sits outside the point loops, so each
+    # loop is straight-line code LLVM vectorizes (a bit tested inside one
+    # kept it scalar: about 6% of a full-screen Phong frame).
+    if variant & vr.EMISSION:
+        for k in range(n):
             out_r[k], out_g[k], out_b[k] = e_r + px[k] * 0.0, e_g + px[k] * 0.0, e_b + px[k] * 0.0
-        else:
+    else:
+        for k in range(n):
             out_r[k], out_g[k], out_b[k] = px[k] * 0.0, px[k] * 0.0, px[k] * 0.0
     fog_mode = int(env[tb.E_FOG_MODE]) if variant & vr.FOG else fg.FOG_NONE
     blend = fog_mode != fg.FOG_NONE and env[tb.E_FOG_APPLY] == fg.FOG_BLEND
@@ -189,40 +195,47 @@ def light_points(n, batch, m, lighting, variant, scratch):
         if specular and cook_torrance:
             _cook_torrance_pass(n, alpha, beckmann, s)
 
-        # The light's sum, in illuminate's order: diffuse, ambient, specular.
+        # The light's sum, in illuminate's order: diffuse, ambient, specular,
+        # one pass per term through the SUM rows (the same operations on the
+        # same values as one expression per point).
         d_r, d_g, d_b = lights[i, tb.L_DIFFUSE], lights[i, tb.L_DIFFUSE + 1], lights[i, tb.L_DIFFUSE + 2]
         a_r, a_g, a_b = lights[i, tb.L_AMBIENT], lights[i, tb.L_AMBIENT + 1], lights[i, tb.L_AMBIENT + 2]
         s_r, s_g, s_b = lights[i, tb.L_SPECULAR], lights[i, tb.L_SPECULAR + 1], lights[i, tb.L_SPECULAR + 2]
         fresnel = variant & vr.FRESNEL_WEIGHT and fresnel_weight and not cook_torrance
         for k in range(n):
-            cue, diff, att = s[CUE, k], s[DIFF, k], s[ATT, k]
-            lit_r = cue * (kd_r * diff * d_r)
-            lit_g = cue * (kd_g * diff * d_g)
-            lit_b = cue * (kd_b * diff * d_b)
-            if variant & vr.AMBIENT:
-                lit_r = ka_r * a_r + lit_r
-                lit_g = ka_g * a_g + lit_g
-                lit_b = ka_b * a_b + lit_b
-            if specular:
-                spec = s[SPEC, k]
-                if cook_torrance:
-                    # SPEC holds the lobe, BASE Schlick's weight of V.H.
-                    w = s[BASE, k]
-                    sr = (f0_r + (1.0 - f0_r) * w) * spec
-                    sg = (f0_g + (1.0 - f0_g) * w) * spec
-                    sb = (f0_b + (1.0 - f0_b) * w) * spec
-                elif fresnel:
-                    sr = md.specular_weight_fresnel(ks_r, s[NDL, k]) * spec
-                    sg = md.specular_weight_fresnel(ks_g, s[NDL, k]) * spec
-                    sb = md.specular_weight_fresnel(ks_b, s[NDL, k]) * spec
-                else:
-                    sr, sg, sb = ks_r * spec, ks_g * spec, ks_b * spec
-                lit_r = lit_r + cue * (sr * s_r)
-                lit_g = lit_g + cue * (sg * s_g)
-                lit_b = lit_b + cue * (sb * s_b)
-            out_r[k] = out_r[k] + att * lit_r
-            out_g[k] = out_g[k] + att * lit_g
-            out_b[k] = out_b[k] + att * lit_b
+            cue, diff = s[CUE, k], s[DIFF, k]
+            s[SUM_R, k] = cue * (kd_r * diff * d_r)
+            s[SUM_G, k] = cue * (kd_g * diff * d_g)
+            s[SUM_B, k] = cue * (kd_b * diff * d_b)
+        if variant & vr.AMBIENT:
+            for k in range(n):
+                s[SUM_R, k] = ka_r * a_r + s[SUM_R, k]
+                s[SUM_G, k] = ka_g * a_g + s[SUM_G, k]
+                s[SUM_B, k] = ka_b * a_b + s[SUM_B, k]
+        if specular and cook_torrance:
+            # SPEC holds the lobe, BASE Schlick's weight of V.H.
+            for k in range(n):
+                cue, spec, w = s[CUE, k], s[SPEC, k], s[BASE, k]
+                s[SUM_R, k] = s[SUM_R, k] + cue * (((f0_r + (1.0 - f0_r) * w) * spec) * s_r)
+                s[SUM_G, k] = s[SUM_G, k] + cue * (((f0_g + (1.0 - f0_g) * w) * spec) * s_g)
+                s[SUM_B, k] = s[SUM_B, k] + cue * (((f0_b + (1.0 - f0_b) * w) * spec) * s_b)
+        elif specular and fresnel:
+            for k in range(n):
+                cue, spec, ndl = s[CUE, k], s[SPEC, k], s[NDL, k]
+                s[SUM_R, k] = s[SUM_R, k] + cue * ((md.specular_weight_fresnel(ks_r, ndl) * spec) * s_r)
+                s[SUM_G, k] = s[SUM_G, k] + cue * ((md.specular_weight_fresnel(ks_g, ndl) * spec) * s_g)
+                s[SUM_B, k] = s[SUM_B, k] + cue * ((md.specular_weight_fresnel(ks_b, ndl) * spec) * s_b)
+        elif specular:
+            for k in range(n):
+                cue, spec = s[CUE, k], s[SPEC, k]
+                s[SUM_R, k] = s[SUM_R, k] + cue * ((ks_r * spec) * s_r)
+                s[SUM_G, k] = s[SUM_G, k] + cue * ((ks_g * spec) * s_g)
+                s[SUM_B, k] = s[SUM_B, k] + cue * ((ks_b * spec) * s_b)
+        for k in range(n):
+            att = s[ATT, k]
+            out_r[k] = out_r[k] + att * s[SUM_R, k]
+            out_g[k] = out_g[k] + att * s[SUM_G, k]
+            out_b[k] = out_b[k] + att * s[SUM_B, k]
     if blend:
         _blend_pass(n, out_r, out_g, out_b, s[FOG], fog_r, fog_g, fog_b)
 
