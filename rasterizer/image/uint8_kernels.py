@@ -12,8 +12,10 @@ _CHUNK = 1 << 16
 
 @jit
 def _bytes_of_range(values, bits, table, buckets, base, shift, nan_byte, out, start, stop):
-    """`bytes_by_thresholds` for values[start:stop]: a plain loop of its own
-    (inside the parallel loop's body LLVM kept it scalar, four times slower)."""
+    """`bytes_by_thresholds` for values[start:stop]: a plain loop of its own.
+    Written inline in the parallel loop's body the same loop ran slower
+    (28 against 17 ms for a 1920x1080 image at 2 threads, both compiled in
+    one process and timed alternately)."""
     last = buckets.shape[0] - 1
     for i in range(start, stop):
         x = values[i]

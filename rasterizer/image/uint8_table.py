@@ -17,8 +17,8 @@ and the top mantissa bits pick a bucket (narrow enough to hold at most one
 threshold), whose first byte a second table holds, and one comparison with
 the next threshold finishes it, without a branch, instead of a power per
 value: at 1920x1080 the reference chain takes about 200 ms of
-NumPy temporaries on this machine, the table 27-46 ms (2 threads, with a
-test run beside it).
+NumPy temporaries on this machine, the table 13 ms at 2 threads and 37 ms
+at 1 (docs/performance.md, "of which encode").
 
 `tests/test_uint8_table.py` compares the two on random values, on the floats
 next to every threshold and on NaN, infinities, signed zeros, negative and

@@ -127,8 +127,8 @@ def light_points(n, batch, m, lighting, variant, scratch):
     # Emission, then the fog factor of the eye distance (seed 000, 003).
     e_r, e_g, e_b = mats[m, tb.M_EMISSION], mats[m, tb.M_EMISSION + 1], mats[m, tb.M_EMISSION + 2]
     # Every test of the variant's bits sits outside the point loops, so each
-    # loop is straight-line code LLVM vectorizes (a bit tested inside one
-    # kept it scalar: about 6% of a full-screen Phong frame).
+    # loop is straight-line code (docs/architecture.md, "The plan and kernel
+    # variants", on what the run-time variant costs).
     if variant & vr.EMISSION:
         for k in range(n):
             out_r[k], out_g[k], out_b[k] = e_r + px[k] * 0.0, e_g + px[k] * 0.0, e_b + px[k] * 0.0
