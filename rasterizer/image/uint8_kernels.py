@@ -11,13 +11,14 @@ _CHUNK = 1 << 16
 
 
 @jit
-def _bytes_of_range(values, bits, table, buckets, base, shift, nan_byte, out, start, stop):
-    """`bytes_by_thresholds` for values[start:stop]: a plain loop of its own.
-    Written inline in the parallel loop's body the same loop ran slower
-    (28 against 17 ms for a 1920x1080 image at 2 threads, both compiled in
-    one process and timed alternately)."""
+def _bytes_of_range(values, bits, table, buckets, base, shift, nan_byte, out):
+    """`bytes_by_thresholds` for one chunk, given as slices: the loop index
+    runs from 0, so Numba's wraparound of negative indices drops out and
+    LLVM compiles a tight loop. Indexing the whole arrays from `start`
+    instead took 21.8 against 7.5 ms for a 1920x1080 image at 1 thread
+    (both compiled in one process, medians of 21 calls)."""
     last = buckets.shape[0] - 1
-    for i in range(start, stop):
+    for i in range(values.shape[0]):
         x = values[i]
         k = min(max((bits[i] >> shift) - base, 0), last)
         b = numba.int64(buckets[k])
@@ -40,4 +41,5 @@ def bytes_by_thresholds(values, bits, table, buckets, base, shift, nan_byte, out
     n = values.shape[0]
     for c in numba.prange((n + _CHUNK - 1) // _CHUNK):
         start = c * _CHUNK
-        _bytes_of_range(values, bits, table, buckets, base, shift, nan_byte, out, start, min(n, start + _CHUNK))
+        stop = min(n, start + _CHUNK)
+        _bytes_of_range(values[start:stop], bits[start:stop], table, buckets, base, shift, nan_byte, out[start:stop])

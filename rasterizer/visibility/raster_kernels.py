@@ -78,9 +78,10 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
         # Each band clears its own rows (the buffers may come uninitialized):
         # no separate pass over the frame, and the rows are in cache after.
         for row in range(row_lo, min(row_hi + 1, height)):
+            depth_row, tri_row = depth[row], tri[row]
             for col in range(width):
-                depth[row, col] = np.inf
-                tri[row, col] = -1
+                depth_row[col] = np.inf
+                tri_row[col] = -1
         count = 0
         for i in range(band_start[band], band_start[band + 1]):
             t = ids[i]
@@ -107,13 +108,17 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                 lo2, hi2 = span_columns(e2, step2, bias[t, 2], c0, c1)
                 lo = max(lo0, max(lo1, lo2))
                 hi = min(hi0, min(hi1, hi2))
-                for col in range(lo, hi + 1):
-                    k = col - c0
+                # The span through slices indexed from 0 (no wraparound of
+                # negative indices): LLVM vectorizes the depth test.
+                depth_span, tri_span = depth[row, lo:hi + 1], tri[row, lo:hi + 1]
+                k0 = lo - c0
+                for j in range(hi + 1 - lo):
+                    k = k0 + j
                     d = screen_depth(e0 + k * step0, e1 + k * step1, e2 + k * step2, z0, z1, z2, a)
-                    count += 1
-                    if d < depth[row, col]:
-                        depth[row, col] = d
-                        tri[row, col] = t
+                    if d < depth_span[j]:
+                        depth_span[j] = d
+                        tri_span[j] = t
+                count += max(hi + 1 - lo, 0)
         tests[band] = count
     return tests
 
