@@ -173,7 +173,9 @@ def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray 
     if table is None or found is None:
         return None
     rgb = np.ascontiguousarray(rgb_linear, dtype=np.float64)
-    out = np.empty(rgb.shape, dtype=np.uint8)
+    from rasterizer import frame_buffers
+
+    out = frame_buffers.empty(rgb.shape, np.uint8)  # every value is written
     nan_byte = _nan_byte(*key)
     buckets, base, shift = found
     values = rgb.reshape(-1)

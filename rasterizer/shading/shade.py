@@ -198,10 +198,12 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
     from rasterizer.shading import shade_kernels as k
 
     height, width = ids.shape
-    rgb = np.empty((height, width, 3))
+    from rasterizer import frame_buffers
+
+    rgb = frame_buffers.empty((height, width, 3), np.float64)  # every pixel is written
     depth_known = depth is not None
-    depth = np.empty((height, width)) if depth is None else depth
-    face = np.empty((height, width), dtype=np.int64)
+    depth = frame_buffers.empty((height, width), np.float64) if depth is None else depth
+    face = frame_buffers.empty((height, width), np.int64)
     s = inputs
     options = Options(np.ascontiguousarray(s.background, dtype=np.float64), depth_known)
     triangles, vertices, lighting = s.kernel_bundles()

@@ -139,14 +139,31 @@ def _empty_pixel(row, col, background, rgb, depth, face):
 
 
 @jit
-def next_run(ids, row, col, background, rgb, depth, face):
+def _empty_pixels(row, start, end, background, depth_known, rgb, depth, face):
+    """Pixels start .. end-1 of a row, which nothing covers (`_empty_pixel`;
+    with `depth_known` the fill's depth there is inf already), through
+    `run_outputs`' slices, so the stores vectorize. These loops are bound by
+    memory, not arithmetic: each byte not written is time saved."""
+    rgb_run, depth_run, face_run = run_outputs(rgb, depth, face, row, start, end)
+    r, g, b = background[0], background[1], background[2]
+    for k in range(end - start):
+        rgb_run[3 * k], rgb_run[3 * k + 1], rgb_run[3 * k + 2] = r, g, b
+        face_run[k] = -1
+    if not depth_known:
+        for k in range(end - start):
+            depth_run[k] = np.inf
+
+
+@jit
+def next_run(ids, row, col, background, depth_known, rgb, depth, face):
     """From `col` on, write the empty pixels of the row (background, inf, -1)
     and return (start, end) of the next run of one screen triangle, or
     (width, width) at the end of the row."""
     width = ids.shape[1]
+    start = col
     while col < width and ids[row, col] < 0:
-        _empty_pixel(row, col, background, rgb, depth, face)
         col += 1
+    _empty_pixels(row, start, col, background, depth_known, rgb, depth, face)
     if col == width:
         return col, col
     return col, run_end(ids, row, col)
@@ -173,7 +190,7 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
         batch, group, scratch, cols, rows_m, picked = batch_buffers()
         out = rgb[row]
         count = 0
-        col, end = next_run(ids, row, 0, background, rgb, depth, face)
+        col, end = next_run(ids, row, 0, background, depth_known, rgb, depth, face)
         while col < width:
             t = ids[row, col]
             run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
@@ -194,7 +211,7 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
                 if count == CHUNK:
                     light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
                     count = 0
-            col, end = next_run(ids, row, end, background, rgb, depth, face)
+            col, end = next_run(ids, row, end, background, depth_known, rgb, depth, face)
         if count > 0:
             light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
 
@@ -270,7 +287,7 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
     background, depth_known = options.background, options.depth_known
     height, width = ids.shape
     for row in numba.prange(height):
-        col, end = next_run(ids, row, 0, background, rgb, depth, face)
+        col, end = next_run(ids, row, 0, background, depth_known, rgb, depth, face)
         while col < width:
             t = ids[row, col]
             run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
@@ -292,7 +309,7 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
                 rgb_run[3 * k + 1] = mix3(w0, w1, w2, g0, g1, g2)
                 rgb_run[3 * k + 2] = mix3(w0, w1, w2, b0, b1, b2)
                 face_run[k] = f
-            col, end = next_run(ids, row, end, background, rgb, depth, face)
+            col, end = next_run(ids, row, end, background, depth_known, rgb, depth, face)
 
 
 @jit(parallel=True)

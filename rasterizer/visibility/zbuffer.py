@@ -45,8 +45,10 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba"):
     if backend == "numba":
         from rasterizer.visibility import raster_kernels as raster
 
-        depth = np.empty((height, width), dtype=np.float64)  # the fill clears it band by band
-        tri = np.empty((height, width), dtype=np.int64)
+        from rasterizer import frame_buffers
+
+        depth = frame_buffers.empty((height, width), np.float64)  # the fill clears it band by band
+        tri = frame_buffers.empty((height, width), np.int64)
         n_bands = (height + raster.ROWS_PER_BAND - 1) // raster.ROWS_PER_BAND
         tests = int(
             raster.zbuffer_fill(
