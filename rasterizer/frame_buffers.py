@@ -13,8 +13,9 @@ arrays can serve a later frame.
 kept array of that shape and type that no one else references (CPython's
 reference count says so: a caller's result, or any view of it, a PIL image
 sharing it, keeps it referenced), and otherwise allocates and keeps the new
-one, up to `KEEP` per shape and type (two, so a loop that renders frame n + 1
-while still holding frame n alternates between two sets). The pool is
+one, up to `KEEP` per shape and type (three: a loop renders frame n + 1
+while it still holds frame n, and the fill's triangle ids and the face ids
+share a shape and type). The pool is
 bounded by `MAX_BYTES` in all, the least recently used shapes dropped first.
 The values an array held before are never read: every kernel that takes an
 `empty` buffer writes every element, as with `np.empty`.
@@ -35,7 +36,7 @@ import numpy as np
 #: Smaller arrays come from np.empty (the allocator reuses small blocks itself).
 MIN_BYTES = 1 << 20
 #: Arrays kept per shape and type.
-KEEP = 2
+KEEP = 3
 #: Bytes kept in all (least recently used shapes dropped first).
 MAX_BYTES = 1 << 30
 

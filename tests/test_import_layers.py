@@ -2,7 +2,7 @@
 anywhere, and no import from a lower layer to a higher one.
 
 Layers, bottom to top (DESIGN section 2, docs/architecture.md "Layers"):
-base (conventions, the jit helpers, the lazy package root, and the
+base (conventions, the jit helpers, the frame buffers, the lazy package root, and the
 polygon-mesh math that the OBJ import and geometry share) -> scene ->
 geometry -> front end -> visibility -> shading -> image -> pipeline (plan,
 passes, warm-up, result) -> cli. Every import counts, including the ones
@@ -22,6 +22,7 @@ LAYERS = {
     "rasterizer": 0,
     "rasterizer.conventions": 0,
     "rasterizer.jit": 0,
+    "rasterizer.frame_buffers": 0,  # per-frame arrays that visibility, shading and image allocate
     # Polygon-mesh math (Mesh, its assembly, Newell normals, triangulation):
     # it imports nothing above the base, and the OBJ import of the scene
     # layer needs whole-mesh normals from it.
