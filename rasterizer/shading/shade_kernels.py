@@ -141,17 +141,16 @@ def _empty_pixel(row, col, background, rgb, depth, face):
 @jit
 def _empty_pixels(row, start, end, background, depth_known, rgb, depth, face):
     """Pixels start .. end-1 of a row, which nothing covers (`_empty_pixel`;
-    with `depth_known` the fill's depth there is inf already), through
-    `run_outputs`' slices, so the stores vectorize. These loops are bound by
-    memory, not arithmetic: each byte not written is time saved."""
-    rgb_run, depth_run, face_run = run_outputs(rgb, depth, face, row, start, end)
+    with `depth_known` the fill's depth there is inf already). Bound by
+    memory, so a plain loop: through `run_outputs`' slices it measured no
+    faster and its compile added about 2 s to a first run (the reshape and
+    slicing implementations, in the Phong kernel too)."""
     r, g, b = background[0], background[1], background[2]
-    for k in range(end - start):
-        rgb_run[3 * k], rgb_run[3 * k + 1], rgb_run[3 * k + 2] = r, g, b
-        face_run[k] = -1
-    if not depth_known:
-        for k in range(end - start):
-            depth_run[k] = np.inf
+    for c in range(start, end):
+        rgb[row, c, 0], rgb[row, c, 1], rgb[row, c, 2] = r, g, b
+        face[row, c] = -1
+        if not depth_known:
+            depth[row, c] = np.inf
 
 
 @jit
