@@ -7,7 +7,8 @@ kernels when something is rendered. So `import rasterizer` costs nothing,
 imports Numba.
 """
 
-__all__ = ["load_scene", "scene_from_dict", "render", "Result", "SceneError"]
+__all__ = ["load_scene", "scene_from_dict", "render", "render_many", "sweep_jobs", "frame_jobs", "Job", "Result",
+           "SceneError"]
 __version__ = "0.1.0"
 
 # Public name -> the module that defines it.
@@ -16,6 +17,10 @@ _LAZY = {
     "scene_from_dict": "rasterizer.scene",
     "SceneError": "rasterizer.scene",
     "render": "rasterizer.pipeline",
+    "render_many": "rasterizer.jobs",
+    "Job": "rasterizer.jobs",
+    "sweep_jobs": "rasterizer.jobs",
+    "frame_jobs": "rasterizer.jobs",
     "Result": "rasterizer.result",
 }
 

@@ -7,8 +7,10 @@ commands, and the render pipeline (Numba) only inside `render`.
 
 Exit codes follow BSD sysexits so scripts can tell failures apart:
 0 ok, 2 usage (argparse), 65 invalid scene or override (EX_DATAERR),
-66 missing input (EX_NOINPUT), 73 cannot write output (EX_CANTCREAT),
-130 interrupted (128 + SIGINT, as shells report it).
+66 missing input (EX_NOINPUT), 69 a needed optional package is missing
+(EX_UNAVAILABLE), 73 cannot write output (EX_CANTCREAT), 130 interrupted
+(128 + SIGINT, as shells report it). `sweep` exits 1 when some of its jobs
+failed (each is reported; the others are written).
 """
 
 from __future__ import annotations
@@ -20,10 +22,14 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
+from rasterizer.overrides import OverrideError, apply_override, parse_key_path, parse_value  # noqa: F401
+
 EX_OK = 0
 EX_USAGE = 2
 EX_DATAERR = 65
 EX_NOINPUT = 66
+EX_UNAVAILABLE = 69
+EX_JOBS_FAILED = 1
 EX_CANTCREAT = 73
 EX_INTERRUPTED = 130
 
@@ -31,119 +37,7 @@ PROG = "rasterizer"
 
 
 # --------------------------------------------------------------------------
-# -D key.path=value overrides
-
-
-class OverrideError(Exception):
-    """A -D override names a path that cannot be set in the scene dict."""
-
-
-def parse_value(text: str) -> Any:
-    """A -D value: TOML if it parses as one value, else the text itself.
-
-    So `320` is an int, `[0,1,5]` a list, `true` a bool, `"x"` and `x` both
-    the string x. Anything that would smuggle in further TOML keys (a
-    newline) is taken literally rather than half-parsed.
-    """
-    import tomllib
-
-    try:
-        parsed = tomllib.loads("v = " + text)
-    except tomllib.TOMLDecodeError:
-        return text
-    if set(parsed) != {"v"}:
-        return text
-    return parsed["v"]
-
-
-# A key is bare (letters, digits, _ and -, as in TOML) or "quoted", followed
-# by any number of [index] suffixes. Negative indices count from the end.
-_SEGMENT = re.compile(r'(?:(?P<bare>[A-Za-z0-9_-]+)|"(?P<quoted>[^"]*)")(?P<idx>(?:\[\s*-?\d+\s*\])*)')
-_INDEX = re.compile(r"\[\s*(-?\d+)\s*\]")
-
-
-def parse_key_path(key_path: str) -> list[str | int]:
-    """`lights[0].color` -> ["lights", 0, "color"]. Raises OverrideError."""
-    steps: list[str | int] = []
-    pos = 0
-    text = key_path.strip()
-    if not text:
-        raise OverrideError("empty key path")
-    while True:
-        m = _SEGMENT.match(text, pos)
-        if m is None or m.end() == pos:
-            raise OverrideError(f"bad key path '{key_path}' (near character {pos + 1})")
-        name = m.group("bare") if m.group("bare") is not None else m.group("quoted")
-        steps.append(name)
-        steps.extend(int(i) for i in _INDEX.findall(m.group("idx")))
-        pos = m.end()
-        if pos == len(text):
-            return steps
-        if text[pos] != ".":
-            raise OverrideError(f"bad key path '{key_path}' (near character {pos + 1})")
-        pos += 1
-
-
-def _show(steps: Sequence[str | int]) -> str:
-    out = ""
-    for s in steps:
-        if isinstance(s, int):
-            out += f"[{s}]"
-        else:
-            shown = s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else f'"{s}"'
-            out += ("." if out else "") + shown
-    return out
-
-
-def apply_override(d: dict, key_path: str, value: Any) -> None:
-    """Set `key_path` (e.g. `lights[0].color`) in the scene dict `d` to `value`.
-
-    Missing tables along the way are created; list indices must already
-    exist (an override edits a list, it does not invent its other entries).
-    Raises OverrideError naming the offending part of the path.
-    """
-    steps = parse_key_path(key_path)
-    created: list[tuple[dict, str]] = []
-    try:
-        _set_path(d, steps, value, created)
-    except OverrideError:
-        # A failed override leaves the dict as it was, not half-extended.
-        for parent, key in reversed(created):
-            parent.pop(key, None)
-        raise
-
-
-def _set_path(d: dict, steps: list[str | int], value: Any, created: list[tuple[dict, str]]) -> None:
-    node: Any = d
-    for i, step in enumerate(steps):
-        last = i == len(steps) - 1
-        here = _show(steps[: i + 1])
-        parent = _show(steps[:i])
-        if isinstance(step, int):
-            if not isinstance(node, list):
-                raise OverrideError(f"{here}: '{parent}' is not a list")
-            if not -len(node) <= step < len(node):
-                n = len(node)
-                raise OverrideError(
-                    f"{here}: index {step} out of range ('{parent}' has {n} entr{'y' if n == 1 else 'ies'})"
-                )
-            if last:
-                node[step] = value
-                return
-            node = node[step]
-        else:
-            if not isinstance(node, dict):
-                raise OverrideError(f"{here}: '{parent}' is not a table")
-            if last:
-                node[step] = value
-                return
-            nxt = steps[i + 1]
-            if step not in node:
-                if isinstance(nxt, int):
-                    raise OverrideError(f"{_show(steps[: i + 2])}: index {nxt} out of range ('{here}' does not exist)")
-                node[step] = {}
-                created.append((node, step))
-            node = node[step]
+# -D key.path=value overrides (rasterizer.overrides: standard library only)
 
 
 def _override_arg(text: str) -> tuple[str, str]:
@@ -203,6 +97,16 @@ def _aov_list(text: str) -> tuple[str, ...]:
     if not names:
         raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(AOV_CHOICES)}, got '{text}'")
     return tuple(names)
+
+
+def _frames_arg(text: str):
+    m = re.fullmatch(r"\s*(\d+)\s*(?:\.\.\s*(\d+)\s*)?", text)
+    if text.strip() == "scene":
+        return "scene"
+    if m is None or (m.group(2) is not None and int(m.group(2)) < int(m.group(1))):
+        raise argparse.ArgumentTypeError(f"expected FIRST..LAST (e.g. 1..120), one frame number, or 'scene'; got '{text}'")
+    first = int(m.group(1))
+    return first, int(m.group(2)) if m.group(2) is not None else first
 
 
 def _finite_float(text: str) -> float:
@@ -298,6 +202,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     w.set_defaults(func=cmd_warmup)
+
+    sw = sub.add_parser(
+        "sweep",
+        parents=[overrides],
+        help="render many variants of a scene: a parameter sweep or an animation's frames",
+        description="Render the cartesian product of the -D values given as comma-separated lists "
+        "(-D materials.m.shininess=3,5,10 -D render.shading=flat,phong), or the frames of the scene's "
+        "[animation] (--frames 1..120), on a local process pool or a Dask scheduler. A -D with one "
+        "value applies to every job.",
+    )
+    sw.add_argument("scene", metavar="SCENE", type=Path, help="scene file (TOML)")
+    sw.add_argument("-o", "--output", metavar="PATTERN", required=True,
+                    help="output path per job: {name} is a swept value (a key path's last name, e.g. {shininess}, "
+                    "or the whole path), a run of # the frame number (frame_####.png)")
+    sw.add_argument("--frames", metavar="FIRST..LAST", type=_frames_arg,
+                    help="render the scene's [animation] at these frames (e.g. 1..120, or 'scene' for its own range)")
+    sw.add_argument("--size", metavar="WxH", type=_size_arg, help="image size of every job, e.g. 320x240")
+    sw.add_argument("--workers", metavar="N", type=_positive_int, help="local worker processes (default: one per core)")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="send the jobs to a running Dask scheduler (tcp://host:8786; needs the 'dist' extra)")
+    sw.add_argument("--sheet", metavar="PNG", type=Path, help="also write a contact sheet: every image in a labelled grid")
+    sw.add_argument("-q", "--quiet", action="store_true", help="print nothing but failures")
+    sw.set_defaults(func=cmd_sweep)
     return parser
 
 
@@ -592,6 +519,119 @@ def cmd_render(args) -> int:
             f"PSNR {err['psnr']:.2f} dB, render {float(times.get('render', wall)):.3f} s"
         )
     return EX_OK
+
+
+def cmd_sweep(args) -> int:
+    """Many jobs from one scene file (`rasterizer.jobs`), a summary, exit 1 if any failed."""
+    from rasterizer.overrides import split_values
+
+    fixed: dict[str, Any] = {}
+    axes: dict[str, list[Any]] = {}
+    if args.size is not None:
+        fixed.update({"render.width": args.size[0], "render.height": args.size[1]})
+    for key, text in args.overrides:
+        try:
+            values = [parse_value(v) for v in split_values(text)]
+        except OverrideError as exc:
+            _error(f"bad override -D {key}={text}: {exc}")
+            return EX_DATAERR
+        if len(values) == 1:
+            fixed[key] = values[0]
+        else:
+            axes[key] = values
+    if args.frames is not None and axes:
+        _error("--frames renders the scene's animation; give -D lists (a sweep) or --frames, not both")
+        return EX_USAGE
+    # The scene itself, with the fixed overrides, must be valid before any job runs.
+    base = _load(args.scene, [], [(k, _toml_text(v)) for k, v in fixed.items()], quiet=args.quiet)
+    from rasterizer import jobs as J
+    from rasterizer.scene import SceneError
+
+    try:
+        if args.frames is not None:
+            frames = args.frames
+            if frames == "scene":
+                if base.animation is None or base.animation.frames is None:
+                    _error(f"{args.scene}: --frames scene needs animation.frames = [first, last] in the scene")
+                    return EX_DATAERR
+                frames = base.animation.frames
+            job_list = J.frame_jobs(args.scene, range(frames[0], frames[1] + 1), args.output, fixed=fixed)
+        else:
+            job_list = J.sweep_jobs(args.scene, axes, args.output, fixed=fixed)
+    except OverrideError as exc:
+        _error(str(exc))
+        return EX_USAGE
+    except SceneError as exc:
+        _print_scene_error(exc)
+        return EX_DATAERR
+
+    executor, where, client = None, f"{min(args.workers or J.cores(), len(job_list))} local worker(s)", None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            _error("--scheduler needs Dask's distributed package: pip install 'rasterizer[dist]'")
+            return EX_UNAVAILABLE
+        try:
+            client = Client(args.scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            _error(f"cannot reach the Dask scheduler at {args.scheduler}: {exc}")
+            return EX_UNAVAILABLE
+        executor, where = client.get_executor(), f"Dask scheduler {args.scheduler}"
+    start = time.perf_counter()
+    try:
+        results = J.render_many(job_list, executor, workers=args.workers, progress=False if args.quiet else None)
+    finally:
+        if client is not None:
+            client.close()
+    failed = [r for r in results if not r.ok]
+    for r in failed:
+        first, *rest = (r.error or "failed").splitlines()
+        print(f"failed: {r.job.label}: {first}", file=sys.stderr)
+        for line in rest:
+            print(f"  {line}", file=sys.stderr)
+    if args.sheet is not None:
+        from rasterizer.image.write import OutputError
+
+        try:
+            _write_sheet(args.sheet, results, axes)
+        except OutputError as exc:
+            _error(str(exc))
+            return EX_CANTCREAT
+    if not args.quiet:
+        msg = (f"sweep: {len(results)} job(s), {len(results) - len(failed)} written, {len(failed)} failed, "
+               f"in {time.perf_counter() - start:.1f} s on {where}")
+        print(msg + (f"; contact sheet {args.sheet}" if args.sheet is not None else ""), file=sys.stderr)
+    return EX_JOBS_FAILED if failed else EX_OK
+
+
+def _toml_text(value: Any) -> str:
+    """A parsed -D value back as the text `parse_value` reads (for `_load`)."""
+    import json
+
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return json.dumps(value)
+
+
+def _write_sheet(path: Path, results, axes: dict) -> None:
+    """The contact sheet of a sweep's written images: one column per value
+    of the last swept key (a frame sequence: a near-square grid)."""
+    import math
+
+    import numpy as np
+    from PIL import Image
+
+    from rasterizer.image.sheet import contact_sheet, write_sheet
+    from rasterizer.jobs import short_label
+
+    tiles = []
+    for r in results:
+        tiles.append(np.asarray(Image.open(r.outputs[0]).convert("RGB")) if r.ok and r.outputs else None)
+    columns = len(axes[list(axes)[-1]]) if axes else math.ceil(math.sqrt(len(results)))
+    write_sheet(path, contact_sheet(tiles, [short_label(r.job, axes) for r in results], columns))
 
 
 # --------------------------------------------------------------------------

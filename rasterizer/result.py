@@ -54,11 +54,13 @@ class Result:
         """(H, W, 3) uint16: what a 16-bit PNG (`output.bits = 16`) holds."""
         return display_uint16(self.rgb, self.output)
 
-    def metadata(self) -> dict[str, str]:
+    def metadata(self, timings: bool = True) -> dict[str, str]:
         """The text chunks a saved PNG gets: scene hash, options, timings, Software.
 
         Keys whose source is missing from `stats` (a Result built by hand) are
-        left out; `Software` is always there.
+        left out; `Software` is always there. `timings=False` leaves the
+        timings out, so the same scene gives the same file bytes on every run
+        (`rasterizer.jobs` saves so).
         """
         from rasterizer import __version__
 
@@ -68,19 +70,20 @@ class Result:
             meta["rasterizer-scene-hash"] = str(stats["scene_hash"])
         if "settings" in stats:
             meta["rasterizer-options"] = json.dumps(stats["settings"], sort_keys=True, default=str)
-        if "time" in stats:
+        if timings and "time" in stats:
             meta["rasterizer-timings"] = json.dumps(stats["time"], sort_keys=True, default=str)
         meta["Software"] = f"rasterizer {__version__}"
         return meta
 
-    def save(self, path, metadata: Mapping[str, str] | None = None) -> Path:
+    def save(self, path, metadata: Mapping[str, str] | None = None, timings: bool = True) -> Path:
         """Write the image; the format follows the extension (.png, .npy or .pfm).
 
-        A PNG gets `metadata()` as text chunks, updated with `metadata`.
+        A PNG gets `metadata(timings)` as text chunks, updated with `metadata`.
         """
-        return write_image(path, self.rgb, self.output, {**self.metadata(), **(metadata or {})})
+        return write_image(path, self.rgb, self.output, {**self.metadata(timings), **(metadata or {})})
 
-    def save_aovs(self, base_path, names, metadata: Mapping[str, str] | None = None) -> list[Path]:
+    def save_aovs(self, base_path, names, metadata: Mapping[str, str] | None = None,
+                  timings: bool = True) -> list[Path]:
         """Write AOVs beside `base_path`: `out.png` -> `out.depth.png`, `out.normal.png`, ...
 
         `names`: some of "depth", "normal", "face" (a list or "depth,face").
@@ -90,7 +93,7 @@ class Result:
         """
         from rasterizer.image.aovs import write_aovs
 
-        meta = {**self.metadata(), **(metadata or {})}
+        meta = {**self.metadata(timings), **(metadata or {})}
         return write_aovs(base_path, names, self.depth, self.normal, self.face, meta)
 
     def _repr_png_(self) -> bytes:

@@ -23,6 +23,7 @@ LAYERS = {
     "rasterizer.conventions": 0,
     "rasterizer.jit": 0,
     "rasterizer.frame_buffers": 0,  # per-frame arrays that visibility, shading and image allocate
+    "rasterizer.overrides": 0,  # key-path overrides of a scene dict (the CLI, sweeps, animation)
     # Polygon-mesh math (Mesh, its assembly, Newell normals, triangulation):
     # it imports nothing above the base, and the OBJ import of the scene
     # layer needs whole-mesh normals from it.
@@ -43,6 +44,7 @@ LAYERS = {
     "rasterizer.warmup": 7,
     "rasterizer.result": 7,
     "rasterizer.pipeline": 7,
+    "rasterizer.jobs": 7,
     "rasterizer.cli": 8,
     "rasterizer.__main__": 8,
 }

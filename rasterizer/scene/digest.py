@@ -25,8 +25,9 @@ can be reused):
   does not.
 
 Left out: `Scene.source` and `Scene.base_dir`, which say where the scene
-was read from, not what it is, and `Scene.warnings`, which are derived from
-the rest (and may quote paths).
+was read from, not what it is, `Scene.warnings`, which are derived from
+the rest (and may quote paths), and `Scene.animation`, which changes no
+pixel of the scene itself (each frame is the scene with its values set).
 
 Scenes are immutable values, so the hash is computed once per scene object
 and the canonical text of each scene object (its mesh's array digests, its
@@ -55,7 +56,10 @@ import numpy as np
 #: Bumped when the canonical form changes, so old and new hashes never collide.
 DIGEST_VERSION = 2
 
-_EXCLUDED_FIELDS = {"Scene": ("source", "base_dir", "warnings")}
+# `animation` is left out too: a frame is rendered as the scene with the
+# animated values set, and those values are hashed; the tracks themselves
+# make no pixel.
+_EXCLUDED_FIELDS = {"Scene": ("source", "base_dir", "warnings", "animation")}
 
 
 def _file_digest(path: Path) -> str | None:

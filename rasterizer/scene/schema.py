@@ -225,6 +225,51 @@ class Fog:
 
 
 @dataclass(frozen=True)
+class Track:
+    """One animated scene value ([animation.keyframes]): the key path it sets
+    (`camera.position`, `lights[0].position`, as `-D` names it), keyframe
+    numbers (increasing) and a value at each (a number, or a tuple of them).
+    Between keyframes the value is linear in the frame number; before the
+    first and after the last it holds."""
+
+    key: str
+    frames: tuple[int, ...]
+    values: tuple
+
+    def at(self, frame: int):
+        """The value at `frame`: exactly the keyframe's value at a keyframe."""
+        fs, vs = self.frames, self.values
+        if frame <= fs[0]:
+            return vs[0]
+        if frame >= fs[-1]:
+            return vs[-1]
+        i = next(k for k in range(1, len(fs)) if frame <= fs[k])
+        if frame == fs[i]:
+            return vs[i]
+        t = (frame - fs[i - 1]) / (fs[i] - fs[i - 1])
+        a, b = vs[i - 1], vs[i]
+        # (1 - t) a + t b: a at t = 0, b at t = 1, exactly.
+        if isinstance(a, tuple):
+            return tuple((1.0 - t) * x + t * y for x, y in zip(a, b))
+        return (1.0 - t) * a + t * b
+
+
+@dataclass(frozen=True)
+class Animation:
+    """[animation]: the frames `rasterizer sweep --frames` renders by default
+    (first, last; None: only what --frames says) and the animated values.
+    A frame is the scene with each track's value at that frame set as an
+    override; rendering a scene by itself ignores its animation."""
+
+    frames: tuple[int, int] | None = None
+    tracks: tuple[Track, ...] = ()
+
+    def overrides(self, frame: int) -> dict:
+        """Key path -> value at `frame`, for every track."""
+        return {t.key: (list(v) if isinstance(v := t.at(frame), tuple) else v) for t in self.tracks}
+
+
+@dataclass(frozen=True)
 class Scene:
     render: RenderSettings = field(default_factory=RenderSettings)
     camera: Camera = field(default_factory=Camera)
@@ -236,6 +281,7 @@ class Scene:
     base_dir: Path | None = None  # relative paths resolve against this
     warnings: tuple[str, ...] = ()  # things the scene asks for that render differently (e.g. OBJ/MTL import)
     fog: Fog | None = None  # the [fog] table; None: no fog (OpenGL's GL_FOG disabled)
+    animation: Animation | None = None  # the [animation] table, for `rasterizer sweep --frames`
 
     def material_of(self, obj: SceneObject) -> Material:
         return self.materials.get(obj.material, DEFAULT_MATERIAL)

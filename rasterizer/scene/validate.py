@@ -25,6 +25,7 @@ from typing import Any
 
 from rasterizer.scene.checks import INVALID, MISSING, Validator, describe  # noqa: F401
 from rasterizer.scene.schema import Scene
+from rasterizer.scene.sections.animation import ANIMATION_KEYS, check_animation
 from rasterizer.scene.sections.camera import CAMERA_KEYS, check_camera
 from rasterizer.scene.sections.fog import FOG_KEYS, check_fog
 from rasterizer.scene.sections.inline_mesh import INLINE_MESH_KEYS, MAX_ROW_ERRORS  # noqa: F401
@@ -53,12 +54,13 @@ __all__ = [
     "INLINE_MESH_KEYS",
     "TRANSFORM_KEYS",
     "FOG_KEYS",
+    "ANIMATION_KEYS",
 ]
 
 # Importable from here too, though not in __all__: UNSUPPORTED_LIGHT_TYPES,
 # DEFAULT_KA, DEFAULT_KD, MAX_ROW_ERRORS, describe.
 
-TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects", "fog")
+TOP_LEVEL_KEYS = ("render", "camera", "ambient", "lights", "materials", "objects", "fog", "animation")
 
 
 def _scene(v: Validator, d: object) -> Scene | None:
@@ -81,6 +83,7 @@ def _scene(v: Validator, d: object) -> Scene | None:
     kw["materials"] = MappingProxyType(materials)
     kw["objects"] = check_objects(v, d.get("objects", MISSING), names)
     kw["fog"] = check_fog(v, d.get("fog", MISSING))
+    kw["animation"] = check_animation(v, d.get("animation", MISSING))
     scene = Scene(**kw, source=v.err.source, base_dir=v.base_dir, warnings=tuple(v.warnings))
     # OBJ/MTL import: add the materials and warnings `file` objects brought.
     return scene if v.obj_import is None else v.obj_import.finish(scene)
