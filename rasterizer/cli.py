@@ -609,10 +609,7 @@ def _toml_text(value: Any) -> str:
     """A parsed -D value back as the text `parse_value` reads (for `_load`)."""
     import json
 
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return json.dumps(value)
+    # JSON's numbers, strings and arrays read back as the same TOML values (json.dumps(True) is "true" too).
     return json.dumps(value)
 
 

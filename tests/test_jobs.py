@@ -119,11 +119,17 @@ def test_dask_gives_the_same_bytes(scene_file, tmp_path):
         with distributed.Client(cluster) as client:
             dask_jobs = sweep_jobs(scene_file, AXES, str(tmp_path / "dask" / "{shading}_{shininess}.png"))
             dask_results = render_many(dask_jobs, client.get_executor(), progress=False)
+        # The command line, sent to the same cluster's scheduler by its address.
+        code = main(["sweep", str(scene_file), "-D", "render.shading=flat,phong", "-D", "materials.m.shininess=3,50",
+                     "-o", str(tmp_path / "cli" / "{shading}_{shininess}.png"), "--scheduler",
+                     cluster.scheduler_address, "-q"])
+        assert code == 0
     local_jobs = sweep_jobs(scene_file, AXES, str(tmp_path / "local" / "{shading}_{shininess}.png"))
     local_results = render_many(local_jobs, ThreadPoolExecutor(2), progress=False)
     assert all(r.ok for r in dask_results), [r.error for r in dask_results]
     assert [r.sha256 for r in dask_results] == [r.sha256 for r in local_results]
     assert [_sha(r.outputs[0]) for r in dask_results] == [r.sha256 for r in local_results]
+    assert [_sha(tmp_path / "cli" / Path(r.outputs[0]).name) for r in local_results] == [r.sha256 for r in local_results]
 
 
 def test_a_failing_job_is_reported_and_the_rest_finish(scene_file, tmp_path):
