@@ -2,8 +2,9 @@
 
     python -m benchmarks.jobs [--jobs 48] [--size 64] [--workers 2] [--repeats 3]
 
-A sweep of tiny scenes (a 960-triangle sphere at 64x64, Phong shading, the
-material's shininess swept so every job differs), each job writing its PNG:
+A sweep of tiny scenes (the benchmark set's 960-triangle sphere at 64x64,
+Phong shading, its material's shininess swept so every job differs), each job
+reading its TOML file and writing its PNG:
 
 - in process: `run_job` on each job in turn, in this process, kernels loaded;
 - local pool: `render_many(jobs, workers=N)` as a user calls it, the pool
@@ -26,32 +27,6 @@ import tempfile
 import time
 from pathlib import Path
 
-SCENE = """
-[render]
-width = {size}
-height = {size}
-shading = "phong"
-
-[camera]
-position = [0, 0, 4]
-look_at = [0, 0, 0]
-fov = 40
-
-[materials.m]
-diffuse = [0.8, 0.3, 0.2]
-specular = [0.6, 0.6, 0.6]
-shininess = 10
-
-[[lights]]
-type = "point"
-position = [2, 3, 4]
-
-[[objects]]
-mesh = "uv-sphere"
-material = "m"
-"""
-
-
 def main(argv=None) -> None:
     from benchmarks.common import markdown_table
     from rasterizer.jobs import Job, render_many, run_job, sweep_jobs
@@ -62,19 +37,24 @@ def main(argv=None) -> None:
     ap.add_argument("--workers", type=int, default=2, help="local pool workers (default 2)")
     ap.add_argument("--repeats", type=int, default=3, help="runs of each setting (default 3)")
     args = ap.parse_args(argv)
+    import tomli_w
+
+    from benchmarks import scenes as S
+
     with tempfile.TemporaryDirectory() as tmp:
-        scene = Path(tmp) / "scene.toml"
-        scene.write_text(SCENE.format(size=args.size))
+        scene = Path(tmp) / "scene.toml"  # jobs read scene files, as the command line's do
+        case = S.sphere(1000, width=args.size, height=args.size, shading="phong")
+        scene.write_text(tomli_w.dumps(S.scene_dict(case)))
         values = [float(5 + i) for i in range(args.jobs)]
         run_job(Job(scene=scene, output=Path(tmp) / "warm.png"))  # kernels compiled or loaded here first
         times: dict[str, list[float]] = {"in process": [], "local pool": [], "pool start": []}
         for r in range(args.repeats):
-            jobs = sweep_jobs(scene, {"materials.m.shininess": values}, str(Path(tmp) / f"s{r}" / "{shininess}.png"))
+            jobs = sweep_jobs(scene, {"materials.bench.shininess": values}, str(Path(tmp) / f"s{r}" / "{shininess}.png"))
             start = time.perf_counter()
             for job in jobs:
                 assert run_job(job).ok
             times["in process"].append(time.perf_counter() - start)
-            jobs = sweep_jobs(scene, {"materials.m.shininess": values}, str(Path(tmp) / f"p{r}" / "{shininess}.png"))
+            jobs = sweep_jobs(scene, {"materials.bench.shininess": values}, str(Path(tmp) / f"p{r}" / "{shininess}.png"))
             start = time.perf_counter()
             assert all(x.ok for x in render_many(jobs, workers=args.workers, progress=False))
             times["local pool"].append(time.perf_counter() - start)
