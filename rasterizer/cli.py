@@ -142,6 +142,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a scene value; VALUE is TOML (else a plain string), "
         "e.g. -D render.width=320 -D camera.position=[0,1,5] -D lights[0].color=[1,0,0]",
     )
+    overrides.add_argument(
+        "--allow-outside",
+        action="store_true",
+        help="let the scene read mesh and material files outside its own directory tree",
+    )
 
     r = sub.add_parser(
         "render",
@@ -171,6 +176,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-prune", action="store_true", help="run every lighting term and light (for comparison)")
     r.add_argument("--reference", metavar="REF", type=Path,
                    help="compare with a reference image (.png, .npy, .pfm): print RMSE and PSNR")
+    r.add_argument("--metadata", metavar="WHAT", choices=("timings",),
+                   help="also write the stage timings into the PNG (then its bytes differ from run to run)")
+    r.add_argument("--stats", metavar="JSON", type=Path, help="write the render's stats (timings, counts) to this file")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     r.set_defaults(func=cmd_render)
 
@@ -283,13 +291,14 @@ def _apply_all(d: dict, settings: list[tuple[str, Any]], overrides: list[tuple[s
             raise _Exit(EX_DATAERR) from None
 
 
-def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]], quiet: bool = False):
+def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]], quiet: bool = False,
+          allow_outside: bool = False):
     from rasterizer.scene import SceneError, scene_from_dict
 
     try:
         d = _read_dict(path)
         _apply_all(d, settings, overrides)
-        scene = scene_from_dict(d, source=str(path), base_dir=path.parent)
+        scene = scene_from_dict(d, source=str(path), base_dir=path.parent, allow_outside=allow_outside)
     except SceneError as exc:
         _print_scene_error(exc)
         raise _Exit(EX_DATAERR) from None
@@ -300,7 +309,7 @@ def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str
 
 
 def cmd_plan(args) -> int:
-    scene = _load(args.scene, [], args.overrides)
+    scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
     from rasterizer.plan import plan
 
     render_plan = plan(scene, prune=not args.no_prune)
@@ -317,7 +326,7 @@ def _print_kernels(scene, render_plan, aovs) -> None:
 
 
 def cmd_check(args) -> int:
-    scene = _load(args.scene, [], args.overrides)
+    scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
     print(
         f"{args.scene}: ok ({len(scene.objects)} objects, {len(scene.lights)} lights, "
         f"{len(scene.materials)} materials)"
@@ -370,11 +379,12 @@ class _Progress:
             self._bar = None
 
 
-def _check_output_path(out: Path) -> None:
+def _check_output_path(out: Path, image: bool = True) -> None:
     # Fail before a long render, not after, for the mistakes visible up front.
     from rasterizer.image.write import OutputError, check_extension
 
-    check_extension(out)
+    if image:
+        check_extension(out)
     parent = out.parent
     if not parent.is_dir():
         raise OutputError(f"cannot write '{out}': directory '{parent}' does not exist")
@@ -442,9 +452,11 @@ def cmd_render(args) -> int:
             settings.append((f"render.output.{name}", value))
     aovs = args.aov or ()
 
-    scene = _load(args.scene, settings, args.overrides, quiet=args.quiet)
+    scene = _load(args.scene, settings, args.overrides, quiet=args.quiet, allow_outside=args.allow_outside)
     try:
         _check_output_path(out)
+        if args.stats is not None:
+            _check_output_path(args.stats, image=False)
     except OutputError as exc:
         _error(str(exc))
         return EX_CANTCREAT
@@ -488,9 +500,13 @@ def cmd_render(args) -> int:
         progress.close()
     wall = time.perf_counter() - t0
 
+    timings = args.metadata == "timings"
     try:
-        result.save(out, metadata={"Software": f"{PROG} {__version__}"})
-        aov_paths = result.save_aovs(out, aovs, metadata={"Software": f"{PROG} {__version__}"}) if aovs else []
+        result.save(out, metadata={"Software": f"{PROG} {__version__}"}, timings=timings)
+        aov_paths = (result.save_aovs(out, aovs, metadata={"Software": f"{PROG} {__version__}"}, timings=timings)
+                     if aovs else [])
+        if args.stats is not None:
+            _write_stats(args.stats, result.stats)
     except OutputError as exc:
         _error(str(exc))
         return EX_CANTCREAT
@@ -543,7 +559,8 @@ def cmd_sweep(args) -> int:
         _error("--frames renders the scene's animation; give -D lists (a sweep) or --frames, not both")
         return EX_USAGE
     # The scene itself, with the fixed overrides, must be valid before any job runs.
-    base = _load(args.scene, [], [(k, _toml_text(v)) for k, v in fixed.items()], quiet=args.quiet)
+    base = _load(args.scene, [], [(k, _toml_text(v)) for k, v in fixed.items()], quiet=args.quiet,
+                 allow_outside=args.allow_outside)
     from rasterizer import jobs as J
     from rasterizer.scene import SceneError
 
@@ -555,9 +572,10 @@ def cmd_sweep(args) -> int:
                     _error(f"{args.scene}: --frames scene needs animation.frames = [first, last] in the scene")
                     return EX_DATAERR
                 frames = base.animation.frames
-            job_list = J.frame_jobs(args.scene, range(frames[0], frames[1] + 1), args.output, fixed=fixed)
+            job_list = J.frame_jobs(args.scene, range(frames[0], frames[1] + 1), args.output, fixed=fixed,
+                                    allow_outside=args.allow_outside)
         else:
-            job_list = J.sweep_jobs(args.scene, axes, args.output, fixed=fixed)
+            job_list = J.sweep_jobs(args.scene, axes, args.output, fixed=fixed, allow_outside=args.allow_outside)
     except OverrideError as exc:
         _error(str(exc))
         return EX_USAGE
@@ -603,6 +621,16 @@ def cmd_sweep(args) -> int:
                f"in {time.perf_counter() - start:.1f} s on {where}")
         print(msg + (f"; contact sheet {args.sheet}" if args.sheet is not None else ""), file=sys.stderr)
     return EX_JOBS_FAILED if failed else EX_OK
+
+
+def _write_stats(path: Path, stats: dict) -> None:
+    """The render's stats as JSON (atomically), the sidecar that keeps timings out of the PNG."""
+    import json
+
+    from rasterizer.image.write import atomic_write
+
+    text = json.dumps(stats, indent=2, sort_keys=True, default=str) + "\n"
+    atomic_write(path, lambda f: f.write(text.encode("utf-8")))
 
 
 def _toml_text(value: Any) -> str:

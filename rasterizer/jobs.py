@@ -13,9 +13,9 @@ where its image goes. `render_many(jobs)` runs them:
   output directory) on a file system they share with the caller.
 
 Jobs are independent and deterministic: a job's image is a function of its
-scene and overrides only, and files are written without the timings a PNG
-otherwise records (`Result.save(timings=False)`), so the same job gives the
-same bytes in whatever process, thread or machine runs it.
+scene and overrides only, and files are written without timings
+(`Result.save`'s default), so the same job gives the same bytes in whatever
+process, thread or machine runs it.
 
 Kernels are compiled once, before the fan-out: the first job of each kind
 (visibility, shading mode, precision, backend, AOVs) runs in the calling
@@ -61,6 +61,7 @@ class Job:
     aovs: tuple[str, ...] = ()
     name: str = ""
     base_dir: str | Path | None = None  # where a scene dict's relative paths resolve
+    allow_outside: bool = False  # may the scene read files outside its tree (`scene.files`)
 
     @property
     def label(self) -> str:
@@ -125,7 +126,7 @@ def job_scene(job: Job):
             apply_override(d, key, copy.deepcopy(value))
         except OverrideError as exc:
             raise SceneError([f"{source}: override {key}={_text(value)}: {exc}"]) from None
-    return scene_from_dict(d, source=source, base_dir=base), {}
+    return scene_from_dict(d, source=source, base_dir=base, allow_outside=job.allow_outside), {}
 
 
 def run_job(job: Job) -> JobResult:
@@ -287,7 +288,8 @@ def render_many(jobs: Iterable[Job | str | Path], executor: Executor | None = No
 
 
 def sweep_jobs(scene, axes: Mapping[str, Sequence[Any]], output: str | None, *,
-               fixed: Mapping[str, Any] | None = None, aovs: tuple[str, ...] = ()) -> list[Job]:
+               fixed: Mapping[str, Any] | None = None, aovs: tuple[str, ...] = (),
+               allow_outside: bool = False) -> list[Job]:
     """The cartesian product of `axes` (key path -> values), first axis
     slowest, each with the `fixed` overrides too. `output` names each job's
     file from its values: `{shininess}` (a key path's last name) or
@@ -301,13 +303,13 @@ def sweep_jobs(scene, axes: Mapping[str, Sequence[Any]], output: str | None, *,
         chosen = dict(zip(keys, values))
         out = fill_pattern(output, chosen) if output is not None else None
         jobs.append(Job(scene=scene, overrides={**fixed, **chosen}, output=out, aovs=aovs,
-                        name=" ".join(f"{k}={_text(v)}" for k, v in chosen.items())))
+                        name=" ".join(f"{k}={_text(v)}" for k, v in chosen.items()), allow_outside=allow_outside))
     _check_distinct(jobs, output)
     return jobs
 
 
 def frame_jobs(scene_path, frames: Sequence[int], output: str, *, fixed: Mapping[str, Any] | None = None,
-               aovs: tuple[str, ...] = ()) -> list[Job]:
+               aovs: tuple[str, ...] = (), allow_outside: bool = False) -> list[Job]:
     """One job per frame of the scene file's [animation]: the animated values
     at that frame set as overrides (after `fixed`). `output`: `####` becomes
     the frame number padded to as many digits (`frame_####.png`), `{frame}`
@@ -317,14 +319,15 @@ def frame_jobs(scene_path, frames: Sequence[int], output: str, *, fixed: Mapping
 
     path = Path(scene_path)
     d = read_scene_dict(path)
-    scene = scene_from_dict(d, source=str(path), base_dir=path.parent)
+    scene = scene_from_dict(d, source=str(path), base_dir=path.parent, allow_outside=allow_outside)
     if scene.animation is None or not scene.animation.tracks:
         raise SceneError([f"{path}: animation: --frames needs an [animation.keyframes] table in the scene"])
     jobs = []
     for frame in frames:
         out = fill_pattern(output, {"frame": frame}, frame=frame)
         overrides = {**dict(fixed or {}), **scene.animation.overrides(frame)}
-        jobs.append(Job(scene=path, overrides=overrides, output=out, aovs=aovs, name=f"frame {frame}"))
+        jobs.append(Job(scene=path, overrides=overrides, output=out, aovs=aovs, name=f"frame {frame}",
+                        allow_outside=allow_outside))
     _check_distinct(jobs, output)
     return jobs
 

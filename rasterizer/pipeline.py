@@ -27,11 +27,12 @@ _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "bac
 
 
 def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, **overrides) -> Result:
-    """Render a validated scene. Keyword overrides replace `[render]` settings
+    """Render a validated scene (or a scene file's path, or a scene dict,
+    validated first). Keyword overrides replace `[render]` settings
     (visibility, shading, width, height, samples, backend, background, ...).
     `aovs` names extra outputs to compute (shading/aov.py): "normal" fills
     `Result.normal`; "depth" and "face" are always there."""
-    frame = _begin(_with_overrides(scene, overrides), aov_names(aovs), prune, progress)
+    frame = _begin(_with_overrides(as_scene(scene), overrides), aov_names(aovs), prune, progress)
     prepare.pack(frame)
     prepare.front_end(frame)
     prepare.choose(frame)
@@ -85,6 +86,27 @@ def planned_kernels(scene: Scene, render_plan, aovs=()) -> tuple[str, ...]:
 def screen_triangles(scene: Scene, **overrides):
     """The front end's output for a scene, with render() overrides (for traces and notebooks)."""
     return scene_screen_triangles(_with_overrides(scene, overrides))
+
+
+def as_scene(scene) -> Scene:
+    """A `Scene` as it is; a path (str or os.PathLike) loaded as a scene file;
+    a mapping validated as a scene dict. Anything else is a TypeError that
+    says what `render` takes."""
+    import os
+    from collections.abc import Mapping
+
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, (str, os.PathLike)):
+        from rasterizer.scene.loader import load_scene
+
+        return load_scene(scene)
+    if isinstance(scene, Mapping):
+        from rasterizer.scene.validate import scene_from_dict
+
+        return scene_from_dict(scene)
+    raise TypeError("render() takes a Scene (from rasterizer.load_scene or rasterizer.scene_from_dict), a path to "
+                    f"a scene file, or a scene dict; got {type(scene).__name__}")
 
 
 def _with_overrides(scene: Scene, overrides: dict) -> Scene:

@@ -9,8 +9,11 @@ output), so the same Result can be saved as PNG, .npy and .pfm without loss.
 A saved PNG carries text chunks saying what made it (`metadata()`):
 `rasterizer-scene-hash` (sha256 of the scene's canonical JSON,
 `rasterizer.scene.digest`), `rasterizer-options` (JSON of the render
-settings), `rasterizer-timings` (JSON of `stats["time"]`, seconds) and
-`Software`.
+settings) and `Software`; with `timings=True` also `rasterizer-timings`
+(JSON of `stats["time"]`, seconds). Timings are left out by default, so the
+same scene and options give the same file bytes on every run; they are in
+`stats`, and the command line writes them into the PNG only with
+`--metadata timings` (or beside it with `--stats FILE.json`).
 """
 
 from __future__ import annotations
@@ -54,13 +57,13 @@ class Result:
         """(H, W, 3) uint16: what a 16-bit PNG (`output.bits = 16`) holds."""
         return display_uint16(self.rgb, self.output)
 
-    def metadata(self, timings: bool = True) -> dict[str, str]:
-        """The text chunks a saved PNG gets: scene hash, options, timings, Software.
+    def metadata(self, timings: bool = False) -> dict[str, str]:
+        """The text chunks a saved PNG gets: scene hash, options, Software, and
+        with `timings` the stage timings.
 
         Keys whose source is missing from `stats` (a Result built by hand) are
-        left out; `Software` is always there. `timings=False` leaves the
-        timings out, so the same scene gives the same file bytes on every run
-        (`rasterizer.jobs` saves so).
+        left out; `Software` is always there. Without timings the same scene
+        gives the same file bytes on every run.
         """
         from rasterizer import __version__
 
@@ -75,7 +78,7 @@ class Result:
         meta["Software"] = f"rasterizer {__version__}"
         return meta
 
-    def save(self, path, metadata: Mapping[str, str] | None = None, timings: bool = True) -> Path:
+    def save(self, path, metadata: Mapping[str, str] | None = None, timings: bool = False) -> Path:
         """Write the image; the format follows the extension (.png, .npy or .pfm).
 
         A PNG gets `metadata(timings)` as text chunks, updated with `metadata`.
@@ -83,7 +86,7 @@ class Result:
         return write_image(path, self.rgb, self.output, {**self.metadata(timings), **(metadata or {})})
 
     def save_aovs(self, base_path, names, metadata: Mapping[str, str] | None = None,
-                  timings: bool = True) -> list[Path]:
+                  timings: bool = False) -> list[Path]:
         """Write AOVs beside `base_path`: `out.png` -> `out.depth.png`, `out.normal.png`, ...
 
         `names`: some of "depth", "normal", "face" (a list or "depth,face").

@@ -530,7 +530,7 @@ def test_render_aovs_end_to_end(tmp_path, capsys):
         assert img.mode == "RGB" and img.size == (20, 16)
         face = np.asarray(img)
     with Image.open(out) as img:
-        assert {"rasterizer-scene-hash", "rasterizer-options", "rasterizer-timings", "Software"} <= set(img.text)
+        assert {"rasterizer-scene-hash", "rasterizer-options", "Software"} == set(img.text)
     covered = np.any(face != 0, axis=-1)
     assert covered[8, 10] and not covered[0, 0]
     assert np.all(depth[~covered] == 65535) and depth[covered].min() == 0
@@ -547,3 +547,22 @@ def test_render_aovs_as_npy(tmp_path):
     assert not (tmp_path / "r.depth.npy").exists()
     covered = face >= 0
     assert np.allclose(np.linalg.norm(normal[covered], axis=-1), 1.0, atol=1e-6)
+
+
+def test_render_gives_the_same_bytes_every_run_and_timings_only_on_request(tmp_path, capsys):
+    """Issue 20: timings go to stats (and a JSON sidecar), not into the PNG,
+    unless --metadata timings asks for them."""
+    import json
+
+    scene = write_scene(tmp_path, LIT)
+    a, b, c = tmp_path / "a.png", tmp_path / "b.png", tmp_path / "c.png"
+    assert main(["render", str(scene), "-q", "-o", str(a), "--stats", str(tmp_path / "a.json")]) == 0
+    assert main(["render", str(scene), "-q", "-o", str(b)]) == 0
+    assert a.read_bytes() == b.read_bytes()
+    stats = json.loads((tmp_path / "a.json").read_text())
+    assert stats["time"]["render"] > 0 and stats["scene_hash"]
+    assert main(["render", str(scene), "-q", "-o", str(c), "--metadata", "timings"]) == 0
+    with Image.open(c) as img:
+        assert json.loads(img.text["rasterizer-timings"])["render"] > 0
+    # An unwritable sidecar fails before rendering.
+    assert main(["render", str(scene), "-q", "-o", str(a), "--stats", str(tmp_path / "no" / "dir" / "s.json")]) == 73

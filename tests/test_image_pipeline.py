@@ -540,6 +540,14 @@ def test_render_stats_and_png_metadata_chunks(tmp_path):
     r.save(out)
     with Image.open(out) as img:
         text = dict(img.text)
+    # Timings are left out by default: the same scene gives the same bytes.
+    assert set(text) == {"rasterizer-scene-hash", "rasterizer-options", "Software"}
+    again = tmp_path / "again.png"
+    rz.render(scene).save(again)
+    assert again.read_bytes() == out.read_bytes()
+    r.save(out, timings=True)
+    with Image.open(out) as img:
+        text = dict(img.text)
     assert set(text) >= {"rasterizer-scene-hash", "rasterizer-options", "rasterizer-timings", "Software"}
     assert text["rasterizer-scene-hash"] == r.stats["scene_hash"]
     options = json.loads(text["rasterizer-options"])

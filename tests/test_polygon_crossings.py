@@ -176,7 +176,7 @@ def test_an_obj_with_a_pentagram_face_is_rejected_at_its_line(tmp_path):
     path = tmp_path / "star.obj"
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(rz.SceneError) as e:
-        rz.scene_from_dict({"objects": [{"file": str(path)}]})
+        rz.scene_from_dict({"objects": [{"file": str(path)}]}, base_dir=tmp_path)  # the scene's tree
     text = str(e.value)
     assert "star.obj:7:" in text and "crosses itself" in text
     assert "star.obj:6:" not in text

@@ -152,11 +152,14 @@ def test_unreadable_file_is_a_scene_error(tmp_path, monkeypatch, exc):
     p = tmp_path / "locked.toml"
     p.write_text("")
 
-    def refuse(self):
+    def refuse(*args, **kwargs):
         raise exc
 
     # Simulated: permission bits do not stop root, and tests may run as root.
-    monkeypatch.setattr(type(p), "read_bytes", refuse)
+    # Every input file is read through `scene.files.read_input`'s open().
+    from rasterizer.scene import files
+
+    monkeypatch.setattr(files, "open", refuse, raising=False)
     with pytest.raises(SceneError) as info:
         read_scene_dict(p)
     (line,) = info.value.errors

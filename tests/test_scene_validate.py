@@ -235,7 +235,7 @@ def test_missing_mesh_file_names_the_path(tmp_path):
 
 def test_directory_as_mesh_file(tmp_path):
     line = single_error({"objects": [{"file": "."}]}, base_dir=tmp_path)
-    assert "objects[0].file" in line and "not a regular file" in line
+    assert "objects[0].file" in line and "is a directory, not an OBJ file" in line
 
 
 def test_orthographic_camera_allows_nonpositive_near():

@@ -144,9 +144,10 @@ class Validator:
     value or INVALID (the error already recorded).
     """
 
-    def __init__(self, source: str, base_dir: Path | None):
+    def __init__(self, source: str, base_dir: Path | None, allow_outside: bool = False):
         self.err = ErrorCollector(source)
         self.base_dir = base_dir  # where relative mesh file paths resolve; None: the current directory
+        self.allow_outside = allow_outside  # may files outside the scene's tree be read (`scene.files`)
         self.obj_import = None  # obj_scene.ObjImport, made by the first `file` object
         self.warnings: list[str] = []  # effects the scene asks for that render differently
 

@@ -55,16 +55,9 @@ def read_scene_dict(path: str | Path) -> dict:
         from rasterizer.scene.obj_scene import scene_dict_from_obj
 
         return scene_dict_from_obj(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise
-    except IsADirectoryError:
-        raise SceneError(f"{path}: is a directory, not a scene file") from None
-    except PermissionError:
-        raise SceneError(f"{path}: cannot read: permission denied") from None
-    except OSError as e:
-        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    from rasterizer.scene.files import read_input
+
+    data = read_input(path, "scene")  # a regular file under the size limit (the user named it: no tree check)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -75,11 +68,15 @@ def read_scene_dict(path: str | Path) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise _syntax_error(path, e, text) from None
+    except RecursionError:  # tomllib parses nested arrays and tables recursively
+        raise SceneError(f"{path}: arrays or inline tables nested too deeply to read "
+                         "(no scene needs more than a few levels)") from None
 
 
-def load_scene(path: str | Path) -> Scene:
+def load_scene(path: str | Path, *, allow_outside: bool = False) -> Scene:
     """Read and validate a scene file (or an OBJ, see read_scene_dict); relative paths
-    in it resolve against its directory."""
+    in it resolve against its directory, and the files it names must lie in
+    that directory's tree unless `allow_outside` (`scene.files`)."""
     path = Path(path)
     d = read_scene_dict(path)
-    return scene_from_dict(d, source=str(path), base_dir=path.parent)
+    return scene_from_dict(d, source=str(path), base_dir=path.parent, allow_outside=allow_outside)

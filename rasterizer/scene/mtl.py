@@ -42,6 +42,7 @@ from typing import Mapping
 
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Material
+from rasterizer.scene.files import excerpt
 from rasterizer.scene.wavefront import read_text, statements
 
 __all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "SHININESS_MIN", "SHININESS_MAX"]
@@ -117,9 +118,9 @@ def _number(tok: str, what: str) -> float:
     try:
         x = float(tok)
     except ValueError:
-        raise _MtlError(f"{what}: expected a number, got {tok!r}") from None
+        raise _MtlError(f"{what}: expected a number, got {excerpt(tok)}") from None
     if not math.isfinite(x):
-        raise _MtlError(f"{what}: expected a finite number, got {tok!r}")
+        raise _MtlError(f"{what}: expected a finite number, got {excerpt(tok)}")
     return x
 
 
@@ -230,7 +231,7 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
                 if not name:
                     raise _MtlError("newmtl: expected a material name")
                 if name in first_line:
-                    raise _MtlError(f"material {name!r} defined twice (first on line {first_line[name]})")
+                    raise _MtlError(f"material {excerpt(name)} defined twice (first on line {first_line[name]})")
                 first_line[name] = start
                 current = _Pending(name, start)
                 pending.append(current)
@@ -238,7 +239,7 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
             known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum")
             ignorable = keyword in _IGNORED or keyword.startswith("map_")
             if not known and not ignorable:
-                raise _MtlError(f"unknown statement {keyword!r}")
+                raise _MtlError(f"unknown statement {excerpt(keyword)}")
             if current is None:
                 raise _MtlError(f"{keyword} before any newmtl: expected newmtl NAME first")
             if ignorable:
@@ -273,7 +274,7 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
                 try:
                     illum = int(args[0])
                 except ValueError:
-                    raise _MtlError(f"illum: expected an integer in 0..10, got {args[0]!r}") from None
+                    raise _MtlError(f"illum: expected an integer in 0..10, got {excerpt(args[0])}") from None
                 if illum not in ILLUM_MODELS:
                     raise _MtlError(f"illum: expected an integer in 0..10, got {illum}")
                 current.set("illum", illum)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from rasterizer.scene.errors import SceneError
+from rasterizer.scene.files import excerpt
 from rasterizer.scene.wavefront import read_text, statements
 
 __all__ = ["ObjData", "read_obj", "parse_obj", "MAX_ERRORS"]
@@ -64,9 +65,9 @@ def _floats(tokens: list[str], lo: int, hi: int, what: str) -> list[float]:
         try:
             x = float(tok)
         except ValueError:
-            raise _ObjError(f"{what}: expected a number, got {tok!r}") from None
+            raise _ObjError(f"{what}: expected a number, got {excerpt(tok)}") from None
         if not math.isfinite(x):
-            raise _ObjError(f"{what}: expected a finite number, got {tok!r}")
+            raise _ObjError(f"{what}: expected a finite number, got {excerpt(tok)}")
         out.append(x)
     return out
 
@@ -77,7 +78,7 @@ def _index(tok: str, count: int, what: str) -> int:
     try:
         i = int(tok)
     except ValueError:
-        raise _ObjError(f"expected an integer {what} index, got {tok!r}") from None
+        raise _ObjError(f"expected an integer {what} index, got {excerpt(tok)}") from None
     if i == 0:
         raise _ObjError(f"{what} index 0: OBJ indices start at 1 (or count back from -1)")
     if i < 0:
@@ -136,7 +137,7 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
                 for corner in args:
                     parts = corner.split("/")
                     if len(parts) > 3 or parts[0] == "":
-                        raise _ObjError(f"face: expected v, v/vt, v/vt/vn or v//vn, got {corner!r}")
+                        raise _ObjError(f"face: expected v, v/vt, v/vt/vn or v//vn, got {excerpt(corner)}")
                     vidx.append(_index(parts[0], len(positions), "vertex"))
                     if len(parts) >= 2 and parts[1] != "":
                         tidx.append(_index(parts[1], n_texcoords, "texture coordinate"))
@@ -161,7 +162,7 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
             elif keyword in _IGNORED:
                 continue  # standard OBJ statements that carry nothing this renderer uses
             else:
-                raise _ObjError(f"unknown statement {keyword!r}")
+                raise _ObjError(f"unknown statement {excerpt(keyword)}")
         except _ObjError as e:
             bad(start, str(e), errors)
 

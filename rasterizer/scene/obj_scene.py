@@ -37,6 +37,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from rasterizer.scene.errors import ErrorCollector, SceneError
+from rasterizer.scene.files import checked_input
 from rasterizer.scene.mtl import read_mtl
 from rasterizer.scene.obj import ObjData, parse_obj, read_obj
 from rasterizer.scene.schema import Material, MeshSpec, Scene, SceneObject
@@ -84,10 +85,9 @@ _CACHE_SIZE = 4
 def _read_obj_cached(path: Path) -> ObjData:
     # Keyed by content, not modification time: a file rewritten within the
     # file system's timestamp resolution must not hit a stale entry.
-    try:
-        raw = path.read_bytes()
-    except OSError:
-        return read_obj(path)  # let read_obj report it
+    from rasterizer.scene.files import read_input
+
+    raw = read_input(path, "OBJ")  # a regular file under the size limit; missing: FileNotFoundError
     key = hashlib.blake2b(raw, digest_size=20).digest()
     hit = _CACHE.get(key)
     if hit is not None:
@@ -116,8 +116,9 @@ class ObjImport:
     materials and the warnings.
     """
 
-    def __init__(self, err: ErrorCollector):
+    def __init__(self, err: ErrorCollector, root: Path | None = None, allow_outside: bool = True):
         self.err = err
+        self.root, self.allow_outside = root, allow_outside  # the scene's tree (`scene.files`)
         self.materials: dict[str, Material] = {}
         self.material_origin: dict[str, tuple[tuple, str]] = {}  # name -> (object path, mtl file)
         self.warnings: list[str] = []
@@ -188,6 +189,8 @@ class ObjImport:
             p = Path(lib)
             full = p if p.is_absolute() else obj_path.parent / p
             try:
+                checked_input(full, "MTL", root=self.root, allow_outside=self.allow_outside,
+                              shown=f"{obj_path}: mtllib {lib!r}")
                 mtl = read_mtl(full)
             except FileNotFoundError:
                 self.warn(

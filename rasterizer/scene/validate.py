@@ -90,17 +90,18 @@ def _scene(v: Validator, d: object) -> Scene | None:
 
 
 def scene_from_dict(
-    d: Mapping, *, source: str = "<dict>", base_dir: Path | str | None = None
+    d: Mapping, *, source: str = "<dict>", base_dir: Path | str | None = None, allow_outside: bool = False
 ) -> Scene:
     """Validate a scene dict (TOML structure, DESIGN section 4) into a `Scene`.
 
     Raises one `SceneError` listing every problem found. `source` prefixes
     each message; `base_dir` is where relative mesh file paths resolve (the
-    current directory when None).
+    current directory when None), and the tree every file the scene names
+    must lie in unless `allow_outside` (`scene.files`).
     """
     source = str(source)
     base = Path(base_dir) if base_dir is not None else None
-    v = Validator(source, base)
+    v = Validator(source, base, allow_outside)
     scene = _scene(v, d)
     v.err.raise_if_any()
     assert scene is not None  # a non-table top level always records an error

@@ -11,18 +11,13 @@ from rasterizer.scene.errors import SceneError
 def read_text(path: str | Path, kind: str) -> str:
     """The text of an OBJ or MTL file (`kind` names it in messages).
 
-    Missing file: FileNotFoundError (the CLI's exit 66); a directory or an
-    unreadable file: SceneError. Wavefront files declare no encoding and
+    Missing file: FileNotFoundError (the CLI's exit 66); a directory, a
+    device, a FIFO, a file over the size limit or an unreadable file:
+    SceneError (`scene.files.read_input`). Wavefront files declare no encoding and
     names in g/usemtl/newmtl may be Latin-1, so that is the fallback."""
-    path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise
-    except IsADirectoryError:
-        raise SceneError(f"{path}: is a directory, not an {kind} file") from None
-    except OSError as e:
-        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    from rasterizer.scene.files import read_input
+
+    data = read_input(Path(path), kind)  # a regular file under the size limit (`scene.files`)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:

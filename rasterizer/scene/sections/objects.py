@@ -24,6 +24,7 @@ from rasterizer.scene.checks import (
     one_of,
     to_float,
 )
+from rasterizer.scene.files import InputRefused, checked_input, tree_root
 from rasterizer.scene.schema import PRIMITIVES, MeshSpec, SceneObject, Transform
 from rasterizer.scene.sections.inline_mesh import check_inline_mesh
 from rasterizer.scene.sections.materials import check_material_name
@@ -128,7 +129,7 @@ def _object(v: Validator, value: object, path: tuple, material_names: set[str]) 
         from rasterizer.scene.obj_scene import ObjImport
 
         if v.obj_import is None:
-            v.obj_import = ObjImport(v.err)
+            v.obj_import = ObjImport(v.err, tree_root(v.base_dir), v.allow_outside)
         return v.obj_import.expand(SceneObject(mesh=mesh, **kw), path, named_material="material" in t)
     return SceneObject(mesh=mesh, **kw)
 
@@ -173,15 +174,21 @@ def _mesh_file(v: Validator, value: object, path: tuple) -> Any:
     p = Path(value)
     full = p if v.base_dir is None or p.is_absolute() else v.base_dir / p
     try:
-        exists, is_file = full.exists(), full.is_file()
+        exists = full.exists()
     except (OSError, ValueError):  # e.g. an embedded NUL or a name too long
-        exists = is_file = False
+        exists = False
     if not exists:
         where = "" if full == p else f" (looked for {str(full)!r})"
         v.err.add(path, f"mesh file {value!r} does not exist{where}")
         return INVALID
-    if not is_file:
-        v.err.add(path, f"expected a mesh file, got {value!r}, which is not a regular file")
+    try:
+        # Inside the scene's tree, a regular file, under the size limit (scene.files).
+        checked_input(full, "OBJ", root=tree_root(v.base_dir), allow_outside=v.allow_outside)
+    except InputRefused as exc:
+        v.err.add(path, f"mesh file {value!r}: {exc.reason}")
+        return INVALID
+    except FileNotFoundError:  # removed since the check above
+        v.err.add(path, f"mesh file {value!r} does not exist")
         return INVALID
     return MeshSpec(kind="file", path=full)
 

@@ -61,7 +61,7 @@ def check_render(v: Validator, value: object) -> RenderSettings:
                     path + ("samples",),
                     f"an integer >= 1 with max(width, height) * samples <= {MAX_IMAGE_SIDE}",
                     samples,
-                    got_text=f"{samples} ({side} * {samples} = {side * samples})",
+                    got_text=f"{fmt_num(samples)} ({side} * {fmt_num(samples)} = {fmt_num(side * samples)})",
                 )
         kw["samples"] = samples
     if "output" in t:
