@@ -63,6 +63,11 @@ def _mib(n: int) -> str:
     return f"{n / (1 << 20):.1f} MiB"
 
 
+def _unreadable(shown: str, exc: OSError) -> InputRefused:
+    reason = "permission denied" if isinstance(exc, PermissionError) else exc.strerror or str(exc)
+    return InputRefused(shown, f"cannot read: {reason}")
+
+
 def checked_input(path: Path, kind: str, *, root: Path | None = None, allow_outside: bool = True,
                   shown: str | None = None) -> Path:
     """`path`, resolved, once it may be read as a `kind` file ("scene", "OBJ",
@@ -85,10 +90,8 @@ def checked_input(path: Path, kind: str, *, root: Path | None = None, allow_outs
         st = os.stat(resolved)
     except FileNotFoundError:
         raise
-    except PermissionError:
-        raise InputRefused(shown, "cannot read: permission denied") from None
     except OSError as exc:
-        raise InputRefused(shown, f"cannot read: {exc.strerror or exc}") from None
+        raise _unreadable(shown, exc) from None
     article = "an" if kind[0] in "AEIMO" else "a"
     if stat.S_ISDIR(st.st_mode):
         raise InputRefused(shown, f"is a directory, not {article} {kind} file")
@@ -113,10 +116,8 @@ def read_input(path: Path, kind: str, **kw) -> bytes:
             data = f.read(limit + 1)
     except FileNotFoundError:
         raise
-    except PermissionError:
-        raise InputRefused(shown, "cannot read: permission denied") from None
     except OSError as exc:
-        raise InputRefused(shown, f"cannot read: {exc.strerror or exc}") from None
+        raise _unreadable(shown, exc) from None
     if len(data) > limit:
         raise InputRefused(shown, f"over the {_mib(limit)} limit for {kind} files")
     return data
