@@ -126,7 +126,8 @@ def test_excerpt():
 
 def test_no_traceback_for_a_few_hostile_inputs(tmp_path):
     """Issue 20, item 3 (the cases fixed so far): a huge integer where a bound
-    is printed, TOML nested 900 deep, and render() of a path, a dict or None."""
+    is printed, TOML nested 900 deep, render() of a path, a dict or None, and
+    masked arrays as mesh data."""
     import rasterizer as rz
 
     with pytest.raises(SceneError, match="render.samples: .* got an integer of 16610 bits"):
@@ -142,3 +143,11 @@ def test_no_traceback_for_a_few_hostile_inputs(tmp_path):
     assert (by_path == rz.render(load_scene(scene)).to_uint8()).all() and (by_dict == by_path).all()
     with pytest.raises(TypeError, match="render\\(\\) takes a Scene"):
         rz.render(None)
+    import numpy as np
+
+    masked = np.ma.masked_array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], mask=[[0, 0, 0], [0, 1, 0], [0, 0, 0]])
+    with pytest.raises(SceneError, match="objects\\[0\\].mesh.positions: .*not a masked array"):
+        scene_from_dict({"objects": [{"mesh": {"positions": masked, "faces": [[0, 1, 2]]}}]})
+    with pytest.raises(SceneError, match="objects\\[0\\].mesh.faces: .*not a masked array"):
+        scene_from_dict({"objects": [{"mesh": {"positions": [[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+                                               "faces": np.ma.masked_array([[0, 1, 2]], mask=[[0, 1, 0]])}}]})

@@ -58,6 +58,9 @@ def _too_many(v: Validator, path: tuple, bad: int, what: str) -> None:
 def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: bool = False) -> Any:
     """A (N, 3) array of finite numbers, returned as a read-only float64 copy."""
     expected = "a list of [x, y, z] rows or an (N, 3) array"
+    if isinstance(value, np.ma.MaskedArray):
+        return v.fail(path, expected + " (not a masked array: a masked entry has no value to draw)", value,
+                      got_text=f"a masked array of shape {value.shape}")
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "iuf" or value.ndim != 2 or value.shape[1] != 3:
             if value.ndim == 0 or value.dtype.kind != "O":
@@ -111,6 +114,9 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
     an integer array), else a tuple of index tuples. Arrays stay arrays, so a
     million-face mesh from NumPy costs no per-face Python object."""
     expected = "a list of faces (lists of 3 or more vertex indices) or an (F, k) integer array"
+    if isinstance(value, np.ma.MaskedArray):
+        return v.fail(path, expected + " (not a masked array: a masked index names no vertex)", value,
+                      got_text=f"a masked array of shape {value.shape}")
     if isinstance(value, np.ndarray):
         if value.dtype.kind in "iu" and value.ndim == 2:
             if value.shape[1] < 3 and value.shape[0] > 0:
