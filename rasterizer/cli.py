@@ -559,7 +559,7 @@ def cmd_sweep(args) -> int:
         _error("--frames renders the scene's animation; give -D lists (a sweep) or --frames, not both")
         return EX_USAGE
     # The scene itself, with the fixed overrides, must be valid before any job runs.
-    base = _load(args.scene, [], [(k, _toml_text(v)) for k, v in fixed.items()], quiet=args.quiet,
+    base = _load(args.scene, list(fixed.items()), [], quiet=args.quiet,
                  allow_outside=args.allow_outside)
     from rasterizer import jobs as J
     from rasterizer.scene import SceneError
@@ -631,14 +631,6 @@ def _write_stats(path: Path, stats: dict) -> None:
 
     text = json.dumps(stats, indent=2, sort_keys=True, default=str) + "\n"
     atomic_write(path, lambda f: f.write(text.encode("utf-8")))
-
-
-def _toml_text(value: Any) -> str:
-    """A parsed -D value back as the text `parse_value` reads (for `_load`)."""
-    import json
-
-    # JSON's numbers, strings and arrays read back as the same TOML values (json.dumps(True) is "true" too).
-    return json.dumps(value)
 
 
 def _write_sheet(path: Path, results, axes: dict) -> None:

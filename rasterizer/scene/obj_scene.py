@@ -37,9 +37,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from rasterizer.scene.errors import ErrorCollector, SceneError
-from rasterizer.scene.files import checked_input
+from rasterizer.scene.files import checked_input, read_input
 from rasterizer.scene.mtl import read_mtl
-from rasterizer.scene.obj import ObjData, parse_obj, read_obj
+from rasterizer.scene.obj import ObjData, parse_obj
 from rasterizer.scene.schema import Material, MeshSpec, Scene, SceneObject
 
 __all__ = [
@@ -85,8 +85,6 @@ _CACHE_SIZE = 4
 def _read_obj_cached(path: Path) -> ObjData:
     # Keyed by content, not modification time: a file rewritten within the
     # file system's timestamp resolution must not hit a stale entry.
-    from rasterizer.scene.files import read_input
-
     raw = read_input(path, "OBJ")  # a regular file under the size limit; missing: FileNotFoundError
     key = hashlib.blake2b(raw, digest_size=20).digest()
     hit = _CACHE.get(key)

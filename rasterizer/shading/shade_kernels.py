@@ -131,17 +131,10 @@ def _background_pixel(row, col, background, rgb):
 
 
 @jit
-def _empty_pixel(row, col, background, rgb, depth, face):
-    """A pixel nothing covers: background, infinite depth, no face."""
-    _background_pixel(row, col, background, rgb)
-    depth[row, col] = np.inf
-    face[row, col] = -1
-
-
-@jit
 def _empty_pixels(row, start, end, background, depth_known, rgb, depth, face):
-    """Pixels start .. end-1 of a row, which nothing covers (`_empty_pixel`;
-    with `depth_known` the fill's depth there is inf already). Bound by
+    """Pixels start .. end-1 of a row, which nothing covers: background,
+    infinite depth (unless `depth_known`: the fill's depth there is inf
+    already) and no face. Bound by
     memory, so a plain loop: through `run_outputs`' slices it measured no
     faster and its compile added about 2 s to a first run (the reshape and
     slicing implementations, in the Phong kernel too)."""
@@ -322,7 +315,7 @@ def resolve_shade_flat(ids, geometry, triangles, colours, options, rgb, depth, f
         for col in range(width):
             t = ids[row, col]
             if t < 0:
-                _empty_pixel(row, col, background, rgb, depth, face)
+                _empty_pixels(row, col, col + 1, background, depth_known, rgb, depth, face)
                 continue
             if not depth_known:
                 e0, e1, e2 = pixel_edges(g.x, g.y, t, col, row)
