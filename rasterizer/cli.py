@@ -8,9 +8,17 @@ commands, and the render pipeline (Numba) only inside `render`.
 Exit codes follow BSD sysexits so scripts can tell failures apart:
 0 ok, 2 usage (argparse), 65 invalid scene or override (EX_DATAERR),
 66 missing input (EX_NOINPUT), 69 a needed optional package is missing
-(EX_UNAVAILABLE), 73 cannot write output (EX_CANTCREAT), 130 interrupted
-(128 + SIGINT, as shells report it). `sweep` exits 1 when some of its jobs
-failed (each is reported; the others are written).
+(EX_UNAVAILABLE), 73 cannot write output (EX_CANTCREAT), and for a signal
+128 + its number, as shells report a death by it: 130 SIGINT (Ctrl-C), 143
+SIGTERM, 129 SIGHUP (`rasterizer.interrupts`). `sweep` exits 1 when some of
+its jobs failed (each is reported; the others are written).
+
+Interruptions lose nothing: `render` checks that every output can be
+written before it starts, renders in a worker thread (the kernels release
+the GIL) so the main thread answers a signal at once, even inside a long
+kernel, and commits the image, its AOVs and the stats sidecar together
+(`image.write.commit_together`): a signal leaves the previous files as they
+were and no temporary file behind.
 """
 
 from __future__ import annotations
@@ -380,16 +388,92 @@ class _Progress:
 
 
 def _check_output_path(out: Path, image: bool = True) -> None:
-    # Fail before a long render, not after, for the mistakes visible up front.
-    from rasterizer.image.write import OutputError, check_extension
+    # Fail before a long render, not after: a bad format, a missing or
+    # read-only directory, a directory in the way.
+    from rasterizer.image.write import OutputError, check_extension, check_writable
 
     if image:
         check_extension(out)
     parent = out.parent
     if not parent.is_dir():
         raise OutputError(f"cannot write '{out}': directory '{parent}' does not exist")
-    if out.is_dir():
-        raise OutputError(f"cannot write '{out}': it is a directory")
+    check_writable(out)
+
+
+def _in_worker(fn, *args, _detail: str = "no output was written", **kwargs):
+    """`fn(*args, **kwargs)` in a worker thread, its result or exception
+    passed back; the main thread only waits, so a signal is answered at
+    once even while a kernel runs (kernels release the GIL). Interrupted
+    while the worker runs: as the process entry point, stop any worker
+    processes (`sweep`'s pool; each removes its temporary file) and exit at
+    once with the signal's code, saying `_detail` (the worker thread cannot
+    be stopped mid-kernel, and writes nothing itself); called in-process,
+    raise and leave the worker to finish on its own."""
+    import threading
+
+    from rasterizer import interrupts
+
+    box: dict = {}
+
+    def run() -> None:
+        try:
+            box["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread as is
+            box["error"] = exc
+
+    worker = threading.Thread(target=run, name="rasterizer-render", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.25)
+    except (interrupts.Interrupted, KeyboardInterrupt) as exc:
+        if _gc is not None and _gc.active:
+            import multiprocessing
+            import os
+
+            children = multiprocessing.active_children()
+            if children:
+                _stop_children(children)
+                worker.join(1.0)  # the pool's owner, its workers gone, shuts the pool down
+            signum = exc.signum if isinstance(exc, interrupts.Interrupted) else 2
+            if not worker.is_alive():  # a clean exit: nothing is left running
+                if isinstance(exc, interrupts.Interrupted):
+                    exc.detail = _detail
+                raise
+            _report_interrupt(signum, _detail)
+            os._exit(128 + signum)
+        raise
+    if "error" in box:
+        raise box["error"]
+    return box.get("value")
+
+
+def _stop_children(children) -> None:
+    """Stop worker processes: SIGTERM first, so one that is writing removes
+    its temporary file and exits; SIGKILL after half a second for those
+    still inside a kernel (they are not writing)."""
+    import time
+
+    for child in children:
+        child.terminate()
+    deadline = time.monotonic() + 0.5
+    for child in children:
+        child.join(max(0.0, deadline - time.monotonic()))
+    for child in children:
+        if child.is_alive():
+            child.kill()
+            child.join(1.0)
+
+
+def _report_interrupt(signum: int, detail: str) -> None:
+    import signal
+
+    try:
+        name = signal.Signals(signum).name
+    except ValueError:
+        name = f"signal {signum}"
+    print(f"{PROG}: interrupted by {name}" + (f"; {detail}" if detail else ""), file=sys.stderr, flush=True)
+    sys.stdout.flush()
 
 
 def _compiling_notice(quiet: bool, progress):
@@ -452,9 +536,15 @@ def cmd_render(args) -> int:
             settings.append((f"render.output.{name}", value))
     aovs = args.aov or ()
 
-    scene = _load(args.scene, settings, args.overrides, quiet=args.quiet, allow_outside=args.allow_outside)
+    scene = _in_worker(_load, args.scene, settings, args.overrides, quiet=args.quiet,
+                       allow_outside=args.allow_outside)
     try:
         _check_output_path(out)
+        if aovs:
+            from rasterizer.image.aovs import aov_path
+
+            for name in aovs:
+                _check_output_path(aov_path(out, name))
         if args.stats is not None:
             _check_output_path(args.stats, image=False)
     except OutputError as exc:
@@ -487,11 +577,15 @@ def cmd_render(args) -> int:
     from rasterizer import warmup
 
     notice = warmup.compile_notice(_compiling_notice(args.quiet, progress))
-    try:
+    def render_and_warm_encode():
         with notice:
             result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune)
             if out.suffix.lower() == ".png":
                 result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode()
+        return result
+
+    try:
+        result = _in_worker(render_and_warm_encode)
     except SceneError as exc:
         # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
         _print_scene_error(exc)
@@ -501,15 +595,22 @@ def cmd_render(args) -> int:
     wall = time.perf_counter() - t0
 
     timings = args.metadata == "timings"
+    from rasterizer import interrupts
+    from rasterizer.image.write import commit_together
+
     try:
-        result.save(out, metadata={"Software": f"{PROG} {__version__}"}, timings=timings)
-        aov_paths = (result.save_aovs(out, aovs, metadata={"Software": f"{PROG} {__version__}"}, timings=timings)
-                     if aovs else [])
+        items = result.writers(out, aovs, metadata={"Software": f"{PROG} {__version__}"}, timings=timings)
         if args.stats is not None:
-            _write_stats(args.stats, result.stats)
+            items.append(_stats_writer(args.stats, result.stats))
+        written = commit_together(items)
     except OutputError as exc:
         _error(str(exc))
         return EX_CANTCREAT
+    except interrupts.Interrupted as exc:
+        exc.detail = ("the outputs were written before it" if exc.after_section
+                      else "the outputs were left as they were")
+        raise
+    aov_paths = written[1:1 + len(aovs)]
 
     if not args.quiet:
         times = (result.stats or {}).get("time", {}) or {}
@@ -598,7 +699,9 @@ def cmd_sweep(args) -> int:
         executor, where = client.get_executor(), f"Dask scheduler {args.scheduler}"
     start = time.perf_counter()
     try:
-        results = J.render_many(job_list, executor, workers=args.workers, progress=False if args.quiet else None)
+        results = _in_worker(J.render_many, job_list, executor, workers=args.workers,
+                             progress=False if args.quiet else None,
+                             _detail="the jobs written before it stay, none is left half-written")
     finally:
         if client is not None:
             client.close()
@@ -623,14 +726,13 @@ def cmd_sweep(args) -> int:
     return EX_JOBS_FAILED if failed else EX_OK
 
 
-def _write_stats(path: Path, stats: dict) -> None:
-    """The render's stats as JSON (atomically), the sidecar that keeps timings out of the PNG."""
+def _stats_writer(path: Path, stats: dict):
+    """(path, write) of the render's stats as JSON, the sidecar that keeps
+    timings out of the PNG, committed with the image (`commit_together`)."""
     import json
 
-    from rasterizer.image.write import atomic_write
-
-    text = json.dumps(stats, indent=2, sort_keys=True, default=str) + "\n"
-    atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+    data = (json.dumps(stats, indent=2, sort_keys=True, default=str) + "\n").encode("utf-8")
+    return path, lambda f: f.write(data)
 
 
 def _write_sheet(path: Path, results, axes: dict) -> None:
@@ -714,21 +816,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     the process entry point and tunes the garbage collector for a short-lived
     process (`_ShortLivedGC`); with an explicit `argv` it changes nothing global.
     """
+    import contextlib
+
+    from rasterizer import interrupts
+
     global _gc
-    outer, _gc = _gc, _ShortLivedGC(argv is None and _gc is None)
+    entry = argv is None and _gc is None
+    outer, _gc = _gc, _ShortLivedGC(entry)
     try:
-        parser = build_parser()
-        try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:
-            # --help / --version exit 0, usage errors 2; return, don't exit,
-            # so main() is callable from tests and other programs.
-            return exc.code if isinstance(exc.code, int) else (EX_OK if exc.code is None else EX_USAGE)
-        return args.func(args)
+        # As the process entry point, SIGTERM and SIGHUP raise like Ctrl-C
+        # does, so cleanup runs and the exit code names the signal.
+        with interrupts.handling() if entry else contextlib.nullcontext():
+            parser = build_parser()
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:
+                # --help / --version exit 0, usage errors 2; return, don't exit,
+                # so main() is callable from tests and other programs.
+                return exc.code if isinstance(exc.code, int) else (EX_OK if exc.code is None else EX_USAGE)
+            return args.func(args)
     except _Exit as exc:
         return exc.code
+    except interrupts.Interrupted as exc:
+        _report_interrupt(exc.signum, exc.detail or "no output was written")
+        return exc.exit_code
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        _report_interrupt(2, "no output was written")
         return EX_INTERRUPTED
     finally:
         _gc.finish()

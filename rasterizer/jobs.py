@@ -132,6 +132,20 @@ def job_scene(job: Job):
 def run_job(job: Job) -> JobResult:
     """Render one job and write its files; never raises for the job's own
     problems (they become the result's `error`)."""
+    if not _in_pool_worker:
+        return _run_job(job)
+    from rasterizer import interrupts
+
+    try:
+        return _run_job(job)
+    except interrupts.Interrupted as exc:
+        # Stopped by the pool's owner (a signal): the job's temporary files
+        # are already removed on the way here. Leave the process now, or the
+        # pool's loop would report the exception and take the next job.
+        os._exit(exc.exit_code)
+
+
+def _run_job(job: Job) -> JobResult:
     start = time.perf_counter()
     from rasterizer.image.write import OutputError
     from rasterizer.scene.errors import SceneError
@@ -148,9 +162,9 @@ def run_job(job: Job) -> JobResult:
                              time.perf_counter() - start, pixels)
         out = Path(job.output)
         out.parent.mkdir(parents=True, exist_ok=True)
-        written = [result.save(out, timings=False)]
-        if job.aovs:
-            written += result.save_aovs(out, job.aovs, timings=False)
+        from rasterizer.image.write import commit_together
+
+        written = commit_together(result.writers(out, job.aovs))
         digest = hashlib.sha256(Path(written[0]).read_bytes()).hexdigest()
         return JobResult(job, True, tuple(str(p) for p in written), digest, (width, height),
                          time.perf_counter() - start)
@@ -189,8 +203,19 @@ def cores() -> int:
 
 def _worker_start(numba_threads: int) -> None:
     """A pool worker's first act: its share of the cores for Numba's
-    threads, set before Numba is imported."""
+    threads, set before Numba is imported; and SIGTERM, SIGHUP and SIGINT
+    raised as exceptions, so a worker stopped mid-write removes its
+    temporary file (`interrupts`)."""
+    global _in_pool_worker
     os.environ["NUMBA_NUM_THREADS"] = str(numba_threads)
+    from rasterizer import interrupts
+
+    interrupts.install()
+    _in_pool_worker = True
+
+
+#: True in a `local_pool` worker process (set by its initializer).
+_in_pool_worker = False
 
 
 def local_pool(workers: int | None = None) -> Executor:
@@ -275,6 +300,15 @@ def render_many(jobs: Iterable[Job | str | Path], executor: Executor | None = No
                     except Exception as exc:  # the executor lost the job (a worker died)
                         results[i] = JobResult(jobs[i], False, error=f"the executor failed: {type(exc).__name__}: {exc}")
                     bar.update(results[i])
+            except BaseException:
+                # Interrupted (or an unexpected error): start nothing more;
+                # the jobs already written stay, each one whole.
+                for future in futures:
+                    future.cancel()
+                if own:
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    own = False
+                raise
             finally:
                 if own:
                     pool.shutdown()

@@ -26,7 +26,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from rasterizer.image.write import display_uint8, display_uint16, write_image
+from rasterizer.image.write import display_uint8, display_uint16
 from rasterizer.scene.schema import OutputSettings
 
 
@@ -78,12 +78,33 @@ class Result:
         meta["Software"] = f"rasterizer {__version__}"
         return meta
 
-    def save(self, path, metadata: Mapping[str, str] | None = None, timings: bool = False) -> Path:
+    def save(self, path, metadata: Mapping[str, str] | None = None, timings: bool = False,
+             aovs=()) -> Path:
         """Write the image; the format follows the extension (.png, .npy or .pfm).
 
         A PNG gets `metadata(timings)` as text chunks, updated with `metadata`.
+        With `aovs` ("depth,normal" or a list), the AOV files beside it
+        (`save_aovs`) are committed together with it: all are written, or
+        none is changed.
         """
-        return write_image(path, self.rgb, self.output, {**self.metadata(timings), **(metadata or {})})
+        from rasterizer.image.write import commit_together
+
+        return commit_together(self.writers(path, aovs, metadata, timings))[0]
+
+    def writers(self, path, aovs=(), metadata: Mapping[str, str] | None = None,
+                timings: bool = False) -> list[tuple[Path, object]]:
+        """(path, write) pairs of the image at `path` and its AOVs, for
+        `image.write.commit_together` (which a caller uses to commit more
+        files with them, e.g. a stats sidecar)."""
+        from rasterizer.image.write import image_writer
+
+        meta = {**self.metadata(timings), **(metadata or {})}
+        items = [image_writer(path, self.rgb, self.output, meta)]
+        if aovs:
+            from rasterizer.image.aovs import aov_writers
+
+            items += aov_writers(path, aovs, self.depth, self.normal, self.face, meta)
+        return items
 
     def save_aovs(self, base_path, names, metadata: Mapping[str, str] | None = None,
                   timings: bool = False) -> list[Path]:
@@ -92,7 +113,7 @@ class Result:
         `names`: some of "depth", "normal", "face" (a list or "depth,face").
         The format follows `base_path`'s extension; the mappings are in
         `rasterizer.image.aovs`. "normal" needs a Result rendered with
-        aovs=("normal",). Returns the paths written.
+        aovs=("normal",). Returns the paths written, committed together.
         """
         from rasterizer.image.aovs import write_aovs
 

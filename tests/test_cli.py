@@ -400,7 +400,7 @@ def test_ctrl_c_exits_130(tmp_path, fake_render, monkeypatch, capsys):
     out = tmp_path / "out.png"
     assert main(["render", str(scene), "-o", str(out)]) == 130
     err = capsys.readouterr().err
-    assert err.strip() == "interrupted"
+    assert err.strip() == "rasterizer: interrupted by SIGINT; no output was written"
     assert list(p.name for p in tmp_path.iterdir()) == ["scene.toml"]
 
 

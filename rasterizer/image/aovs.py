@@ -107,6 +107,49 @@ def aov_array(name: str, depth, normal, face, ext: str) -> np.ndarray:
     raise ValueError(f"unknown AOV {name!r}; expected one of {', '.join(AOV_NAMES)}")
 
 
+def aov_writers(
+    base_path,
+    names,
+    depth,
+    normal,
+    face,
+    metadata: Mapping[str, str] | None = None,
+) -> list[tuple[Path, object]]:
+    """(path, write) per named AOV beside `base_path` (format by its
+    extension), for `image.write.commit_together`.
+
+    `normal` may be None only when "normal" is not among `names`.
+    """
+    from rasterizer.image.png import encode_png
+    from rasterizer.image.pfm import pfm_bytes
+    from rasterizer.image.write import OutputError, check_extension
+
+    from rasterizer.shading.aov import aov_names
+
+    base = Path(base_path)
+    ext = check_extension(base)
+    names = aov_names(names)
+    if "normal" in names and normal is None:
+        raise ValueError("the normal AOV was not computed; render with aovs=('normal',)")
+    writers = []
+    for name in names:
+        path = aov_path(base, name)
+        if ext == ".png":
+            text = dict(metadata or {})
+            text["rasterizer-aov"] = name
+            data = encode_png(aov_png(name, depth, normal, face), text)
+            writers.append((path, lambda f, data=data: f.write(data)))
+        elif ext == ".pfm":
+            data = pfm_bytes(aov_array(name, depth, normal, face, ext))
+            writers.append((path, lambda f, data=data: f.write(data)))
+        elif ext == ".npy":
+            arr = np.ascontiguousarray(aov_array(name, depth, normal, face, ext))
+            writers.append((path, lambda f, arr=arr: np.save(f, arr, allow_pickle=False)))
+        else:  # pragma: no cover - check_extension refuses the rest
+            raise OutputError(f"unsupported AOV format {ext!r}")
+    return writers
+
+
 def write_aovs(
     base_path,
     names,
@@ -117,40 +160,11 @@ def write_aovs(
 ) -> list[Path]:
     """Write each named AOV beside `base_path` (format by its extension); returns the paths.
 
-    `normal` may be None only when "normal" is not among `names`. Each file
-    is written atomically, like the main image.
-    """
-    from rasterizer.image.png import encode_png
-    from rasterizer.image.pfm import pfm_bytes
-    from rasterizer.image.write import OutputError, atomic_write, check_extension
+    All are committed together (`image.write.commit_together`): a failure
+    leaves every earlier file as it was."""
+    from rasterizer.image.write import commit_together
 
-    from rasterizer.shading.aov import aov_names
-
-    base = Path(base_path)
-    ext = check_extension(base)
-    names = aov_names(names)
-    if "normal" in names and normal is None:
-        raise ValueError("the normal AOV was not computed; render with aovs=('normal',)")
-    written = []
-    for name in names:
-        path = aov_path(base, name)
-        if ext == ".png":
-            text = dict(metadata or {})
-            text["rasterizer-aov"] = name
-            data = encode_png(aov_png(name, depth, normal, face), text)
-        elif ext == ".pfm":
-            data = pfm_bytes(aov_array(name, depth, normal, face, ext))
-        elif ext == ".npy":
-            data = None
-            arr = np.ascontiguousarray(aov_array(name, depth, normal, face, ext))
-        else:  # pragma: no cover - check_extension refuses the rest
-            raise OutputError(f"unsupported AOV format {ext!r}")
-        if data is not None:
-            atomic_write(path, lambda f, data=data: f.write(data))
-        else:
-            atomic_write(path, lambda f, arr=arr: np.save(f, arr, allow_pickle=False))
-        written.append(path)
-    return written
+    return commit_together(aov_writers(base_path, names, depth, normal, face, metadata))
 
 
 __all__ = [
@@ -160,5 +174,6 @@ __all__ = [
     "face_colors",
     "aov_png",
     "aov_array",
+    "aov_writers",
     "write_aovs",
 ]

@@ -13,7 +13,10 @@ Every write goes to a temporary file in the target's own directory and is
 then renamed over the target with `os.replace`, which is atomic on POSIX and
 Windows when source and target share a file system. So a render that is
 interrupted or fails while writing never leaves a truncated image behind and
-never destroys a good image that was already there.
+never destroys a good image that was already there. `commit_together`
+does the same for the several files of one render (the image, its AOVs,
+a stats sidecar): all are renamed into place once all are complete, so a
+failure or an interruption leaves either every new file or every old one.
 """
 
 from __future__ import annotations
@@ -136,6 +139,17 @@ def _describe(exc: OSError, path: Path) -> str:
     return f"cannot write '{path}': {reason}"
 
 
+def image_writer(path, rgb_linear, output: OutputSettings | None = None,
+                 metadata: Mapping[str, str] | None = None) -> tuple[Path, Callable[[BinaryIO], object]]:
+    """(path, write) for `commit_together`: the image file `write_image` would write."""
+    if output is None:
+        output = OutputSettings()
+    path = Path(path)
+    writer = _WRITERS[check_extension(path)]
+    rgb = _check_image(rgb_linear)
+    return path, lambda f: writer(f, rgb, output, metadata)
+
+
 def write_image(
     path,
     rgb_linear,
@@ -146,12 +160,7 @@ def write_image(
 
     Raises OutputError for an unsupported extension or an unwritable path.
     """
-    if output is None:
-        output = OutputSettings()
-    path = Path(path)
-    writer = _WRITERS[check_extension(path)]
-    rgb = _check_image(rgb_linear)
-    return atomic_write(path, lambda f: writer(f, rgb, output, metadata))
+    return atomic_write(*image_writer(path, rgb_linear, output, metadata))
 
 
 def atomic_write(path, write: Callable[[BinaryIO], object]) -> Path:
@@ -161,39 +170,136 @@ def atomic_write(path, write: Callable[[BinaryIO], object]) -> Path:
     temporary file is left behind), whatever happens in `write`. OSErrors
     become OutputError with a readable message.
     """
+    return commit_together([(path, write)])[0]
+
+
+def check_writable(path) -> None:
+    """OutputError now, before any work, if `path` could not be written later:
+    its directory is missing or not writable, or it is a directory. Probes
+    by creating (and removing) a temporary file where the real one will go."""
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"cannot write '{path}': it is a directory")
-
-    parent = path.parent
     try:
-        fd, tmp_name = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=path.suffix)
+        fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".probe")
     except OSError as exc:
         raise OutputError(_describe(exc, path)) from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(tmp_name)
 
-    # BaseException, not Exception: a Ctrl-C mid-write must also leave no
-    # temporary file behind.
+
+def commit_together(items) -> list[Path]:
+    """Write several files as one: every target ends up new, or every one as it was.
+
+    `items` is a sequence of (path, write) pairs, `write(fileobj)` filling a
+    file. Each is written to a temporary file beside its target and synced;
+    only when all are complete are they renamed over their targets
+    (`os.replace`, atomic per file), with signals held for that short step
+    (`interrupts.deferred`). A failure while writing removes every temporary
+    file and touches no target. A rename that fails half-way (rare: the
+    files are already complete on the same file system) puts back what the
+    earlier renames replaced, from hard links taken just before. No
+    temporary file is left behind in any case. OSErrors become OutputError
+    with a readable message naming the file.
+    """
+    from rasterizer import interrupts
+
+    items = [(Path(p), w) for p, w in items]
+    for path, _ in items:
+        if path.is_dir():
+            raise OutputError(f"cannot write '{path}': it is a directory")
+    temps: list[str] = []
+    # BaseException, not Exception: a Ctrl-C or SIGTERM mid-write must also
+    # leave no temporary file behind.
+    try:
+        for path, write in items:
+            temps.append(_write_temporary(path, write))
+        with interrupts.deferred():
+            _rename_all(items, temps)
+    except BaseException:
+        for tmp_name in temps:
+            with contextlib.suppress(OSError):  # already renamed or gone: nothing to clean up
+                os.unlink(tmp_name)
+        raise
+    return [path for path, _ in items]
+
+
+def _write_temporary(path: Path, write) -> str:
+    try:
+        fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    except OSError as exc:
+        raise OutputError(_describe(exc, path)) from None
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp_name, _new_file_mode(path))
-        os.replace(tmp_name, path)
     except BaseException as exc:
-        with contextlib.suppress(OSError):  # already gone: nothing to clean up
+        with contextlib.suppress(OSError):
             os.unlink(tmp_name)
         if isinstance(exc, OSError):
             raise OutputError(_describe(exc, path)) from exc
         raise
-    return path
+    return tmp_name
+
+
+def _rename_all(items, temps) -> None:
+    """Rename each finished temporary file over its target; on a failure,
+    undo the renames already done."""
+    done: list[tuple[Path, str | None, bool]] = []  # (target, link to what it replaced, existed before)
+    current = items[0][0]
+    try:
+        for (path, _), tmp_name in zip(items, temps):
+            current = path
+            existed = path.exists()
+            backup = _link_previous(path) if existed and len(items) > 1 else None
+            try:
+                os.replace(tmp_name, path)
+            except BaseException:
+                if backup is not None:
+                    with contextlib.suppress(OSError):
+                        os.unlink(backup)
+                raise
+            done.append((path, backup, existed))
+    except BaseException as exc:
+        for path, backup, existed in reversed(done):
+            with contextlib.suppress(OSError):
+                if backup is not None:
+                    os.replace(backup, path)
+                elif not existed:
+                    os.unlink(path)
+                # else: the old file could not be kept (no hard links); the new one stays whole.
+        if isinstance(exc, OSError):
+            raise OutputError(_describe(exc, current)) from exc
+        raise
+    for _, backup, _ in done:
+        if backup is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(backup)
+
+
+def _link_previous(path: Path) -> str | None:
+    """A hard link to the file at `path` (to restore it), or None if the file system has none."""
+    backup = path.with_name(f".{path.name}.{os.getpid()}.previous")
+    with contextlib.suppress(OSError):
+        os.unlink(backup)
+    try:
+        os.link(path, backup)
+    except OSError:
+        return None  # no hard links here: that target cannot be restored, but is still replaced whole
+    return str(backup)
 
 
 __all__ = [
     "OutputError",
     "SUPPORTED_EXTENSIONS",
     "write_image",
+    "image_writer",
     "atomic_write",
+    "commit_together",
+    "check_writable",
     "check_extension",
     "display_uint8",
     "display_uint16",

@@ -1,0 +1,263 @@
+"""Interruptions and failed writes lose nothing (issue 20, item 4).
+
+The outputs of one render (image, AOVs, stats sidecar) are committed
+together or not at all; SIGINT, SIGTERM and SIGHUP leave the previous files
+intact and no temporary file, exit 128 + the signal number with one line,
+and are answered at once even while a kernel runs; an output that cannot be
+written fails before the render starts.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rasterizer import interrupts
+from rasterizer.image.write import OutputError, commit_together
+from rasterizer.result import Result
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _files(directory: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(directory.iterdir())}
+
+
+def _result(value: float) -> Result:
+    rgb = np.full((4, 5, 3), value)
+    depth = np.full((4, 5), 0.5)
+    face = np.zeros((4, 5), dtype=np.int64)
+    return Result(rgb=rgb, depth=depth, face=face)
+
+
+def test_a_failing_writer_leaves_every_target_as_it_was(tmp_path):
+    _result(0.2).save(tmp_path / "out.png", aovs="depth,face")
+    before = _files(tmp_path)
+
+    def broken(f):
+        f.write(b"half")
+        raise OSError(28, "No space left on device")
+
+    items = _result(0.8).writers(tmp_path / "out.png", "depth,face")
+    items.insert(1, (tmp_path / "out.extra.png", broken))
+    with pytest.raises(OutputError, match="No space left on device"):
+        commit_together(items)
+    assert _files(tmp_path) == before  # no target changed, no temporary file left
+
+
+def test_a_rename_failing_half_way_puts_back_what_the_earlier_renames_replaced(tmp_path, monkeypatch):
+    _result(0.2).save(tmp_path / "out.png", aovs="depth")
+    before = _files(tmp_path)
+    real_replace = os.replace
+    calls = []
+
+    def replace(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:  # the second target's rename fails
+            raise PermissionError(13, "Permission denied")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(OutputError, match="permission denied"):
+        _result(0.8).save(tmp_path / "out.png", aovs="depth,face")
+    monkeypatch.setattr(os, "replace", real_replace)
+    assert _files(tmp_path) == before
+    assert len(calls) >= 3  # the failed rename, then the first one undone
+
+
+def test_new_files_of_a_failed_commit_are_removed(tmp_path, monkeypatch):
+    real_replace = os.replace
+    calls = []
+
+    def replace(src, dst):
+        calls.append(dst)
+        if len(calls) == 3:
+            raise OSError(5, "Input/output error")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(OutputError):
+        _result(0.8).save(tmp_path / "out.png", aovs="depth,face")
+    monkeypatch.setattr(os, "replace", real_replace)
+    assert _files(tmp_path) == {}
+
+
+def test_a_signal_inside_the_commit_is_held_until_every_file_is_in_place(tmp_path):
+    # A writer cannot be interrupted mid-commit: the signal raised by the
+    # second rename's moment is delivered after the last one.
+    real_replace = os.replace
+    seen = []
+
+    def replace(src, dst):
+        if not seen:
+            os.kill(os.getpid(), signal.SIGINT)
+        seen.append(dst)
+        return real_replace(src, dst)
+
+    with interrupts.handling():
+        os_replace, os.replace = os.replace, replace
+        try:
+            with pytest.raises(interrupts.Interrupted) as info:
+                _result(0.8).save(tmp_path / "out.png", aovs="depth,face")
+        finally:
+            os.replace = os_replace
+    assert info.value.signum == signal.SIGINT and info.value.exit_code == 130
+    assert info.value.after_section
+    assert sorted(_files(tmp_path)) == ["out.depth.png", "out.face.png", "out.png"]
+
+
+def test_a_signal_while_writing_leaves_the_old_files_and_no_temporary(tmp_path):
+    _result(0.2).save(tmp_path / "out.png")
+    before = _files(tmp_path)
+
+    def writer(f):
+        f.write(b"partial")
+        os.kill(os.getpid(), signal.SIGTERM)
+        f.write(b"never")
+
+    with interrupts.handling():
+        with pytest.raises(interrupts.Interrupted) as info:
+            commit_together([(tmp_path / "out.png", writer)])
+    assert info.value.exit_code == 143 and not info.value.after_section
+    assert _files(tmp_path) == before
+
+
+def _slow_scene() -> str:
+    """A scene that spends seconds inside single kernel calls: 500 overlapping
+    translucent planes through the A-buffer (its fill, then its shading)."""
+    parts = ['[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\n',
+             '[render]\nwidth = 500\nheight = 500\nvisibility = "abuffer"\nlayers = 24\ncoverage = 4\n',
+             '[materials.glass]\ncolor = [0.5, 0.7, 0.9]\nopacity = 0.05\n',
+             '[[lights]]\ntype = "point"\nposition = [3, 4, 5]\n']
+    for i in range(500):
+        parts.append(f'[[objects]]\nmesh = "plane"\nsize = 4\nmaterial = "glass"\n'
+                     f'transform = {{ rotate = [90, 0, {i * 0.2}], translate = [0, 0, {-i * 0.006}] }}\n')
+    return "\n".join(parts)
+
+
+_SLOW_SCENE = _slow_scene()
+
+
+def _start_render(tmp_path: Path, extra=()) -> subprocess.Popen:
+    scene = tmp_path / "slow.toml"
+    scene.write_text(_SLOW_SCENE)
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "rasterizer", "render", str(scene), "-o", str(tmp_path / "out.png"), *extra],
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_a_signal_during_a_long_render_is_answered_at_once_and_changes_nothing(tmp_path, signum):
+    (tmp_path / "out.png").write_bytes(b"the previous image")
+    (tmp_path / "out.depth.png").write_bytes(b"its depth")
+    before = _files(tmp_path)
+    proc = _start_render(tmp_path, ["--aov", "depth"])
+    # Long enough to be inside the render's kernels (loading and the first
+    # stages take well under this once compiled; compiling, longer).
+    time.sleep(3.0)
+    assert proc.poll() is None, proc.communicate()
+    sent = time.monotonic()
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    answered = time.monotonic() - sent
+    assert proc.returncode == 128 + signum
+    name = signal.Signals(signum).name
+    assert err.strip().splitlines()[-1] == f"rasterizer: interrupted by {name}; no output was written"
+    print(f"answered {name} in {answered:.3f} s")
+    assert answered < 1.0, f"took {answered:.2f} s to answer {name}"
+    after = _files(tmp_path)
+    del after["slow.toml"]
+    assert after == before
+
+
+def test_an_unwritable_output_fails_before_the_render(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):  # running as root: permissions do not bind
+            target_dir = tmp_path / "not-a-dir"
+            target_dir.write_text("a file where a directory should be")
+            out = target_dir / "out.png"
+        else:
+            out = locked / "out.png"
+        scene = tmp_path / "slow.toml"
+        scene.write_text(_SLOW_SCENE)
+        start = time.monotonic()
+        proc = subprocess.run([sys.executable, "-m", "rasterizer", "render", str(scene), "-o", str(out)],
+                              capture_output=True, text=True, timeout=120)
+        elapsed = time.monotonic() - start
+    finally:
+        locked.chmod(0o700)
+    assert proc.returncode == 73, proc.stderr
+    assert "cannot write" in proc.stderr
+    assert elapsed < 4  # the slow scene renders for about 10 s: it never started
+
+
+def test_an_aov_that_cannot_be_written_fails_before_the_render(tmp_path):
+    scene = tmp_path / "slow.toml"
+    scene.write_text(_SLOW_SCENE)
+    (tmp_path / "out.depth.png").mkdir()  # a directory where the depth AOV should go
+    proc = subprocess.run([sys.executable, "-m", "rasterizer", "render", str(scene), "-o",
+                           str(tmp_path / "out.png"), "--aov", "depth"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 73, proc.stderr
+    assert "out.depth.png" in proc.stderr and "is a directory" in proc.stderr
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_the_signal_helpers_restore_the_previous_handlers():
+    before = {s: signal.getsignal(s) for s in interrupts.SIGNALS}
+    with interrupts.handling():
+        assert all(signal.getsignal(s) is not before[s] for s in interrupts.SIGNALS)
+        with interrupts.deferred():
+            pass
+    assert {s: signal.getsignal(s) for s in interrupts.SIGNALS} == before
+
+
+def test_a_held_sigint_reaches_the_default_handler_as_keyboard_interrupt():
+    code = textwrap.dedent("""
+        import os, signal
+        from rasterizer import interrupts
+        try:
+            with interrupts.deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                print("section finished", flush=True)
+        except KeyboardInterrupt:
+            print("then KeyboardInterrupt", flush=True)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert out.stdout.split("\n")[:2] == ["section finished", "then KeyboardInterrupt"]
+
+
+def test_sigterm_stops_a_sweep_and_its_workers_without_a_half_written_file(tmp_path):
+    scene = tmp_path / "slow.toml"
+    scene.write_text(_SLOW_SCENE.replace("width = 500\nheight = 500", "width = 200\nheight = 200"))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rasterizer", "sweep", str(scene), "-D", "render.layers=20,21,22,23,24,25",
+         "-o", str(tmp_path / "sw_{layers}.png"), "--workers", "2", "-q"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)  # past the first job (run alone, to compile once), into the pool's
+    assert proc.poll() is None, proc.communicate()
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    answered = time.monotonic() - sent
+    assert proc.returncode == 143
+    assert err.strip().splitlines() == [
+        "rasterizer: interrupted by SIGTERM; the jobs written before it stay, none is left half-written"]
+    assert answered < 1.5
+    written = _files(tmp_path)
+    time.sleep(3.0)  # the pool's workers are gone: nothing more appears
+    assert _files(tmp_path) == written
+    assert all(name == "slow.toml" or (name.startswith("sw_") and name.endswith(".png")) for name in written)
+    assert len(written) - 1 < 6
