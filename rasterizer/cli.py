@@ -129,6 +129,15 @@ def _finite_float(text: str) -> float:
     return x
 
 
+def _budget_arg(text: str):
+    from rasterizer.memory import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     from rasterizer import __version__
 
@@ -156,9 +165,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="let the scene read mesh and material files outside its own directory tree",
     )
 
+    budget = argparse.ArgumentParser(add_help=False)
+    budget.add_argument(
+        "--max-memory",
+        metavar="SIZE",
+        type=_budget_arg,
+        help="memory budget of the render, e.g. 4G, 512M or 50%% (of the memory available now), or 'unlimited' "
+        "(default: 80%% of the available memory); a scene estimated over it fails before rendering (exit 65)",
+    )
+
     r = sub.add_parser(
         "render",
-        parents=[overrides],
+        parents=[overrides, budget],
         help="render a scene to an image",
         description="Render SCENE to an image (.png; .npy or .pfm for float32 linear radiance).",
     )
@@ -192,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser(
         "plan",
-        parents=[overrides],
+        parents=[overrides, budget],
         help="show the render plan without rendering",
         description="Print what rendering SCENE would run and what it would skip, and why.",
     )
@@ -202,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser(
         "check",
-        parents=[overrides],
+        parents=[overrides, budget],
         help="validate a scene without rendering it",
         description="Validate SCENE and report what it contains; renders nothing.",
     )
@@ -316,13 +334,32 @@ def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str
     return scene
 
 
+def _memory(scene, args, aovs=()):
+    """Print the memory estimate against the budget; exit 65 when it is over."""
+    from rasterizer import memory
+
+    budget = args.max_memory if args.max_memory is not None else memory.default_budget()
+    try:
+        est = memory.check(scene, budget, aovs, source=str(args.scene))
+    except memory.MemoryBudgetError as exc:
+        _print_scene_error(exc)
+        raise _Exit(EX_DATAERR) from None
+    return est, budget
+
+
+def _memory_line(est, budget) -> str:
+    return f"memory: {est.describe()}, within the budget of {budget.describe()}"
+
+
 def cmd_plan(args) -> int:
     scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
+    est, budget = _memory(scene, args)
     from rasterizer.plan import plan
 
     render_plan = plan(scene, prune=not args.no_prune)
     print(render_plan)
     _print_kernels(scene, render_plan, ())
+    print(_memory_line(est, budget))
     return EX_OK
 
 
@@ -335,10 +372,12 @@ def _print_kernels(scene, render_plan, aovs) -> None:
 
 def cmd_check(args) -> int:
     scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
+    est, budget = _memory(scene, args)
     print(
         f"{args.scene}: ok ({len(scene.objects)} objects, {len(scene.lights)} lights, "
         f"{len(scene.materials)} materials)"
     )
+    print(_memory_line(est, budget))
     return EX_OK
 
 
@@ -538,6 +577,8 @@ def cmd_render(args) -> int:
 
     scene = _in_worker(_load, args.scene, settings, args.overrides, quiet=args.quiet,
                        allow_outside=args.allow_outside)
+    # Over the memory budget: fail now, in well under a second, before Numba loads.
+    _, budget = _memory(scene, args, aovs)
     try:
         _check_output_path(out)
         if aovs:
@@ -579,7 +620,7 @@ def cmd_render(args) -> int:
     notice = warmup.compile_notice(_compiling_notice(args.quiet, progress))
     def render_and_warm_encode():
         with notice:
-            result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune)
+            result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune, max_memory=budget)
             if out.suffix.lower() == ".png":
                 result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode()
         return result

@@ -26,13 +26,27 @@ _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "bac
                      "two_sided", "viewer", "shading_precision"}
 
 
-def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, **overrides) -> Result:
+def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, max_memory=None,
+           **overrides) -> Result:
     """Render a validated scene (or a scene file's path, or a scene dict,
     validated first). Keyword overrides replace `[render]` settings
     (visibility, shading, width, height, samples, backend, background, ...).
     `aovs` names extra outputs to compute (shading/aov.py): "normal" fills
-    `Result.normal`; "depth" and "face" are always there."""
-    frame = _begin(_with_overrides(as_scene(scene), overrides), aov_names(aovs), prune, progress)
+    `Result.normal`; "depth" and "face" are always there.
+
+    `max_memory` is the memory budget (`rasterizer.memory`): bytes, a size
+    such as "4G" or "50%", a `memory.Budget`, or None for the default (a
+    safe fraction of the memory available now). A render whose estimate is
+    over it raises `memory.MemoryBudgetError` (a SceneError) before
+    allocating anything."""
+    from rasterizer import memory
+
+    scene = _with_overrides(as_scene(scene), overrides)
+    budget = _budget(max_memory)
+    names = aov_names(aovs)
+    planned = memory.check(scene, budget, names)
+    frame = _begin(scene, names, prune, progress)
+    frame.memory_estimate, frame.memory_budget = planned, budget
     prepare.pack(frame)
     prepare.front_end(frame)
     prepare.choose(frame)
@@ -58,10 +72,37 @@ def _begin(scene: Scene, aovs: tuple[str, ...], prune: bool, progress: Progress 
     return Frame(scene=scene, aovs=aovs, prune=prune, stats=stats, clock=StageClock(stats["time"], progress))
 
 
+def _budget(max_memory):
+    from rasterizer import memory
+
+    if max_memory is None:
+        return memory.default_budget()
+    if isinstance(max_memory, memory.Budget):
+        return max_memory
+    if isinstance(max_memory, str):
+        return memory.parse_size(max_memory)
+    if isinstance(max_memory, (int, float)) and not isinstance(max_memory, bool) and max_memory > 0:
+        return memory.Budget(int(max_memory), "max_memory")
+    raise TypeError(f"max_memory must be a positive number of bytes, a size string such as '4G', or None; "
+                    f"got {max_memory!r}")
+
+
+def _memory_stats(frame: Frame) -> dict:
+    """The estimate, the budget and the bytes of the buffers the render did
+    allocate (its outputs, and what the passes counted)."""
+    planned = frame.memory_estimate
+    allocated = {"outputs": int(sum(a.nbytes for a in (frame.rgb, frame.depth, frame.face, frame.normal)
+                                    if a is not None))}
+    allocated.update(frame.allocated)
+    return {"estimate": planned.total, "estimate_parts": dict(planned.parts), "budget": frame.memory_budget.limit,
+            "allocated": allocated}
+
+
 def _finish(frame: Frame, summary: dict) -> Result:
     stats = frame.stats
     stats.update(frame.pass_stats)
     stats.update(frame.shade_stats)
+    stats["memory"] = _memory_stats(frame)
     stats["plan"] = frame.plan.as_dict()
     stats.update(summary)
     stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)

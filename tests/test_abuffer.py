@@ -106,7 +106,12 @@ def test_capacity_keeps_the_nearest_and_counts_the_rest():
     assert r.stats["dropped_fragments"] == 3 * 64
     assert r.stats["overflow_pixels"] == 64
     np.testing.assert_array_equal(r.rgb[4, 4], [0.5, 0.25, 0.0])  # the two nearest only
-    assert r.stats["abuffer_bytes"] == 8 * 8 * 3 * 24
+    # What the lists allocate, per pixel: 2 layers of depth, triangle id and
+    # mask, plus the cut's depth and triangle and two counts (8 bytes each);
+    # compositing: a colour and an opacity per layer, the cut's colour, the output.
+    assert r.stats["abuffer_bytes"] == 8 * 8 * (2 * 3 * 8 + 4 * 8)
+    assert r.stats["abuffer_composite_bytes"] == 8 * 8 * (2 * 4 * 8 + 2 * 3 * 8)
+    assert r.stats["memory"]["allocated"]["A-buffer lists"] == r.stats["abuffer_bytes"]
 
 
 @given(

@@ -156,7 +156,9 @@ def test_check_valid_scene(tmp_path, capsys):
     scene = write_scene(tmp_path, LIT)
     assert main(["check", str(scene)]) == 0
     out = capsys.readouterr().out
-    assert out.strip() == f"{scene}: ok (1 objects, 1 lights, 1 materials)"
+    first, memory_line = out.strip().splitlines()
+    assert first == f"{scene}: ok (1 objects, 1 lights, 1 materials)"
+    assert memory_line.startswith("memory: about ") and "within the budget of" in memory_line
 
 
 def test_check_does_not_import_numba(tmp_path):

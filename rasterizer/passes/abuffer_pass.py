@@ -35,8 +35,16 @@ class ABufferPass(VisibilityPass):
         frame.pass_stats = dict(frame.visible.stats)
 
     def shade(self, frame) -> None:
+        from rasterizer import memory
         from rasterizer.shading.transparency import shade_lists
 
+        lists = frame.visible
+        frame.allocated["A-buffer lists"] = lists.nbytes
+        # Only now is the number of fragments to shade known: check what
+        # shading them will allocate before it does.
+        fragments = int(lists.count.sum()) + int((lists.cut_tri >= 0).sum())
+        memory.check_more(fragments * memory.FRAGMENT_BYTES, frame.memory_estimate, frame.memory_budget,
+                          f"the {fragments} stored A-buffer fragments to shade")
         frame.inputs = frame_shading_inputs(frame)
         frame.rgb, frame.depth, nearest, frame.shade_stats = shade_lists(
             frame.visible, frame.screen, frame.inputs, frame.packed.materials, frame.settings.shading, frame.backend)

@@ -72,6 +72,11 @@ class Frame:
     inputs: Any = None  # shading.shade.ShadingInputs
     pass_stats: dict = field(default_factory=dict)  # the visibility stage's counts
     shade_stats: dict = field(default_factory=dict)  # the shading stage's counts
+    # the memory budget (`rasterizer.memory`): the estimate checked before
+    # the render, the budget, and the bytes passes report they allocated
+    memory_estimate: Any = None
+    memory_budget: Any = None
+    allocated: dict = field(default_factory=dict)
     # outputs, at the sample resolution until the resolve filters them
     rgb: np.ndarray | None = None
     depth: np.ndarray | None = None

@@ -45,6 +45,14 @@ def front_end(frame) -> None:
         with frame.stage("setup"):
             frame.screen = assemble(frame.projected, frame.packed.triangles, frame.packed.triangle_cull,
                                     frame.viewport, frame.backend)
+        frame.allocated["screen triangles"] = _array_bytes(frame.screen)
+
+
+def _array_bytes(record) -> int:
+    """Bytes of the NumPy arrays a record (a dataclass of arrays) holds."""
+    import numpy as np
+
+    return int(sum(v.nbytes for v in vars(record).values() if isinstance(v, np.ndarray)))
 
 
 def choose(frame) -> None:

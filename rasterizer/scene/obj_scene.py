@@ -82,7 +82,8 @@ _CACHE: OrderedDict[bytes, ObjData] = OrderedDict()
 _CACHE_SIZE = 4
 
 
-def _read_obj_cached(path: Path) -> ObjData:
+def read_obj_cached(path: Path) -> ObjData:
+    """The parsed OBJ file at `path`, from a small cache keyed by content."""
     # Keyed by content, not modification time: a file rewritten within the
     # file system's timestamp resolution must not hit a stale entry.
     raw = read_input(path, "OBJ")  # a regular file under the size limit; missing: FileNotFoundError
@@ -134,7 +135,7 @@ class ObjImport:
         assert obj.mesh.kind == "file" and obj.mesh.path is not None
         obj_path = obj.mesh.path
         try:
-            data = _read_obj_cached(obj_path)
+            data = read_obj_cached(obj_path)
         except SceneError as e:
             for line in e.errors:
                 self.err.add_line(line)
@@ -306,7 +307,7 @@ def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
     Missing file: FileNotFoundError; bad content: SceneError.
     """
     path = Path(path)
-    data = _read_obj_cached(path)
+    data = read_obj_cached(path)
     centre, radius = bounding_sphere(data)
     half = math.radians(CAMERA_FOV / 2)
     distance = radius / (math.sin(half) * FRAME_FILL)

@@ -167,9 +167,9 @@ class MeshSpec:
     kind == "primitive": `primitive` is one of PRIMITIVES and `params` holds
     its parameters (already validated, defaults filled in):
       sphere:    subdivisions (int 0..8, default 3), radius (> 0, default 1)
-      uv-sphere: segments (int >= 3, default 32), rings (int >= 2, default 16), radius
+      uv-sphere: segments (int 3..2048, default 32), rings (int 2..1024, default 16), radius
       cube:      size (> 0, default 1): edge length, centred on the origin
-      plane:     size (> 0, default 1), divisions (int >= 1, default 1): in the
+      plane:     size (> 0, default 1), divisions (int 1..2048, default 1): in the
                  xz plane, normal +y, centred on the origin
       teapot:    level (int 1..64, default 8): samples per patch side
     kind == "inline": `positions` (V, 3) float64 read-only array, `faces`

@@ -105,6 +105,7 @@ def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingIn
     nearest_source = np.full((height, width), -1, dtype=np.int64)
     nearest_source[covered] = screen.source[nearest_tri[covered]]
     stats["points_lit"] = len(t)
+    stats["abuffer_composite_bytes"] = int(layer_rgb.nbytes + layer_alpha.nbytes + cut_rgb.nbytes + out.nbytes)
     return out, nearest_depth, nearest_source, stats
 
 

@@ -9,7 +9,9 @@ dropped -- deterministically, since the lists hold exactly the K nearest in
 dropped fragment is counted in `stats["dropped_fragments"]`, with the
 pixels that lost any in `stats["overflow_pixels"]`. Memory is bounded and
 reported: (K + 1) layers of depth (8 bytes), triangle id (8) and mask (8)
-per pixel, `stats["abuffer_bytes"]`.
+per pixel and two counts, `stats["abuffer_bytes"]` (the arrays' own sizes);
+compositing adds a colour and an opacity per layer
+(`stats["abuffer_composite_bytes"]`).
 
 The NumPy backend is the oracle: it collects every fragment, sorts them
 per pixel and keeps the nearest, with no insertion logic at all.
@@ -48,6 +50,12 @@ class FragmentLists:
     @property
     def full_mask(self) -> int:
         return (1 << (self.samples * self.samples)) - 1
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes the lists' arrays hold."""
+        return sum(a.nbytes for a in (self.cut_tri, self.cut_depth, self.tri, self.depth, self.mask, self.count,
+                                      self.dropped))
 
 
 def empty_lists(height: int, width: int, layers: int, samples: int) -> FragmentLists:
@@ -92,7 +100,7 @@ def abuffer(screen: ScreenTriangles, opaque: np.ndarray, layers: int = 8, sample
             "stored_fragments": int(lists.count.sum()),
             "dropped_fragments": int(lists.dropped.sum()),
             "overflow_pixels": int((lists.dropped > 0).sum()),
-            "abuffer_bytes": int(height * width * (layers + 1) * 24),
+            "abuffer_bytes": lists.nbytes,
         }
     )
     return lists

@@ -33,6 +33,14 @@ OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_ma
 TRANSFORM_KEYS = ("translate", "rotate", "scale", "matrix")
 
 
+#: Tessellation maxima (docs/scene-format.md): each alone stays within a few
+#: GiB (uv-sphere 2048 x 1024: 4M triangles; plane 2048^2: 8M); the memory
+#: budget (`rasterizer.memory`) then judges the scene as a whole.
+MAX_SEGMENTS = 2048
+MAX_RINGS = 1024
+MAX_DIVISIONS = 2048
+
+
 @dataclass(frozen=True)
 class _Param:
     default: float | int
@@ -50,14 +58,14 @@ PRIMITIVE_PARAMETERS: Mapping[str, Mapping[str, _Param]] = MappingProxyType(
         ),
         "uv-sphere": MappingProxyType(
             {
-                "segments": _Param(32, True, 3),
-                "rings": _Param(16, True, 2),
+                "segments": _Param(32, True, 3, MAX_SEGMENTS),
+                "rings": _Param(16, True, 2, MAX_RINGS),
                 "radius": _Param(1.0, False, 0, None, lo_open=True),
             }
         ),
         "cube": MappingProxyType({"size": _Param(1.0, False, 0, None, lo_open=True)}),
         "plane": MappingProxyType(
-            {"size": _Param(1.0, False, 0, None, lo_open=True), "divisions": _Param(1, True, 1)}
+            {"size": _Param(1.0, False, 0, None, lo_open=True), "divisions": _Param(1, True, 1, MAX_DIVISIONS)}
         ),
         "teapot": MappingProxyType({"level": _Param(8, True, 1, 64)}),
     }

@@ -1,0 +1,325 @@
+"""The memory budget: what a render will allocate, estimated from the scene before it allocates.
+
+A render's memory grows with three things a scene file controls: the number
+of samples (width x height x samples^2), the A-buffer's layers per sample,
+and the number of triangles (tessellation parameters, inline meshes, mesh
+files). `estimate(scene)` adds up, per part, a bound on what the pipeline
+allocates for each, from the arrays it makes:
+
+- **samples**: colour (3 float64), depth, face id and the fill's triangle id
+  (one word each) and working space: `SAMPLE_BYTES` per sample; with
+  supersampling the filter's temporaries and the per-pixel results
+  (`FILTER_BYTES` per sample, `PIXEL_BYTES` per pixel); the normal AOV
+  `NORMAL_AOV_BYTES` per sample; the 8-bit image 3 bytes per pixel.
+- **A-buffer** (when the scene uses it): its fragment lists per sample, (K + 1)
+  layers of depth, triangle id and coverage mask plus counts, and the
+  compositing buffers (a colour and an opacity per layer):
+  `ABUFFER_SAMPLE_BYTES + ABUFFER_LAYER_BYTES * K`. The stored fragments are
+  shaded afterwards, `FRAGMENT_BYTES` each; their number is known only once
+  the lists are filled, and the pass checks it against what is left of the
+  budget then (`check_more`), before allocating.
+- **geometry**: per triangle, the packed world-space arrays, the front end's
+  clip and screen records and the setup's per-triangle data:
+  `TRIANGLE_BYTES` per triangle; a primitive's triangle count follows from
+  its parameters, an inline mesh's and an OBJ file's from its faces.
+
+The constants are bounds measured on peak resident memory
+(`benchmarks/memory.py` prints estimate against measured peak for a set of
+scenes; tests/test_memory.py checks the estimate is never below the peak and
+not far above it).
+
+The budget (`default_budget`) is a safe fraction, `DEFAULT_FRACTION`, of the
+memory available now: the smaller of the kernel's MemAvailable, a cgroup's
+limit less its usage, and an address-space limit (`ulimit -v`) less what
+the process has mapped. A render over the budget fails before allocating,
+with a `MemoryBudgetError` (a SceneError: the command line exits 65) that
+gives the estimate, its largest parts and the limit.
+
+Standard library and NumPy only: `rasterizer check` and `plan` use it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+
+from rasterizer.scene.errors import SceneError
+from rasterizer.scene.schema import Scene
+
+SAMPLE_BYTES = 56
+FILTER_BYTES = 56
+PIXEL_BYTES = 48
+NORMAL_AOV_BYTES = 112
+IMAGE_BYTES = 3
+ABUFFER_SAMPLE_BYTES = 160
+ABUFFER_LAYER_BYTES = 64
+FRAGMENT_BYTES = 320
+TRIANGLE_BYTES = 800
+#: What any render holds besides (kernel scratch, small arrays).
+BASE_BYTES = 16 << 20
+
+#: The default budget, as a fraction of the memory available when the render starts.
+DEFAULT_FRACTION = 0.8
+
+
+class MemoryBudgetError(SceneError):
+    """A render would need more memory than its budget allows."""
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Bytes a render will allocate at most, in all and per part (largest first)."""
+
+    total: int
+    parts: tuple[tuple[str, int], ...] = ()
+    triangles: int = 0
+    samples: int = 0
+
+    def describe(self, n: int = 3) -> str:
+        shown = ", ".join(f"{name} {format_bytes(size)}" for name, size in self.parts[:n] if size > 0)
+        return f"about {format_bytes(self.total)}" + (f" ({shown})" if shown else "")
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A memory limit in bytes and where it came from (for messages)."""
+
+    limit: int
+    source: str = field(default="")
+
+    def describe(self) -> str:
+        return format_bytes(self.limit) + (f" ({self.source})" if self.source else "")
+
+
+def format_bytes(n: float) -> str:
+    n = float(n)
+    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(n) < 1024.0 or unit == "PiB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+        n /= 1024.0
+    raise AssertionError("unreachable")
+
+
+_SIZE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(%|[kKmMgGtT]i?[bB]?|[bB])?\s*$")
+_UNITS = {"": 1, "b": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+
+
+def parse_size(text: str) -> Budget:
+    """`--max-memory`: "4G", "512MiB", "2.5g", "1000000" (bytes) or "50%" (of
+    the memory available now); "unlimited" turns the check off."""
+    if text.strip().lower() in ("unlimited", "none", "off"):
+        return Budget(limit=1 << 62, source="unlimited")
+    m = _SIZE.match(text)
+    if m is None:
+        raise ValueError(f"expected a size such as 4G, 512M or 50% (of the available memory), or 'unlimited'; "
+                         f"got {text[:40]!r}")
+    number, unit = float(m.group(1)), (m.group(2) or "")
+    if unit == "%":
+        if not 0 < number <= 100:
+            raise ValueError(f"a percentage of the available memory must be in (0, 100], got {number:g}%")
+        available, where = available_memory()
+        return Budget(int(available * number / 100.0), f"{number:g}% of the {format_bytes(available)} {where}")
+    limit = int(number * _UNITS[unit[:1].lower()])
+    if limit < 1:
+        raise ValueError(f"the memory limit must be positive, got {text[:40]!r}")
+    return Budget(limit, "--max-memory" if unit else "--max-memory, in bytes")
+
+
+def available_memory() -> tuple[int, str]:
+    """(bytes this process can still allocate, where the figure comes from)."""
+    candidates: list[tuple[int, str]] = []
+    meminfo = _read_meminfo()
+    if "MemAvailable" in meminfo:
+        candidates.append((meminfo["MemAvailable"], "available"))
+    else:
+        try:
+            candidates.append((os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"), "free"))
+        except (ValueError, OSError, AttributeError):
+            pass
+    cgroup = _cgroup_room()
+    if cgroup is not None:
+        candidates.append((cgroup, "left in this cgroup"))
+    address_space = _address_space_room()
+    if address_space is not None:
+        candidates.append((address_space, "left under the address-space limit"))
+    if not candidates:
+        return 8 << 30, "assumed (the system does not say)"
+    return min(candidates)
+
+
+def default_budget() -> Budget:
+    available, where = available_memory()
+    return Budget(int(available * DEFAULT_FRACTION),
+                  f"{DEFAULT_FRACTION:.0%} of the {format_bytes(available)} {where}; --max-memory changes it")
+
+
+def _read_meminfo() -> dict[str, int]:
+    out: dict[str, int] = {}
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                name, _, rest = line.partition(":")
+                parts = rest.split()
+                if parts and parts[0].isdigit():
+                    out[name] = int(parts[0]) * (1024 if len(parts) > 1 and parts[1] == "kB" else 1)
+    except OSError:
+        pass
+    return out
+
+
+def _cgroup_room() -> int | None:
+    """cgroup v2: memory.max less memory.current of this process's group."""
+    try:
+        with open("/proc/self/cgroup") as f:
+            rel = next((line.strip().split("::", 1)[1] for line in f if line.startswith("0::")), None)
+        if rel is None:
+            return None
+        base = os.path.join("/sys/fs/cgroup", rel.lstrip("/"))
+        with open(os.path.join(base, "memory.max")) as f:
+            limit = f.read().strip()
+        if limit == "max":
+            return None
+        with open(os.path.join(base, "memory.current")) as f:
+            current = int(f.read().strip())
+        return max(int(limit) - current, 0)
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _address_space_room() -> int | None:
+    try:
+        import resource
+
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    except (ImportError, OSError, ValueError):
+        return None
+    if soft == resource.RLIM_INFINITY:
+        return None
+    mapped = 0
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    mapped = int(line.split()[1]) * 1024
+    except (OSError, ValueError):
+        pass
+    return max(int(soft) - mapped, 0)
+
+
+# --------------------------------------------------------------------------
+# the estimate
+
+
+def triangle_count(mesh) -> int:
+    """Triangles a mesh spec becomes (an upper bound for primitives)."""
+    if mesh.kind == "primitive":
+        p = mesh.params
+        if mesh.primitive == "sphere":
+            return 4 * 4 ** int(p.get("subdivisions", 3))  # a tetrahedron, each face split in four per level
+        if mesh.primitive == "uv-sphere":
+            return 2 * int(p.get("segments", 32)) * (int(p.get("rings", 16)) - 1)
+        if mesh.primitive == "plane":
+            return 2 * int(p.get("divisions", 1)) ** 2
+        if mesh.primitive == "teapot":
+            return 2 * 32 * int(p.get("level", 8)) ** 2
+        return 12  # cube
+    if mesh.kind == "inline":
+        return _faces_triangles(mesh.faces)
+    if mesh.kind == "file" and mesh.path is not None:
+        from rasterizer.scene.obj_scene import read_obj_cached
+
+        try:
+            return _faces_triangles(read_obj_cached(mesh.path).faces)
+        except (SceneError, OSError):
+            return 0  # reported by validation and the render itself
+    return 0
+
+
+def _faces_triangles(faces) -> int:
+    import numpy as np
+
+    if faces is None:
+        return 0
+    if isinstance(faces, np.ndarray):
+        return int(faces.shape[0]) * max(int(faces.shape[1]) - 2, 0) if faces.ndim == 2 else 0
+    return sum(max(len(f) - 2, 0) for f in faces)
+
+
+def uses_abuffer(scene: Scene) -> bool:
+    """Whether the render will run the A-buffer: asked for, or chosen by
+    "auto" for a translucent material in use (as `plan.plan` decides)."""
+    visibility = scene.render.visibility
+    if visibility != "auto":
+        return visibility == "abuffer"
+    from rasterizer.scene.schema import DEFAULT_MATERIAL
+
+    names = {o.material for o in scene.objects} | {o.back_material for o in scene.objects if o.back_material}
+    for name in names:
+        m = scene.materials.get(name, DEFAULT_MATERIAL)
+        if m.opacity < 1.0 or m.transparency is not None:
+            return True
+    return False
+
+
+def estimate(scene: Scene, aovs=()) -> Estimate:
+    """A bound on the bytes `render(scene, aovs=aovs)` allocates (module docstring)."""
+    settings = scene.render
+    s = settings.samples
+    pixels = settings.width * settings.height
+    samples = pixels * s * s
+    names = {a.strip() for a in aovs.split(",")} if isinstance(aovs, str) else set(aovs or ())
+    triangles = sum(triangle_count(o.mesh) for o in scene.objects)
+    parts = {
+        "image and sample buffers": samples * SAMPLE_BYTES + pixels * IMAGE_BYTES
+        + (samples * FILTER_BYTES + pixels * PIXEL_BYTES if s > 1 else 0),
+        "geometry": triangles * TRIANGLE_BYTES,
+    }
+    if "normal" in names:
+        parts["normal AOV"] = samples * NORMAL_AOV_BYTES
+    if uses_abuffer(scene):
+        parts["A-buffer"] = samples * (ABUFFER_SAMPLE_BYTES + ABUFFER_LAYER_BYTES * settings.layers)
+    ordered = tuple(sorted(parts.items(), key=lambda kv: -kv[1]))
+    return Estimate(total=BASE_BYTES + sum(parts.values()), parts=ordered, triangles=triangles, samples=samples)
+
+
+def check(scene: Scene, budget: Budget | None = None, aovs=(), source: str = "") -> Estimate:
+    """The estimate; MemoryBudgetError if it is over `budget` (default: `default_budget()`)."""
+    est = estimate(scene, aovs)
+    budget = budget if budget is not None else default_budget()
+    if est.total > budget.limit:
+        where = f"{source}: " if source else ""
+        raise MemoryBudgetError([
+            f"{where}the render needs {est.describe()}, over the memory budget of {budget.describe()}; "
+            "make the image, samples, A-buffer layers or meshes smaller, or raise --max-memory"])
+    return est
+
+
+def check_more(extra_bytes: int, planned: Estimate | None, budget: Budget | None, what: str) -> None:
+    """Before allocating `extra_bytes` that the estimate could not foresee
+    (the A-buffer's shaded fragments): MemoryBudgetError if the planned
+    estimate plus them is over the budget."""
+    if budget is None:
+        return
+    total = (planned.total if planned is not None else 0) + int(extra_bytes)
+    if total > budget.limit:
+        raise MemoryBudgetError([
+            f"the render needs {format_bytes(total)} once {what} ({format_bytes(extra_bytes)}) "
+            f"are counted, over the memory budget of {budget.describe()}; "
+            "use fewer A-buffer layers or a smaller image, or raise --max-memory"])
+
+
+__all__ = [
+    "Budget",
+    "Estimate",
+    "MemoryBudgetError",
+    "available_memory",
+    "check",
+    "check_more",
+    "default_budget",
+    "estimate",
+    "format_bytes",
+    "parse_size",
+    "triangle_count",
+    "uses_abuffer",
+]
