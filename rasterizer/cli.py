@@ -631,6 +631,14 @@ def cmd_render(args) -> int:
         # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
         _print_scene_error(exc)
         return EX_DATAERR
+    except MemoryError:
+        # The estimate is a bound, but other programs take memory too.
+        from rasterizer.memory import estimate
+
+        _error(f"{args.scene}: ran out of memory while rendering (estimated {estimate(scene, aovs).describe()}); "
+               "memory may have been taken since the render started: lower --max-memory, or make the image, "
+               "samples, A-buffer layers or meshes smaller")
+        return EX_DATAERR
     finally:
         progress.close()
     wall = time.perf_counter() - t0

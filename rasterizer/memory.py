@@ -59,6 +59,11 @@ TRIANGLE_BYTES = 800
 #: What any render holds besides (kernel scratch, small arrays).
 BASE_BYTES = 16 << 20
 
+#: Address space the render's runtime maps once loaded, against `ulimit -v`:
+#: Numba and LLVM, and per thread a stack and a malloc arena.
+RUNTIME_MAPPING = 384 << 20
+THREAD_MAPPING = 72 << 20
+
 #: The default budget, as a fraction of the memory available when the render starts.
 DEFAULT_FRACTION = 0.8
 
@@ -204,6 +209,12 @@ def _address_space_room() -> int | None:
                     mapped = int(line.split()[1]) * 1024
     except (OSError, ValueError):
         pass
+    import sys
+
+    if "numba" not in sys.modules:
+        # Not yet mapped, counted against the same limit: Numba and LLVM
+        # (about 330 MiB measured), a stack and a malloc arena per thread.
+        mapped += RUNTIME_MAPPING + THREAD_MAPPING * (os.cpu_count() or 1)
     return max(int(soft) - mapped, 0)
 
 

@@ -145,3 +145,28 @@ def test_check_plan_and_render_print_or_refuse_the_estimate(tmp_path, capsys):
 def test_every_tessellation_parameter_has_a_maximum(mesh, key):
     with pytest.raises(SceneError, match=rf"objects\[0\]\.{key}"):
         rz.scene_from_dict({"objects": [mesh]})
+
+
+def _limit_address_space(limit: int):
+    def apply():
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    return apply
+
+
+def test_under_an_address_space_limit_the_default_budget_refuses_and_running_out_is_a_clean_error(tmp_path):
+    scene = tmp_path / "big.toml"
+    scene.write_text('[render]\nwidth = 8192\nheight = 8192\n[[objects]]\nmesh = "sphere"\n')
+    limit = 3 << 30
+    run = [sys.executable, "-m", "rasterizer", "render", str(scene), "-o", str(tmp_path / "big.png")]
+    refused = subprocess.run(run, capture_output=True, text=True, timeout=120, preexec_fn=_limit_address_space(limit))
+    assert refused.returncode == 65
+    assert "over the memory budget" in refused.stderr and "address-space limit" in refused.stderr
+    # Told to ignore the budget, the render runs out: one clean message, no traceback, no file.
+    ran_out = subprocess.run(run + ["--max-memory", "unlimited"], capture_output=True, text=True, timeout=300,
+                             preexec_fn=_limit_address_space(2 << 30))
+    assert ran_out.returncode == 65, ran_out.stderr
+    assert "ran out of memory while rendering" in ran_out.stderr
+    assert "Traceback" not in ran_out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml"]
