@@ -27,3 +27,14 @@ MAX_IMAGE_SIDE = 1 << 13
 DEPTH_EMPTY = float("inf")
 #: The face / triangle id of a pixel nothing covers.
 NO_FACE = -1
+
+#: World range: every point of a scene (camera, lights, translations, mesh
+#: positions after their transform) has coordinates within +-MAX_COORDINATE
+#: scene units, and every scale factor has a magnitude in
+#: [1 / MAX_COORDINATE, MAX_COORDINATE]. Within it every product the
+#: pipeline forms (squared lengths, cross products, the normal matrix's
+#: cofactors, the projection) stays far from float64 overflow and underflow,
+#: and a unit of detail is still resolved at the far edge (float64 spacing
+#: at 1e15 is 0.125). Validation rejects what lies outside
+#: (`scene.world_range`); docs/reliability.md.
+MAX_COORDINATE = 1e15

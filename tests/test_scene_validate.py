@@ -496,13 +496,97 @@ def test_huge_python_ints_do_not_overflow():
 def test_overflowing_products_are_errors_not_infinities():
     d = {"lights": [{"type": "point", "position": [0, 0, 0], "color": [1e300, 1, 1], "intensity": 1e300}]}
     assert single_error(d).startswith(f"{SRC}: lights[0].intensity: expected a number whose product")
-    line = single_error({"camera": {"position": [1e308, 0, 0], "look_at": [-1e308, 0, 0]}})
-    assert line.startswith(f"{SRC}: camera.look_at: expected a point within float range")
+    # Points that far out are outside the world range (conventions.MAX_COORDINATE)
+    # before their difference could overflow.
+    line = single_error({"camera": {"position": [0, 0, 0], "look_at": [-1e308, 0, 0]}})
+    assert line.startswith(f"{SRC}: camera.look_at: expected 3 numbers within +-1e+15 (the supported world range)")
 
 
 def test_did_you_mean_ignores_case():
     assert single_error({"camera": {"FOV": 30}}) == f"{SRC}: camera.FOV: unknown key; did you mean 'fov'?"
     assert "did you mean 'phong'?" in single_error({"render": {"shading": "Phong"}})
+
+
+#: A key or value no person types: its message must stay short and it gets no "did you mean".
+HUGE = 10_000_000
+
+
+@pytest.mark.parametrize(
+    "make, path_start",
+    [
+        (lambda s: {"camera": {"fov" + s: 30}}, "camera.'fovxxxx"),
+        (lambda s: {s: {}}, "'xxxx"),
+        (lambda s: {"materials": {"m" + s: {"diffuse": "red"}}}, "materials.'mxxx"),
+        (lambda s: {"render": {"shading": "phong" + s}}, "render.shading: expected one of"),
+        (lambda s: {"materials": {"m": {}}, "objects": [{"mesh": "cube", "material": "m" + s}]},
+         "objects[0].material: expected a material"),
+        (lambda s: {"animation": {"frames": [1, 2], "keyframes": {"camera.fov!" + s: {1: 1}}}},
+         "animation.keyframes.'camera.fov!xxx"),
+        (lambda s: {"animation": {"frames": [1, 2], "keyframes": {"camera.fov": {"1" + s: 1}}}},
+         'animation.keyframes."camera.fov".\'1xxx'),
+    ],
+)
+def test_huge_keys_and_names_give_a_short_message_without_a_suggestion(make, path_start):
+    """Every key or string a message quotes is an excerpt; "did you mean" is
+    looked for only for words of sane length (difflib on a 200 MB key took
+    minutes and gigabytes)."""
+    line = single_error(make("x" * HUGE))
+    assert len(line) < 500, line[:600]
+    assert line.startswith(f"{SRC}: {path_start}"), line
+    assert "did you mean" not in line
+    assert "characters)" in line
+
+
+def test_a_huge_override_key_gives_a_short_message():
+    from rasterizer.overrides import OverrideError, apply_override
+
+    d = {}
+    apply_override(d, "camera.fov" + "x" * HUGE, 30)
+    line = single_error(d)
+    assert len(line) < 500 and line.startswith(f"{SRC}: camera.'fovxxxx") and "did you mean" not in line
+    with pytest.raises(OverrideError) as info:
+        apply_override({}, "camera.fov" + "!" * HUGE, 30)
+    assert len(str(info.value)) < 500 and "bad key path 'camera.fov!!!" in str(info.value)
+
+
+def test_a_deep_override_key_path_costs_linear_time():
+    from rasterizer.overrides import OverrideError, apply_override
+
+    d = {}
+    apply_override(d, ".".join(["a"] * 100_000), 1)  # each step once, not each prefix again
+    with pytest.raises(OverrideError) as info:
+        apply_override({"a": 1}, "a" + ".b" * 100_000, 1)
+    assert str(info.value) == "a.b: 'a' is not a table"
+
+
+@pytest.mark.parametrize(
+    "d",
+    [
+        {10**5000: 1},  # repr() refuses an int of over 4300 digits
+        {"camera": {10**5000: 1}},
+        {"materials": {10**5000: {}}},
+        {"animation": {"frames": [1, 2], "keyframes": {"camera.fov": {"9" * 5000: 1}}}},
+        {"animation": {"frames": [1, 2], "keyframes": {"camera.fov": {"\u00b2": 1}}}},  # a digit int() refuses
+        {"animation": {"frames": [1, 2], "keyframes": {"camera[" + "9" * 5000 + "]": {1: 1}}}},
+    ],
+)
+def test_keys_without_a_repr_or_int_value_are_errors_not_tracebacks(d):
+    line = single_error(d)
+    assert len(line) < 500
+
+
+def test_did_you_mean_is_looked_for_only_so_often():
+    """Many misnamed references among many materials: the message lists a
+    few names and the suggestions stop, so the cost stays linear."""
+    from rasterizer.scene.checks import SUGGEST_MAX_LOOKUPS
+    from rasterizer.scene.sections.materials import DEFINED_SHOWN
+
+    materials = {f"mat{i}": {} for i in range(500)}
+    objects = [{"mesh": "cube", "material": f"mat{i}x"} for i in range(SUGGEST_MAX_LOOKUPS + 5)]
+    errs = errors_of({"materials": materials, "objects": objects})
+    assert len(errs) == len(objects)
+    assert "did you mean 'mat0'?" in errs[0] and "did you mean" not in errs[-1]
+    assert f"and {500 - DEFINED_SHOWN} more" in errs[0] and all(len(e) < 500 for e in errs)
 
 
 def test_samples_times_image_side_stays_within_the_guard_band():

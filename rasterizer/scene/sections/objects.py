@@ -24,6 +24,9 @@ from rasterizer.scene.checks import (
     one_of,
     to_float,
 )
+from rasterizer.conventions import MAX_COORDINATE
+from rasterizer.scene import world_range
+from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import InputRefused, checked_input, tree_root
 from rasterizer.scene.schema import PRIMITIVES, MeshSpec, SceneObject, Transform
 from rasterizer.scene.sections.inline_mesh import check_inline_mesh
@@ -131,6 +134,11 @@ def _object(v: Validator, value: object, path: tuple, material_names: set[str]) 
         kw["name"] = f"objects[{path[-1]}]"
     if mesh is INVALID or any(x is INVALID for x in kw.values()):
         return INVALID
+    try:
+        half_extent = world_range.mesh_half_extent(mesh)
+    except (SceneError, OSError):
+        half_extent = 0.0  # an unreadable OBJ: its import below reports why
+    world_range.check_extent(v, kw.get("transform", Transform()), half_extent, path)
     if mesh.kind == "file":
         # OBJ/MTL import (obj_scene.py): parse the OBJ; without a `material`
         # it becomes one object per `usemtl` group with the file's materials.
@@ -206,11 +214,14 @@ def _transform(v: Validator, value: object, path: tuple) -> Any:
     if t is None:
         return INVALID
     kw: dict[str, Any] = {}
-    for key in ("translate", "rotate"):
-        if key in t:
-            kw[key] = v.vec3(t[key], path + (key,))
+    if "translate" in t:
+        kw["translate"] = world_range.point(v, t["translate"], path + ("translate",))
+    if "rotate" in t:
+        kw["rotate"] = v.vec3(t["rotate"], path + ("rotate",))
     if "scale" in t:
         kw["scale"] = _scale(v, t["scale"], path + ("scale",))
+        if kw["scale"] is not INVALID:
+            kw["scale"] = world_range.scale_in_range(v, kw["scale"], path + ("scale",), t["scale"])
     if "matrix" in t:
         kw["matrix"] = _matrix(v, t["matrix"], path + ("matrix",))
     if any(x is INVALID for x in kw.values()):
@@ -255,7 +266,14 @@ def _matrix(v: Validator, value: object, path: tuple) -> Any:
     if not np.isfinite(m).all():
         return v.fail(path, what, value, got_text="a matrix with nan or inf entries")
     with np.errstate(all="ignore"):
-        singular = np.linalg.det(m[:3, :3]) == 0
-    if singular:
+        det = float(np.linalg.det(m[:3, :3]))
+    if det == 0:
         return v.fail(path, what, value, got_text="a singular matrix")
+    # The world range (scene.world_range): entries, and the matrix's volume
+    # scale |det|^(1/3), within what a scale factor may be.
+    lo = 1.0 / MAX_COORDINATE
+    if np.abs(m).max() > MAX_COORDINATE or not abs(det) ** (1.0 / 3.0) >= lo:
+        return v.fail(path, f"{what}, entries within +-{MAX_COORDINATE:g} and |det| ** (1/3) >= {lo:g} "
+                            "(the supported world range)", value,
+                      got_text=f"largest entry {np.abs(m).max():.3g}, det {det:.3g}")
     return tuple(tuple(float(x) for x in row) for row in rows)
