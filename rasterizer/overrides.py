@@ -12,6 +12,8 @@ from __future__ import annotations
 import re
 from typing import Any, Sequence
 
+from rasterizer.quoting import excerpt
+
 
 class OverrideError(Exception):
     """A -D override names a path that cannot be set in the scene dict."""
@@ -51,27 +53,41 @@ def parse_key_path(key_path: str) -> list[str | int]:
     while True:
         m = _SEGMENT.match(text, pos)
         if m is None or m.end() == pos:
-            raise OverrideError(f"bad key path '{key_path}' (near character {pos + 1})")
+            raise OverrideError(f"bad key path {excerpt(key_path)} (near character {pos + 1})")
         name = m.group("bare") if m.group("bare") is not None else m.group("quoted")
         steps.append(name)
-        steps.extend(int(i) for i in _INDEX.findall(m.group("idx")))
+        for index in _INDEX.findall(m.group("idx")):
+            try:
+                steps.append(int(index))
+            except ValueError:  # more digits than int() converts (4300)
+                raise OverrideError(f"bad key path {excerpt(key_path)}: index of {len(index)} digits") from None
         pos = m.end()
         if pos == len(text):
             return steps
         if text[pos] != ".":
-            raise OverrideError(f"bad key path '{key_path}' (near character {pos + 1})")
+            raise OverrideError(f"bad key path {excerpt(key_path)} (near character {pos + 1})")
         pos += 1
 
 
+#: Names up to this long are shown whole in a key path, and paths up to
+#: twice as long; longer ones as an `excerpt`.
+_NAME_CHARS = 64
+
+
 def _show(steps: Sequence[str | int]) -> str:
-    out = ""
+    """A key path for a message (only built when raising: a path of n steps costs n)."""
+    parts = []
     for s in steps:
         if isinstance(s, int):
-            out += f"[{s}]"
+            parts.append(f"[{s}]")
         else:
-            shown = s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else f'"{s}"'
-            out += ("." if out else "") + shown
-    return out
+            if len(s) > _NAME_CHARS or not s.isprintable():
+                shown = excerpt(s)
+            else:
+                shown = s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else f'"{s}"'
+            parts.append(("." if parts else "") + shown)
+    out = "".join(parts)
+    return out if len(out) <= 2 * _NAME_CHARS else excerpt(out)
 
 
 def apply_override(d: dict, key_path: str, value: Any) -> None:
@@ -96,15 +112,14 @@ def _set_path(d: dict, steps: list[str | int], value: Any, created: list[tuple[d
     node: Any = d
     for i, step in enumerate(steps):
         last = i == len(steps) - 1
-        here = _show(steps[: i + 1])
-        parent = _show(steps[:i])
         if isinstance(step, int):
             if not isinstance(node, list):
-                raise OverrideError(f"{here}: '{parent}' is not a list")
+                raise OverrideError(f"{_show(steps[: i + 1])}: '{_show(steps[:i])}' is not a list")
             if not -len(node) <= step < len(node):
                 n = len(node)
                 raise OverrideError(
-                    f"{here}: index {step} out of range ('{parent}' has {n} entr{'y' if n == 1 else 'ies'})"
+                    f"{_show(steps[: i + 1])}: index {step} out of range "
+                    f"('{_show(steps[:i])}' has {n} entr{'y' if n == 1 else 'ies'})"
                 )
             if last:
                 node[step] = value
@@ -112,14 +127,16 @@ def _set_path(d: dict, steps: list[str | int], value: Any, created: list[tuple[d
             node = node[step]
         else:
             if not isinstance(node, dict):
-                raise OverrideError(f"{here}: '{parent}' is not a table")
+                raise OverrideError(f"{_show(steps[: i + 1])}: '{_show(steps[:i])}' is not a table")
             if last:
                 node[step] = value
                 return
             nxt = steps[i + 1]
             if step not in node:
                 if isinstance(nxt, int):
-                    raise OverrideError(f"{_show(steps[: i + 2])}: index {nxt} out of range ('{here}' does not exist)")
+                    raise OverrideError(
+                        f"{_show(steps[: i + 2])}: index {nxt} out of range ('{_show(steps[: i + 1])}' does not exist)"
+                    )
                 node[step] = {}
                 created.append((node, step))
             node = node[step]
@@ -146,17 +163,17 @@ def split_values(text: str) -> list[str]:
         elif ch in "]}":
             depth -= 1
             if depth < 0:
-                raise OverrideError(f"unbalanced '{ch}' in '{text}'")
+                raise OverrideError(f"unbalanced '{ch}' in {excerpt(text)}")
         elif ch == "," and depth == 0:
             parts.append(current.strip())
             current = ""
             continue
         current += ch
     if depth != 0 or quote:
-        raise OverrideError(f"unclosed {'quote' if quote else 'bracket'} in '{text}'")
+        raise OverrideError(f"unclosed {'quote' if quote else 'bracket'} in {excerpt(text)}")
     parts.append(current.strip())
     if any(not p for p in parts):
-        raise OverrideError(f"empty value in '{text}'")
+        raise OverrideError(f"empty value in {excerpt(text)}")
     return parts
 
 

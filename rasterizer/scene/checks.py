@@ -8,6 +8,14 @@ a "did you mean". The checkers never trust the input's types: a string where
 a table belongs, None, NumPy arrays, nested lists all end in a recorded error,
 never in another exception.
 
+Nor do they trust its sizes: a message quotes a string, key or name as an
+`excerpt` (40 characters at most, escaped), and a "did you mean" is looked
+for only for words of at most SUGGEST_MAX_CHARS characters among at most
+SUGGEST_MAX_CANDIDATES names, and for the first SUGGEST_MAX_LOOKUPS
+mistakes of a run: difflib's cost grows with the product of the lengths
+compared (a 200 MB key would take minutes and gigabytes to get no
+suggestion) and with the number of names.
+
 Booleans are never numbers, even though Python says `True == 1`:
 `width = true` is a mistake, not a 1.
 """
@@ -22,7 +30,15 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from rasterizer.quoting import excerpt, safe_repr
 from rasterizer.scene.errors import ErrorCollector
+
+#: The longest word a "did you mean" is looked for (no key or name is longer).
+SUGGEST_MAX_CHARS = 64
+#: No "did you mean" among more names than this (a scene's own material names can be many).
+SUGGEST_MAX_CANDIDATES = 1000
+#: Mistakes per validation run that get a "did you mean" looked for; the rest are reported without.
+SUGGEST_MAX_LOOKUPS = 200
 
 
 class _Invalid:
@@ -91,7 +107,7 @@ def describe(v: object) -> str:
     if is_number(v):
         return fmt_num(v)
     if isinstance(v, str):
-        return f"the string {_short(repr(v))}"
+        return f"the string {excerpt(v)}"
     if isinstance(v, Mapping):
         return "a table"
     if isinstance(v, np.ndarray):
@@ -101,10 +117,12 @@ def describe(v: object) -> str:
     if isinstance(v, (list, tuple)):
         if len(v) <= 8 and all(is_number(x) or isinstance(x, (bool, np.bool_)) for x in v):
             return fmt_vec(v)
-        try:
-            text = repr(v)
-        except Exception:  # a pathological element; the length still helps
-            text = ""
+        text = ""
+        if len(v) <= 20:  # a longer list's repr is longer than 60 characters
+            try:
+                text = repr(v)
+            except Exception:  # a pathological element; the length still helps
+                pass
         if text and len(text) <= 60:
             return text
         return f"a list of {len(v)} items"
@@ -112,9 +130,14 @@ def describe(v: object) -> str:
 
 
 def did_you_mean(word: object, candidates: Sequence[str]) -> str | None:
-    if not isinstance(word, str) or not candidates:
+    """The candidate `word` was probably meant to be (same letters in another
+    case, else difflib's closest), or None; always None for a word longer
+    than SUGGEST_MAX_CHARS or more than SUGGEST_MAX_CANDIDATES candidates."""
+    if not isinstance(word, str) or not candidates or len(word) > SUGGEST_MAX_CHARS:
         return None
-    lowered = {c.lower(): c for c in candidates}
+    if len(candidates) > SUGGEST_MAX_CANDIDATES:
+        return None
+    lowered = {c.lower(): c for c in candidates if isinstance(c, str) and len(c) <= SUGGEST_MAX_CHARS}
     if word.lower() in lowered:
         return lowered[word.lower()]
     matches = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
@@ -150,6 +173,13 @@ class Validator:
         self.allow_outside = allow_outside  # may files outside the scene's tree be read (`scene.files`)
         self.obj_import = None  # obj_scene.ObjImport, made by the first `file` object
         self.warnings: list[str] = []  # effects the scene asks for that render differently
+        self.lookups = 0  # "did you mean" lookups so far (`suggest`)
+        self.memo: dict[str, Any] = {}  # values the sections compute once per run (the sorted material names)
+
+    def suggest(self, word: object, candidates: Sequence[str]) -> str | None:
+        """`did_you_mean`, for the first SUGGEST_MAX_LOOKUPS mistakes of this run."""
+        self.lookups += 1
+        return did_you_mean(word, candidates) if self.lookups <= SUGGEST_MAX_LOOKUPS else None
 
     def fail(self, path: tuple, expected: str, got: object, *, got_text: str | None = None) -> Any:
         self.err.add(path, f"expected {expected}, got {got_text if got_text is not None else describe(got)}")
@@ -212,9 +242,9 @@ class Validator:
     def enum(self, v: object, path: tuple, choices: Sequence[str]) -> Any:
         if isinstance(v, str) and v in choices:
             return v
-        guess = did_you_mean(v, choices)
+        guess = self.suggest(v, choices)
         hint = f"; did you mean {guess!r}?" if guess is not None else ""
-        got = repr(v) if isinstance(v, str) else describe(v)
+        got = excerpt(v) if isinstance(v, str) else describe(v)
         self.err.add(path, f"expected {one_of(choices)}, got {got}{hint}")
         return INVALID
 
@@ -232,8 +262,8 @@ class Validator:
         key = path[-1]
         if not isinstance(key, str):
             # Only Python dicts have non-string keys; an int would print like a list index.
-            path = path[:-1] + (repr(key),)
-        guess = did_you_mean(key, candidates)
+            path = path[:-1] + (safe_repr(key),)
+        guess = self.suggest(key, candidates)
         if guess is not None:
             self.err.add(path, f"unknown key; did you mean {guess!r}?")
         elif extra is not None:

@@ -10,9 +10,14 @@ from __future__ import annotations
 import re
 from typing import Iterable, Sequence
 
+from rasterizer.quoting import excerpt, safe_repr
+
 PathPart = str | int | object
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+#: Keys up to this long appear whole in key paths; longer ones (no key or
+#: name anyone types) as an `excerpt`.
+KEY_CHARS = 64
 
 
 class SceneError(Exception):
@@ -35,14 +40,19 @@ class SceneError(Exception):
 
 
 def format_key(key: object) -> str:
-    """A key as it would be written in a TOML dotted key."""
-    if isinstance(key, str):
-        if _BARE_KEY.match(key):
-            return key
-        escaped = key.replace("\\", "\\\\").replace('"', '\\"')
-        return f'"{escaped}"'
-    # Non-string keys only come from Python dicts; repr keeps them recognisable.
-    return repr(key)
+    """A key as it would be written in a TOML dotted key; an `excerpt` when
+    it is longer than KEY_CHARS or holds unprintable characters (a newline
+    would split the message's line, an escape sequence reach the terminal)."""
+    if not isinstance(key, str):
+        # Non-string keys only come from Python dicts; repr keeps them recognisable.
+        text = safe_repr(key)
+        return text if len(text) <= KEY_CHARS else excerpt(text)
+    if len(key) > KEY_CHARS or not key.isprintable():
+        return excerpt(key)
+    if _BARE_KEY.match(key):
+        return key
+    escaped = key.replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{escaped}"'
 
 
 def format_path(parts: Sequence[PathPart]) -> str:

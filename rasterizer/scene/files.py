@@ -16,7 +16,9 @@ it is read (`checked_input`):
   read without end or waited on forever; a file over the limit for its kind
   (`MAX_BYTES`) is refused before it fills the memory.
 - **Short, escaped quotes.** Messages that show a bad line or token quote at
-  most `QUOTE_CHARS` characters of it, escaped (`excerpt`).
+  most `QUOTE_CHARS` characters of it, escaped (`excerpt`, from
+  `rasterizer.quoting`, which the scene's key paths and the `-D` overrides
+  use too).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import os
 import stat
 from pathlib import Path
 
+from rasterizer.quoting import QUOTE_CHARS, excerpt
 from rasterizer.scene.errors import SceneError
 
 #: The largest file of each kind a scene may read (bytes).
@@ -33,8 +36,6 @@ MAX_BYTES = {
     "OBJ": 2 << 30,
     "MTL": 16 << 20,
 }
-#: Characters of a bad line or token a message may quote.
-QUOTE_CHARS = 40
 
 
 class InputRefused(SceneError):
@@ -44,14 +45,6 @@ class InputRefused(SceneError):
     def __init__(self, shown: str, reason: str):
         super().__init__(f"{shown}: {reason}")
         self.reason = reason
-
-
-def excerpt(text: str) -> str:
-    """`text` quoted for a message: escaped (repr) and cut to QUOTE_CHARS characters."""
-    text = str(text)
-    if len(text) > QUOTE_CHARS:
-        return repr(text[:QUOTE_CHARS]) + f"... ({len(text)} characters)"
-    return repr(text)
 
 
 def tree_root(base_dir: Path | None) -> Path:

@@ -18,6 +18,7 @@ import math
 from collections.abc import Mapping
 
 from rasterizer.overrides import OverrideError, parse_key_path
+from rasterizer.quoting import excerpt, safe_repr
 from rasterizer.scene.checks import MISSING, Validator, as_row, is_int, is_number, to_float
 from rasterizer.scene.schema import Animation, Track
 
@@ -55,6 +56,20 @@ def check_animation(v: Validator, value: object) -> Animation | None:
     return Animation(frames=frames, tracks=tuple(tracks)) if ok else None
 
 
+def _frame_number(frame: object) -> int | None:
+    """A keyframe's frame as an int: an int key, or a string of digits (TOML's
+    keys are strings); None otherwise, also for digits int() refuses (a
+    superscript two, more than 4300 of them)."""
+    if is_int(frame):
+        return int(frame)  # type: ignore[arg-type]
+    if isinstance(frame, str) and frame.isdigit():
+        try:
+            return int(frame)
+        except ValueError:
+            return None
+    return None
+
+
 def _track(v: Validator, path: tuple, key: object, frames_of: object) -> Track | None:
     if not isinstance(key, str):
         v.fail(path, "a key path such as \"camera.position\"", key)
@@ -62,7 +77,7 @@ def _track(v: Validator, path: tuple, key: object, frames_of: object) -> Track |
     try:
         steps = parse_key_path(key)
     except OverrideError as exc:
-        v.err.add(path, f"expected a key path such as \"camera.position\", got {key!r} ({exc})")
+        v.err.add(path, f"expected a key path such as \"camera.position\", got {excerpt(key)} ({exc})")
         return None
     if steps[0] == "animation":
         v.err.add(path, "an animation cannot animate itself; expected a key path outside [animation]")
@@ -74,10 +89,11 @@ def _track(v: Validator, path: tuple, key: object, frames_of: object) -> Track |
     shape = None
     ok = True
     for frame, value in frames_of.items():
-        here = path + (str(frame),)
-        number = int(frame) if is_int(frame) else int(frame) if isinstance(frame, str) and frame.isdigit() else None
+        here = path + (frame if isinstance(frame, str) else safe_repr(frame),)
+        number = _frame_number(frame)
         if number is None or number < 0:
-            v.err.add(here, f"expected a frame number (an integer >= 0) as the key, got {frame!r}")
+            got = excerpt(frame) if isinstance(frame, str) else safe_repr(frame)
+            v.err.add(here, f"expected a frame number (an integer >= 0) as the key, got {got}")
             ok = False
             continue
         if is_number(value):

@@ -6,13 +6,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from rasterizer.quoting import excerpt, safe_repr
 from rasterizer.scene.checks import (
     INVALID,
     MISSING,
     Validator,
     as_row,
     describe,
-    did_you_mean,
     fmt_vec,
     is_number,
     to_float,
@@ -45,6 +45,9 @@ MATERIAL_KEYS = (
 DEFAULT_KA = 0.2
 DEFAULT_KD = 0.8
 
+#: Material names a message about an unknown one lists.
+DEFINED_SHOWN = 10
+
 _PHONG_FAMILY = ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized")
 
 
@@ -64,7 +67,7 @@ def check_materials(v: Validator, value: object) -> tuple[dict[str, Material], s
     names: set[str] = set()
     for name, spec in t.items():
         if not isinstance(name, str):
-            v.err.add(path + (repr(name),), f"expected a material name (a string), got {describe(name)}")
+            v.err.add(path + (safe_repr(name),), f"expected a material name (a string), got {describe(name)}")
             continue
         names.add(name)
         material = _material(v, name, spec, path + (name,))
@@ -77,12 +80,20 @@ def check_material_name(v: Validator, value: object, path: tuple, material_names
     """A name defined under [materials], or 'default' (an object's `material` or `back_material`)."""
     name = v.string(value, path, "a material name")
     if name is not INVALID and name != "default" and name not in material_names:
-        guess = did_you_mean(name, sorted(material_names))
-        hint = f"; did you mean {guess!r}?" if guess is not None else ""
-        defined = ", ".join(repr(n) for n in sorted(material_names)) or "none"
+        # Sorted once per run: a scene may name many materials and misname many.
+        known = v.memo.get("material names")
+        if known is None or known[0] is not material_names:
+            known = v.memo["material names"] = (material_names, sorted(material_names))
+        names = known[1]
+        guess = v.suggest(name, names)
+        hint = f"; did you mean {excerpt(guess)}?" if guess is not None else ""
+        defined = ", ".join(excerpt(n) for n in names[:DEFINED_SHOWN]) or "none"
+        if len(names) > DEFINED_SHOWN:
+            defined += f" and {len(names) - DEFINED_SHOWN} more"
         v.err.add(
             path,
-            f"expected a material defined under [materials] (defined: {defined}) or 'default', got {name!r}{hint}",
+            f"expected a material defined under [materials] (defined: {defined}) or 'default', "
+            f"got {excerpt(name)}{hint}",
         )
         return INVALID
     return name
