@@ -71,6 +71,12 @@ def read_scene_dict(path: str | Path) -> dict:
     except RecursionError:  # tomllib parses nested arrays and tables recursively
         raise SceneError(f"{path}: arrays or inline tables nested too deeply to read "
                          "(no scene needs more than a few levels)") from None
+    except ValueError as e:
+        # Python refuses to convert integers of more than sys.get_int_max_str_digits()
+        # digits (4300 by default): quadratic work otherwise.
+        if "digits" not in str(e):
+            raise
+        raise SceneError(f"{path}: an integer with thousands of digits; no scene value needs more than a few") from None
 
 
 def load_scene(path: str | Path, *, allow_outside: bool = False) -> Scene:

@@ -36,6 +36,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from rasterizer.conventions import MAX_COORDINATE
 from rasterizer.scene.errors import ErrorCollector, SceneError
 from rasterizer.scene.files import checked_input, read_input
 from rasterizer.scene.mtl import read_mtl
@@ -308,6 +309,11 @@ def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     data = read_obj_cached(path)
+    reach = float(np.abs(data.positions).max()) if len(data.positions) else 0.0
+    if not reach <= MAX_COORDINATE:
+        # Beyond the world range no camera can frame it (scene.world_range).
+        raise SceneError(f"{path}: vertex coordinates reach {reach:.3g}; expected them within "
+                         f"+-{MAX_COORDINATE:g} (the supported world range): scale the model down")
     centre, radius = bounding_sphere(data)
     half = math.radians(CAMERA_FOV / 2)
     distance = radius / (math.sin(half) * FRAME_FILL)
