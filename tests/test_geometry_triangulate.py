@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rasterizer.geometry.build import pack_faces
@@ -273,6 +273,61 @@ def test_large_concave_polygon():
     r = np.where(np.arange(k) % 2 == 0, 1.0, 0.4)
     xy = np.column_stack([r * np.cos(a), r * np.sin(a)])
     check_polygon_triangulation(xy)
+
+
+@pytest.mark.parametrize("shape", ["star", "comb"])
+def test_a_5000_corner_concave_face_is_covered_by_k_minus_2_triangles(shape):
+    """Ear clipping a large face: the corner tree makes it about k log k
+    (it was k^2 with a NumPy pass per ear test: minutes at 16,000 corners)."""
+    k = 5000
+    if shape == "star":  # star-shaped around the centre, not around corner 0: no fan
+        a = np.linspace(0, 2 * np.pi, k, endpoint=False)
+        r = np.where(np.arange(k) % 2 == 0, 1.0, 0.5)
+        xy = np.column_stack([r * np.cos(a), r * np.sin(a)])
+    else:  # a comb of 1249 teeth on a bar
+        teeth = (k - 4) // 4
+        x = np.repeat(np.arange(teeth, dtype=np.float64), 4) + np.tile([0.0, 0.0, 0.5, 0.5], teeth)
+        y = np.tile([0.0, 10.0, 10.0, 0.0], teeth)
+        xy = np.concatenate([[[teeth, -1.0], [teeth, 0.0]], np.column_stack([x, y])[::-1], [[0.0, -1.0]]])
+        xy = xy[::-1] if shoelace(xy) < 0 else xy
+    check_polygon_triangulation(xy)
+
+
+def _inside_any(xy, alive, a, b, c, tol):
+    """The ear test's question asked of every remaining corner (the definition `_CornerTree` answers)."""
+    for p in np.flatnonzero(alive):
+        if p in (a, b, c) or any(np.array_equal(xy[p], xy[q]) for q in (a, b, c)):
+            continue
+        if all((xy[t] - xy[s])[0] * (xy[p] - xy[s])[1] - (xy[t] - xy[s])[1] * (xy[p] - xy[s])[0] >= -tol
+               for s, t in ((a, b), (b, c), (c, a))):
+            return True
+    return False
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([10, 40, 200]))
+def test_the_corner_tree_answers_as_testing_every_corner(seed, k):
+    from rasterizer.geometry.triangulate import _STRAIGHT_RELATIVE, _CornerTree
+
+    rng = np.random.default_rng(seed)
+    xy = rng.integers(-4, 5, (k, 2)).astype(np.float64)  # repeats, and corners on edges exactly
+    if seed % 2:  # and corners within a few tolerances of an edge, either side
+        xy = xy * 1e-3 + rng.normal(size=(k, 2)) * (seed % 5) * 1024 * np.finfo(np.float64).eps * 4e-3
+    xy -= xy.mean(axis=0)
+    scale2 = float(np.max(np.einsum("ij,ij->i", xy, xy)))
+    tol = _STRAIGHT_RELATIVE * scale2
+    tree = _CornerTree(xy, scale2)
+    alive = [True] * k
+    for v in rng.permutation(k)[: k // 3]:
+        alive[v] = False
+        tree.remove(int(v))
+    for _ in range(20):
+        a, b, c = (int(i) for i in rng.choice(k, 3, replace=False))
+        e1, e2 = xy[b] - xy[a], xy[c] - xy[b]
+        turn = float(e1[0] * e2[1] - e1[1] * e2[0])
+        if turn <= tol:
+            continue
+        assert tree.any_inside(a, b, c, turn, tol, alive) == _inside_any(xy, np.array(alive), a, b, c, tol)
 
 
 @given(star_polygons(min_k=3, max_k=14), st.lists(st.integers(0, 13), min_size=1, max_size=6))

@@ -18,8 +18,9 @@ when each one's endpoints lie strictly on opposite sides of the other's line
 touching, collinear overlap and near-misses count as not crossing.
 
 Faces of up to `SMALL_FACE` corners are tested all pairs at once per face
-size, vectorized; larger ones (rare, possibly huge) by a sweep over their
-edges sorted by x, testing only pairs whose x ranges overlap.
+size, vectorized; larger ones (rare, up to `triangulate.MAX_FACE_CORNERS`)
+by a sweep over their edges sorted along x or y, testing only pairs whose
+ranges overlap on both axes.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def crossing_polygons(positions, faces) -> list[tuple[int, int, int]]:
     if isinstance(faces, np.ndarray) and faces.ndim == 2:
         if faces.shape[1] <= 3:
             return []
-    elif not any(len(f) > 3 for f in faces):
+    elif max(map(len, faces), default=0) <= 3:
         return []  # triangles cannot cross themselves
     return crossing_faces(positions, *pack_faces(faces))
 
@@ -130,18 +131,28 @@ def _small_faces(points: np.ndarray, faces: np.ndarray) -> list[tuple[int, int, 
 
 
 def _large_face(points: np.ndarray) -> tuple[int, int] | None:
-    """Sweep in x: each edge against the edges whose x range starts inside its own."""
+    """Sweep along one axis: each edge against the edges whose range on that
+    axis starts inside its own, tested further only when their ranges on the
+    other axis meet too. The axis is the one giving fewer candidate pairs
+    (long horizontal edges, as in a comb with sideways teeth, overlap in x
+    but not in y). A polygon whose edges overlap on both axes (a star of
+    thousands of thin spikes) still has a fair share of all k^2 / 2 pairs
+    as candidates: the face-size limit (`triangulate.MAX_FACE_CORNERS`)
+    bounds that."""
     k = len(points)
     uv = _plane_coordinates(points)
     nxt = np.roll(uv, -1, axis=0)
     tol = _tolerance(uv)
-    x_lo = np.minimum(uv[:, 0], nxt[:, 0])
-    x_hi = np.maximum(uv[:, 0], nxt[:, 0])
-    order = np.argsort(x_lo, kind="stable")
-    sorted_lo = x_lo[order]
-    # Edge order[s] pairs with order[s + 1 : end[s]]: those starting before it ends.
-    end = np.searchsorted(sorted_lo, x_hi[order], side="right")
-    count = np.maximum(end - np.arange(1, k + 1), 0)
+    lows, highs = np.minimum(uv, nxt), np.maximum(uv, nxt)  # (k, 2) each edge's range on both axes
+    sweeps = []
+    for axis in (0, 1):
+        order = np.argsort(lows[:, axis], kind="stable")
+        # Edge order[s] pairs with order[s + 1 : end[s]]: those starting before it ends.
+        end = np.searchsorted(lows[order, axis], highs[order, axis], side="right")
+        count = np.maximum(end - np.arange(1, k + 1), 0)
+        sweeps.append((int(count.sum()), axis, order, count))
+    _, axis, order, count = min(sweeps, key=lambda sweep: sweep[:2])
+    other_lo, other_hi = lows[:, 1 - axis], highs[:, 1 - axis]
     starts = np.concatenate([[0], np.cumsum(count)])
     best = None
     step = 1 << 20  # candidate pairs per chunk
@@ -154,6 +165,11 @@ def _large_face(points: np.ndarray) -> tuple[int, int] | None:
         first = np.repeat(seg, n)
         second = np.repeat(seg + 1 - starts[seg], n) + starts[s0] + np.arange(int(n.sum()))
         i, j = order[first], order[second]
+        # Edges that cross overlap on the other axis too (the crossing point
+        # lies in both ranges; a crossing beyond the tolerance has exact
+        # orientation signs), and that test is far cheaper than `_cross`.
+        overlap = (other_lo[i] <= other_hi[j]) & (other_lo[j] <= other_hi[i])
+        i, j = i[overlap], j[overlap]
         i, j = np.minimum(i, j), np.maximum(i, j)
         adjacent = (j - i == 1) | ((i == 0) & (j == k - 1))
         i, j = i[~adjacent], j[~adjacent]

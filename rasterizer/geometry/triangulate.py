@@ -15,7 +15,9 @@ triangles of face f are contiguous and in face order: rows
   face, and every face star-shaped around its first vertex, passes).
 - The remaining faces are ear clipped one by one in the polygon's dominant
   plane (the coordinate plane most nearly perpendicular to its Newell
-  normal), oriented so the face runs counter-clockwise there.
+  normal), oriented so the face runs counter-clockwise there. The ear test
+  searches a k-d tree of the corners, so a face of k corners costs about
+  k log k (a 16,000-corner face about a second; see `ear_clip`).
 
 Degenerate input never crashes: a face with a zero Newell normal (all
 vertices collinear or coincident) keeps its fan of zero-area triangles, a
@@ -30,6 +32,14 @@ from __future__ import annotations
 import numpy as np
 
 from rasterizer.geometry.normals import cross3, newell_vectors
+
+#: The most corners a face of a scene may have (OBJ `f` lines, inline mesh
+#: faces); the scene validation rejects larger ones. Triangulating a face
+#: costs about k log k, but checking it for self-crossings
+#: (`polygon_crossings`) tests a fair share of all k^2 / 2 edge pairs for the
+#: worst shapes (thousands of thin spikes around a centre): at this size
+#: each stays within a second or two. Faces of real models are far smaller.
+MAX_FACE_CORNERS = 1 << 14
 
 #: Relative tolerance of the orientation tests (against the squared size of
 #: the polygon): turns this close to zero count as straight.
@@ -182,7 +192,16 @@ def ear_clip(points: np.ndarray) -> np.ndarray:
     holes); clipping it leaves a simple polygon with one vertex fewer (the
     two-ears theorem guarantees one exists). Ear status is cached: a clip
     re-tests the two neighbours, whose triangles changed, and the whole
-    polygon is re-tested only when the cache runs out of ears.
+    polygon is re-tested only when the cache runs out of ears. A cached ear
+    stays an ear until its neighbours change, since clipping only removes
+    vertices that could lie in its triangle.
+
+    The "no remaining vertex inside" test asks a k-d tree of the corners
+    (`_CornerTree`) that counts the remaining ones under each node, so it
+    looks only at corners near the triangle, not at all k: about k log k
+    work in all (a 16,000-corner face takes about a second) where testing
+    every corner is k^2, with the same answers, hence the same ears in the
+    same order.
     """
     points = np.asarray(points, dtype=np.float64)
     k = len(points)
@@ -192,82 +211,206 @@ def ear_clip(points: np.ndarray) -> np.ndarray:
     scale2 = float(np.max(np.einsum("ij,ij->i", xy, xy))) if k else 0.0
     tol = _STRAIGHT_RELATIVE * scale2
 
-    nxt = np.roll(np.arange(k), -1)
-    prv = np.roll(np.arange(k), 1)
-    alive = np.ones(k, dtype=bool)
+    xs, ys = xy[:, 0].tolist(), xy[:, 1].tolist()
+    nxt = list(range(1, k)) + [0]
+    prv = [k - 1] + list(range(k - 1))
+    alive = [True] * k
+    tree = _CornerTree(xy, scale2)
 
     def turn(b: int) -> float:
         a, c = prv[b], nxt[b]
-        e1 = xy[b] - xy[a]
-        e2 = xy[c] - xy[b]
-        return float(e1[0] * e2[1] - e1[1] * e2[0])
+        return (xs[b] - xs[a]) * (ys[c] - ys[b]) - (ys[b] - ys[a]) * (xs[c] - xs[b])
 
     def is_ear(b: int) -> bool:
         a, c = prv[b], nxt[b]
-        if np.array_equal(xy[b], xy[a]) or np.array_equal(xy[b], xy[c]):
+        if (xs[b] == xs[a] and ys[b] == ys[a]) or (xs[b] == xs[c] and ys[b] == ys[c]):
             return True  # a repeated vertex: clipping it costs nothing
-        if turn(b) <= tol:
+        t = turn(b)
+        if t <= tol:
             return False
-        others = np.flatnonzero(alive)
-        others = others[(others != a) & (others != b) & (others != c)]
-        if not len(others):
-            return True
-        p = xy[others]
-        same = (
-            np.all(p == xy[a], axis=1) | np.all(p == xy[b], axis=1) | np.all(p == xy[c], axis=1)
-        )
-        p = p[~same]
-        if not len(p):
-            return True
-        inside = np.ones(len(p), dtype=bool)
-        for s, t in ((a, b), (b, c), (c, a)):
-            edge = xy[t] - xy[s]
-            rel = p - xy[s]
-            inside &= edge[0] * rel[:, 1] - edge[1] * rel[:, 0] >= -tol
-        return not inside.any()
+        return not tree.any_inside(a, b, c, t, tol, alive)
 
-    ear = np.array([is_ear(b) for b in range(k)])
+    # Remaining corners keep their cyclic order, so the walk from the cursor
+    # to the next cached ear is a byte search in corner order.
+    ear = bytearray(is_ear(b) for b in range(k))
     out = np.empty((k - 2, 3), dtype=np.int64)
-    remaining = k
     cursor = 0
     for n_out in range(k - 3):
-        b = _next_ear(ear, alive, nxt, cursor, remaining)
+        b = _next_ear(ear, cursor)
         if b < 0:
             # The cache can be stale only by missing ears: refresh it once.
-            for v in np.flatnonzero(alive):
-                ear[v] = is_ear(v)
-            b = _next_ear(ear, alive, nxt, cursor, remaining)
-        if b < 0 or not is_ear(b):
+            for v in range(k):
+                if alive[v]:
+                    ear[v] = is_ear(v)
+            b = _next_ear(ear, cursor)
+        if b < 0:
             b = _fallback_corner(alive, turn, tol)
         a, c = prv[b], nxt[b]
         out[n_out] = (a, b, c)
         alive[b] = False
-        ear[b] = False
+        tree.remove(b)
+        ear[b] = 0
         nxt[a], prv[c] = c, a
-        remaining -= 1
         ear[a] = is_ear(a)
         ear[c] = is_ear(c)
         cursor = c
-    last = np.flatnonzero(alive)[0]
+    last = min(cursor, prv[cursor], nxt[cursor])  # the first of the three left, in corner order
     out[k - 3] = (prv[last], last, nxt[last])
     return out
 
 
-def _next_ear(ear: np.ndarray, alive: np.ndarray, nxt: np.ndarray, cursor: int, remaining: int) -> int:
-    """The first ear walking the remaining polygon from `cursor`, or -1."""
-    b = cursor if alive[cursor] else int(np.flatnonzero(alive)[0])
-    for _ in range(remaining):
-        if ear[b]:
-            return b
-        b = nxt[b]
-    return -1
+def _next_ear(ear: bytearray, cursor: int) -> int:
+    """The first ear walking the remaining polygon from `cursor` (a remaining corner), or -1.
+
+    `ear` is 1 exactly at the remaining corners cached as ears, and the
+    remaining polygon runs through its corners in index order."""
+    b = ear.find(1, cursor)
+    return b if b >= 0 else ear.find(1, 0, cursor)
 
 
-def _fallback_corner(alive: np.ndarray, turn, tol: float) -> int:
+def _fallback_corner(alive: list, turn, tol: float) -> int:
     """No proper ear: clip a straight corner (zero area, polygon unchanged) or else the most convex one."""
-    candidates = np.flatnonzero(alive)
-    turns = np.array([turn(b) for b in candidates])
-    straight = np.flatnonzero(np.abs(turns) <= tol)
-    if len(straight):
-        return int(candidates[straight[0]])
-    return int(candidates[np.argmax(turns)])
+    best, best_turn = -1, 0.0
+    for b, live in enumerate(alive):
+        if not live:
+            continue
+        t = turn(b)
+        if abs(t) <= tol:
+            return b
+        if best < 0 or t > best_turn or (t != t and best_turn == best_turn):  # NaN first, as argmax
+            best, best_turn = b, t
+    return best
+
+
+#: Corners per leaf of `_CornerTree`.
+_LEAF = 8
+
+
+class _CornerTree:
+    """A balanced k-d tree over a polygon's 2D corners, counting the remaining ones under each node.
+
+    Nodes are numbered as a heap (node i has children 2i and 2i + 1, the
+    root is 1) and all leaves sit at one depth, each holding a run of `perm`
+    (the corners reordered so that every node's corners are contiguous); a
+    node splits its corners at the median of its wider axis. Every node
+    keeps the bounding box of its corners and how many of them remain.
+
+    `any_inside` is the ear test's question, answered exactly as testing
+    every remaining corner would: the tree only skips nodes that no corner
+    passing the test can be in, with margins covering the rounding of the
+    test itself.
+    """
+
+    def __init__(self, xy: np.ndarray, scale2: float):
+        k = len(xy)
+        depth = 0
+        while (k + (1 << depth) - 1) >> depth > _LEAF:
+            depth += 1
+        n_nodes = 2 << depth
+        lo, hi = [0] * n_nodes, [0] * n_nodes
+        hi[1] = k
+        for i in range(1, 1 << depth):
+            mid = (lo[i] + hi[i]) // 2
+            lo[2 * i], hi[2 * i], lo[2 * i + 1], hi[2 * i + 1] = lo[i], mid, mid, hi[i]
+        perm = np.arange(k)
+        for d in range(depth):
+            first = 1 << d
+            starts = np.array(lo[first : 2 * first])
+            sizes = np.array(hi[first : 2 * first]) - starts
+            px, py = xy[perm, 0], xy[perm, 1]
+            wide_x = (np.maximum.reduceat(px, starts) - np.minimum.reduceat(px, starts)
+                      >= np.maximum.reduceat(py, starts) - np.minimum.reduceat(py, starts))
+            owner = np.repeat(np.arange(first), sizes)
+            perm = perm[np.lexsort((np.where(wide_x[owner], px, py), owner))]
+        first_leaf = 1 << depth
+        starts = np.array(lo[first_leaf:])
+        px, py = xy[perm, 0], xy[perm, 1]
+        level = [np.minimum.reduceat(px, starts), np.maximum.reduceat(px, starts),
+                 np.minimum.reduceat(py, starts), np.maximum.reduceat(py, starts)]
+        boxes = [np.empty(n_nodes) for _ in range(4)]
+        for d in range(depth, -1, -1):
+            for box, values in zip(boxes, level):
+                box[1 << d : 2 << d] = values
+            pick = (np.minimum, np.maximum, np.minimum, np.maximum)
+            level = [f(v[0::2], v[1::2]) for f, v in zip(pick, level)]
+        self.x0, self.x1, self.y0, self.y1 = (box.tolist() for box in boxes)
+        self.lo, self.hi = lo, hi
+        self.count = [h - l for l, h in zip(lo, hi)]
+        self.perm = perm.tolist()
+        leaf_of = np.empty(k, dtype=np.int64)
+        leaf_of[perm] = np.repeat(np.arange(first_leaf, 2 * first_leaf), np.array(hi[first_leaf:]) - starts)
+        self.leaf_of = leaf_of.tolist()
+        self.first_leaf = first_leaf
+        self.xs, self.ys = xy[:, 0].tolist(), xy[:, 1].tolist()
+        eps = float(np.finfo(np.float64).eps)
+        # The ear test's orientation values are rounded by at most about
+        # 24 eps * scale2 (coordinates within sqrt(scale2) of the centroid);
+        # the pruning allows for that twice over.
+        self.slack = 64.0 * eps * scale2
+        self.pad = 64.0 * eps * float(np.sqrt(scale2))
+
+    def remove(self, v: int) -> None:
+        count = self.count
+        i = self.leaf_of[v]
+        while i:
+            count[i] -= 1
+            i >>= 1
+
+    def any_inside(self, a: int, b: int, c: int, turn_b: float, tol: float, alive: list) -> bool:
+        """Whether a remaining corner other than a, b, c (and not at their
+        positions) lies in triangle a-b-c or within `tol` of it: each of
+        cross(edge, corner - edge start) >= -tol for the edges a-b, b-c, c-a.
+        `turn_b` (> tol) is cross(b - a, c - b)."""
+        xs, ys = self.xs, self.ys
+        xa, ya, xb, yb, xc, yc = xs[a], ys[a], xs[b], ys[b], xs[c], ys[c]
+        e1x, e1y = xb - xa, yb - ya
+        e2x, e2y = xc - xb, yc - yb
+        e3x, e3y = xa - xc, ya - yc
+        # The region passing the test is the triangle whose sides are moved
+        # out to cross(edge, corner - start) = -tol; its corner beside b is
+        # b + tol / turn * (e1 - e2), and likewise beside c and a. Its
+        # bounding box, widened for rounding, bounds the search.
+        grow = (tol + self.slack) / (0.9 * turn_b)
+        pad_x = grow * max(abs(e1x - e2x), abs(e2x - e3x), abs(e3x - e1x)) + self.pad
+        pad_y = grow * max(abs(e1y - e2y), abs(e2y - e3y), abs(e3y - e1y)) + self.pad
+        qx0, qx1 = min(xa, xb, xc) - pad_x, max(xa, xb, xc) + pad_x
+        qy0, qy1 = min(ya, yb, yc) - pad_y, max(ya, yb, yc) + pad_y
+        limit = -tol - self.slack
+        gx, gy = (2.0 / 3.0) * (xa + xb + xc), (2.0 / 3.0) * (ya + yb + yc)  # twice the centroid
+        ntol = -tol
+        x0, x1, y0, y1 = self.x0, self.x1, self.y0, self.y1
+        count, lo, hi, perm, first_leaf = self.count, self.lo, self.hi, self.perm, self.first_leaf
+        stack = [1] if count[1] and not (x0[1] > qx1 or x1[1] < qx0 or y0[1] > qy1 or y1[1] < qy0) else []
+        while stack:
+            i = stack.pop()
+            # Skip a node wholly outside one side: the side's test at the
+            # node's box corner where it is largest fails.
+            if (e1x * ((y1[i] if e1x > 0 else y0[i]) - ya) - e1y * ((x1[i] if e1y < 0 else x0[i]) - xa) < limit
+                    or e2x * ((y1[i] if e2x > 0 else y0[i]) - yb) - e2y * ((x1[i] if e2y < 0 else x0[i]) - xb) < limit
+                    or e3x * ((y1[i] if e3x > 0 else y0[i]) - yc) - e3y * ((x1[i] if e3y < 0 else x0[i]) - xc) < limit):
+                continue
+            if i < first_leaf:
+                # Children with corners left whose boxes meet the search box.
+                # (Written as "not outside" so that NaN never prunes.) The
+                # child nearer the triangle's centre is searched first: a
+                # corner inside, if any, is found sooner.
+                j, m = 2 * i, 2 * i + 1  # pushed in this order: m is searched first
+                if (abs(x0[j] + x1[j] - gx) + abs(y0[j] + y1[j] - gy)
+                        < abs(x0[m] + x1[m] - gx) + abs(y0[m] + y1[m] - gy)):
+                    j, m = m, j
+                if count[j] and not (x0[j] > qx1 or x1[j] < qx0 or y0[j] > qy1 or y1[j] < qy0):
+                    stack.append(j)
+                if count[m] and not (x0[m] > qx1 or x1[m] < qx0 or y0[m] > qy1 or y1[m] < qy0):
+                    stack.append(m)
+                continue
+            for j in range(lo[i], hi[i]):
+                p = perm[j]
+                if not alive[p] or p == a or p == b or p == c:
+                    continue
+                px, py = xs[p], ys[p]
+                if (px == xa and py == ya) or (px == xb and py == yb) or (px == xc and py == yc):
+                    continue
+                if (e1x * (py - ya) - e1y * (px - xa) >= ntol and e2x * (py - yb) - e2y * (px - xb) >= ntol
+                        and e3x * (py - yc) - e3y * (px - xc) >= ntol):
+                    return True
+        return False
