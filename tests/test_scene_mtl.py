@@ -231,3 +231,15 @@ def test_latin1_names(tmp_path):
     p = tmp_path / "l1.mtl"
     p.write_bytes(b"newmtl caf\xe9\nKd 1 1 1\n")
     assert list(read_mtl(p).materials) == ["caf\u00e9"]
+
+
+def test_a_line_over_the_limit_is_an_error_naming_it(tmp_path):
+    from rasterizer.scene.wavefront import MAX_LINE_BYTES
+
+    p = tmp_path / "long.mtl"
+    p.write_text("newmtl a\nKd 1 0 0\nnewmtl " + "b" * MAX_LINE_BYTES + "\nKd x\n")
+    with pytest.raises(SceneError) as info:
+        read_mtl(p)
+    first, second = info.value.errors
+    assert first.startswith(f"{p}:3: line of {MAX_LINE_BYTES + 7} bytes, over the limit of {MAX_LINE_BYTES} bytes")
+    assert len(first) < 300 and second.startswith(f"{p}:4: Kd: expected a number")

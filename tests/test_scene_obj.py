@@ -350,3 +350,92 @@ f 1 2 3
 def test_crlf_line_endings():
     data = parse_obj("v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\ng side\r\nusemtl m\r\nf 1 2 3\r\n")
     assert data.faces == ((0, 1, 2),) and data.face_group == ("side",) and data.face_material == ("m",)
+
+
+# --- reading line by line: bounded memory, bounded lines, bounded faces ---------
+
+TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+
+
+def test_a_line_of_the_limit_is_read_and_one_byte_more_is_an_error(tmp_path):
+    from rasterizer.scene.wavefront import MAX_LINE_BYTES
+
+    exact = "v 0 0 0" + " " * (MAX_LINE_BYTES - 7)  # trailing spaces are whitespace
+    data = read_obj(write(tmp_path, f"{exact}\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"))
+    assert data.faces == ((0, 1, 2),)
+    p = write(tmp_path, TRIANGLE + exact + " \nf 1 2 3\n", "over.obj")
+    with pytest.raises(SceneError) as info:
+        read_obj(p)
+    (line,) = info.value.errors
+    assert line.startswith(f"{p}:4: line of {MAX_LINE_BYTES + 1} bytes, over the limit of {MAX_LINE_BYTES} bytes")
+    assert "it starts 'v 0 0 0 " in line and len(line) < 300
+
+
+def test_a_20_mb_line_is_read_past_in_bounded_memory(tmp_path):
+    """The line is never held: the reader keeps one block and at most a line's start."""
+    import tracemalloc
+
+    p = tmp_path / "long.obj"
+    with open(p, "w") as f:
+        f.write(TRIANGLE + "vt " + "0.5 " * 5_000_000 + "\r\nf 1 2 3\n\r\n# end\r")
+    tracemalloc.start()
+    try:
+        with pytest.raises(SceneError) as info:
+            read_obj(p)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert info.value.errors == [
+        f"{p}:4: line of 20000003 bytes, over the limit of 1048576 bytes (1 MiB) for a line or statement; "
+        "it starts 'vt 0.5 0.5 0.5 0.5 0.5 0.5 0.5 0.5 0.5 0'..."
+    ]
+    assert peak < 8 << 20  # a few 1 MiB blocks, against the 20 MB line
+
+
+def test_a_statement_continued_past_the_limit_is_an_error_at_its_first_line(tmp_path):
+    half = "0 " * 300_000
+    text = TRIANGLE + f"f 1 \\\n{half}\\\n{half}\\\n2 3\nf 1 2 3\nv x\n"
+    errors = obj_errors(text)
+    assert len(errors) == 2 and errors[1].startswith("m.obj:9: vertex")
+    assert errors[0].startswith("m.obj:4: statement (lines 4-7) of ") and "over the limit of 1048576 bytes" in errors[0]
+
+
+def test_a_face_over_the_corner_limit_is_an_error_naming_its_line():
+    from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
+
+    k = MAX_FACE_CORNERS + 1
+    t = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    text = "".join(f"v {np.cos(a):.9f} {np.sin(a):.9f} 0\n" for a in t)
+    errors = obj_errors(text + "f " + " ".join(str(i + 1) for i in range(k)) + "\nf 1 2 3\n")
+    assert errors == [f"m.obj:{k + 1}: face with {k} vertices: over the limit of {MAX_FACE_CORNERS} corners "
+                      "for a face (MAX_FACE_CORNERS)"]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from([b"v", b" ", b"\\", b"\n", b"\r", b"\r\n", b"\x0c", b"\xe9", b"\xc3\xa9", b"\x85",
+                                 b"\xe2\x80\xa8"]), max_size=40),
+       st.lists(st.integers(1, 40), max_size=6), st.sampled_from([1, 2, 5, 100]))
+def test_lines_split_from_blocks_as_splitlines_splits_each_line(pieces, cuts, limit):
+    """However the blocks cut the bytes (a \\r\\n, a UTF-8 character, a long
+    line), the reader gives what splitting the whole bytes at \\n, \\r\\n and
+    \\r, decoding each line (UTF-8, else Latin-1) and str.splitlines would,
+    with each line over `limit` bytes as an Overlong of its length."""
+    from rasterizer.scene.wavefront import Overlong, split_lines
+
+    data = b"".join(pieces)
+    bounds = sorted({c for c in cuts if c < len(data)})
+    blocks = [data[a:b] for a, b in zip([0] + bounds, bounds + [len(data)])] if data else []
+    got = [(("long", x.length, x.continued) if isinstance(x, Overlong) else x)
+           for chunk in split_lines(iter(blocks), limit) for x in chunk]
+    want = []
+    for raw in data.splitlines(keepends=True):
+        body = raw.rstrip(b"\r\n") if raw.endswith((b"\n", b"\r")) else raw
+        if len(body) > limit:
+            want.append(("long", len(body), body.endswith(b"\\")))
+        else:
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                text = raw.decode("latin-1")
+            want.extend(text.splitlines())
+    assert got == want

@@ -26,6 +26,7 @@ from __future__ import annotations
 import os
 import stat
 from pathlib import Path
+from typing import Iterator
 
 from rasterizer.quoting import QUOTE_CHARS, excerpt
 from rasterizer.scene.errors import SceneError
@@ -116,4 +117,39 @@ def read_input(path: Path, kind: str, **kw) -> bytes:
     return data
 
 
-__all__ = ["InputRefused", "MAX_BYTES", "QUOTE_CHARS", "checked_input", "excerpt", "read_input", "tree_root"]
+def read_blocks(path: Path, kind: str, block: int = 1 << 20, **kw) -> Iterator[bytes]:
+    """The bytes of a file that passed `checked_input`, `block` bytes at a
+    time, for readers that must not hold a whole file (OBJ, MTL). Checks
+    and opens the file before returning, so FileNotFoundError and refusals
+    are raised here; stops with InputRefused past the size limit, even if
+    the file grows while being read."""
+    resolved = checked_input(path, kind, **kw)
+    shown = kw.get("shown") or str(path)
+    try:
+        f = open(resolved, "rb")
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise _unreadable(shown, exc) from None
+    return _blocks(f, shown, kind, block)
+
+
+def _blocks(f, shown: str, kind: str, block: int) -> Iterator[bytes]:
+    limit = MAX_BYTES[kind]
+    total = 0
+    with f:
+        while True:
+            try:
+                data = f.read(block)
+            except OSError as exc:
+                raise _unreadable(shown, exc) from None
+            if not data:
+                return
+            total += len(data)
+            if total > limit:
+                raise InputRefused(shown, f"over the {_mib(limit)} limit for {kind} files")
+            yield data
+
+
+__all__ = ["InputRefused", "MAX_BYTES", "QUOTE_CHARS", "checked_input", "excerpt", "read_blocks", "read_input",
+           "tree_root"]

@@ -38,12 +38,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Iterable, Mapping
 
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Material
-from rasterizer.scene.files import excerpt
-from rasterizer.scene.wavefront import read_text, statements
+from rasterizer.scene.files import QUOTE_CHARS, excerpt
+from rasterizer.scene.wavefront import OVERLONG, read_lines, statements
 
 __all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "SHININESS_MIN", "SHININESS_MAX"]
 
@@ -114,6 +114,11 @@ class _MtlError(Exception):
     """One bad MTL statement; collected into the file's SceneError."""
 
 
+def _shown(numbers: str) -> str:
+    """Number tokens as written, unquoted, or an `excerpt` of them when long."""
+    return numbers if len(numbers) <= QUOTE_CHARS else excerpt(numbers)
+
+
 def _number(tok: str, what: str) -> float:
     try:
         x = float(tok)
@@ -129,7 +134,7 @@ def _fraction(args: list[str], what: str) -> float:
         raise _MtlError(f"{what}: expected 1 number in [0, 1], got {len(args)}")
     x = _number(args[0], what)
     if not 0.0 <= x <= 1.0:
-        raise _MtlError(f"{what}: expected a number in [0, 1], got {args[0]}")
+        raise _MtlError(f"{what}: expected a number in [0, 1], got {_shown(args[0])}")
     return x
 
 
@@ -148,7 +153,7 @@ def _colour(args: list[str], what: str) -> tuple[tuple[float, float, float] | No
     if xyz:
         values = [max(0.0, sum(m * v for m, v in zip(row, values))) for row in _XYZ_TO_RGB]
     elif any(v < 0 for v in values):
-        raise _MtlError(f"{what}: expected numbers >= 0, got {' '.join(args)}")
+        raise _MtlError(f"{what}: expected numbers >= 0, got {_shown(' '.join(args))}")
     return (values[0], values[1], values[2]), None
 
 
@@ -176,13 +181,13 @@ def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
         ns = v["Ns"]
         clamped = min(max(ns, SHININESS_MIN), SHININESS_MAX)
         if clamped != ns:
-            warnings.append(f"{source}: material {p.name!r}: Ns {ns:g} clamped to {clamped:g}")
+            warnings.append(f"{source}: material {excerpt(p.name)}: Ns {ns:g} clamped to {clamped:g}")
         kw["shininess"] = clamped
     if "d" in v:
         kw["opacity"] = v["d"]
         if "Tr" in v and not math.isclose(v["d"] + v["Tr"], 1.0, abs_tol=1e-6):
             warnings.append(
-                f"{source}: material {p.name!r}: d {v['d']:g} and Tr {v['Tr']:g} disagree; using d"
+                f"{source}: material {excerpt(p.name)}: d {v['d']:g} and Tr {v['Tr']:g} disagree; using d"
             )
     elif "Tr" in v:
         kw["opacity"] = 1.0 - v["Tr"]
@@ -196,14 +201,15 @@ def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
         kw.pop("shininess", None)
     if spec.dropped is not None:
         warnings.append(
-            f"{source}: material {p.name!r}: illum {illum} asks for {spec.dropped}, "
+            f"{source}: material {excerpt(p.name)}: illum {illum} asks for {spec.dropped}, "
             f"which needs {spec.needs}; rendered without it"
         )
     return Material(name=p.name, **kw)  # type: ignore[arg-type]
 
 
-def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
-    """Parse MTL text; `source` names it in error and warning messages."""
+def parse_mtl(text: str | Iterable[list], source: str = "<mtl>") -> MtlData:
+    """Parse MTL text, or the lines `wavefront.read_lines` reads from a file;
+    `source` names it in error and warning messages."""
     errors: list[str] = []
     dropped = 0
     warnings: list[str] = []
@@ -226,6 +232,8 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
 
     for start, keyword, args in statements(text):
         try:
+            if keyword == OVERLONG:
+                raise _MtlError(args[0])
             if keyword == "newmtl":
                 name = " ".join(args)
                 if not name:
@@ -267,7 +275,7 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
                 if len(args) != 1:
                     raise _MtlError(f"Ni: expected 1 number, got {len(args)}")
                 if _number(args[0], "Ni") <= 0:
-                    raise _MtlError(f"Ni: expected a number > 0, got {args[0]}")
+                    raise _MtlError(f"Ni: expected a number > 0, got {_shown(args[0])}")
             elif keyword == "illum":
                 if len(args) != 1:
                     raise _MtlError(f"illum: expected 1 integer in 0..10, got {len(args)}")
@@ -295,4 +303,4 @@ def parse_mtl(text: str, source: str = "<mtl>") -> MtlData:
 
 def read_mtl(path: str | Path) -> MtlData:
     """Read an MTL file. Missing file: FileNotFoundError; bad content: SceneError."""
-    return parse_mtl(read_text(path, "MTL"), str(path))
+    return parse_mtl(read_lines(path, "MTL"), str(path))

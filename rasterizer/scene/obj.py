@@ -7,7 +7,10 @@ statements are standard OBJ and are skipped; a statement that is not OBJ at
 all is an error, since it usually means the file is not what it claims.
 
 Errors are `path:LINE: message`; up to MAX_ERRORS bad lines are collected
-before one SceneError is raised.
+before one SceneError is raised. The file is read line by line
+(`wavefront.read_lines`): a line over `wavefront.MAX_LINE_BYTES` is a bad
+line, not a MemoryError, and so is a face of more than
+`geometry.triangulate.MAX_FACE_CORNERS` corners.
 """
 
 from __future__ import annotations
@@ -15,12 +18,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
 
+from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import excerpt
-from rasterizer.scene.wavefront import read_text, statements
+from rasterizer.scene.wavefront import OVERLONG, read_lines, statements
 
 __all__ = ["ObjData", "read_obj", "parse_obj", "MAX_ERRORS"]
 
@@ -88,8 +93,9 @@ def _index(tok: str, count: int, what: str) -> int:
     return i - 1
 
 
-def parse_obj(text: str, source: str = "<obj>") -> ObjData:
-    """Parse OBJ text; `source` names it in error messages."""
+def parse_obj(text: str | Iterable[list], source: str = "<obj>") -> ObjData:
+    """Parse OBJ text, or the lines `wavefront.read_lines` reads from a file;
+    `source` names it in error messages."""
     # Syntax errors are found in line order, index range errors only at the
     # end; keeping the first MAX_ERRORS of each and merging gives exactly the
     # first MAX_ERRORS bad lines overall.
@@ -118,6 +124,8 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
 
     for start, keyword, args in statements(text):
         try:
+            if keyword == OVERLONG:
+                raise _ObjError(args[0])
             if keyword == "v":
                 # x y z, optionally w (rational weight) or r g b (vertex colour): keep xyz.
                 if len(args) not in (3, 4, 6, 7):
@@ -131,6 +139,9 @@ def parse_obj(text: str, source: str = "<obj>") -> ObjData:
             elif keyword == "f" or keyword == "fo":
                 if len(args) < 3:
                     raise _ObjError(f"face with {len(args)} vertices: expected 3 or more")
+                if len(args) > MAX_FACE_CORNERS:
+                    raise _ObjError(f"face with {len(args)} vertices: over the limit of {MAX_FACE_CORNERS} "
+                                    "corners for a face (MAX_FACE_CORNERS)")
                 vidx: list[int] = []
                 nidx: list[int] | None = []
                 tidx: list[int] = []
@@ -234,4 +245,4 @@ def _vertex_normals(faces, normals: np.ndarray, n_vertices: int) -> np.ndarray |
 
 def read_obj(path: str | Path) -> ObjData:
     """Read an OBJ file. Missing file: FileNotFoundError; bad content: SceneError."""
-    return parse_obj(read_text(path, "OBJ"), str(path))
+    return parse_obj(read_lines(path, "OBJ"), str(path))

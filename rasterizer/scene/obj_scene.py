@@ -38,10 +38,11 @@ import numpy as np
 
 from rasterizer.conventions import MAX_COORDINATE
 from rasterizer.scene.errors import ErrorCollector, SceneError
-from rasterizer.scene.files import checked_input, read_input
+from rasterizer.scene.files import checked_input, excerpt, read_blocks
 from rasterizer.scene.mtl import read_mtl
 from rasterizer.scene.obj import ObjData, parse_obj
 from rasterizer.scene.schema import Material, MeshSpec, Scene, SceneObject
+from rasterizer.scene.wavefront import read_lines
 
 __all__ = [
     "ObjImport",
@@ -86,22 +87,34 @@ _CACHE_SIZE = 4
 def read_obj_cached(path: Path) -> ObjData:
     """The parsed OBJ file at `path`, from a small cache keyed by content."""
     # Keyed by content, not modification time: a file rewritten within the
-    # file system's timestamp resolution must not hit a stale entry.
-    raw = read_input(path, "OBJ")  # a regular file under the size limit; missing: FileNotFoundError
-    key = hashlib.blake2b(raw, digest_size=20).digest()
-    hit = _CACHE.get(key)
+    # file system's timestamp resolution must not hit a stale entry. The
+    # file is hashed in blocks (never held whole), then parsed line by line;
+    # the entry is keyed by the hash of what the parse read, so a file that
+    # changed in between is still cached under its own content.
+    digest = hashlib.blake2b(digest_size=20)
+    for block in read_blocks(path, "OBJ"):  # a regular file under the size limit; missing: FileNotFoundError
+        digest.update(block)
+    hit = _CACHE.get(digest.digest())
     if hit is not None:
-        _CACHE.move_to_end(key)
+        _CACHE.move_to_end(digest.digest())
         return hit
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:  # as read_obj: OBJ has no declared encoding
-        text = raw.decode("latin-1")
-    data = parse_obj(text, str(path))
+    parsed = hashlib.blake2b(digest_size=20)
+    data = parse_obj(read_lines(path, "OBJ", digest=parsed), str(path))
+    key = parsed.digest()
     _CACHE[key] = data
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return data
+
+
+#: Names a message lists before "and N more".
+_NAMES_SHOWN = 10
+
+
+def _some(names: list[str]) -> str:
+    """The first few of `names`, each an `excerpt`, for a message."""
+    shown = ", ".join(excerpt(n) for n in names[:_NAMES_SHOWN])
+    return shown + (f" and {len(names) - _NAMES_SHOWN} more" if len(names) > _NAMES_SHOWN else "")
 
 
 # ---------------------------------------------------------------------------
@@ -153,9 +166,9 @@ class ObjImport:
         used = [m for m in dict.fromkeys(data.face_material) if m is not None]
         missing = [m for m in used if m not in library]
         if missing:
-            names = ", ".join(repr(m) for m in missing)
+            names = _some(missing)
             if data.mtllibs:
-                libs = ", ".join(repr(name) for name in data.mtllibs)
+                libs = _some(list(data.mtllibs))
                 where = f"not defined in {libs}"
             else:
                 where = "no mtllib"
@@ -174,7 +187,7 @@ class ObjImport:
                 first_path, first_mtl = self.material_origin[scene_name]
                 self.err.add(
                     path + ("file",),
-                    f"material {scene_name!r} from {origin[name]} differs from the one of the same name "
+                    f"material {excerpt(scene_name)} from {origin[name]} differs from the one of the same name "
                     f"from {first_mtl} ({_show_path(first_path)}); rename one of the OBJ files",
                 )
                 return ()
@@ -190,11 +203,11 @@ class ObjImport:
             full = p if p.is_absolute() else obj_path.parent / p
             try:
                 checked_input(full, "MTL", root=self.root, allow_outside=self.allow_outside,
-                              shown=f"{obj_path}: mtllib {lib!r}")
+                              shown=f"{obj_path}: mtllib {excerpt(lib)}")
                 mtl = read_mtl(full)
             except FileNotFoundError:
                 self.warn(
-                    f"{obj_path}: mtllib {lib!r}: file not found (looked for {str(full)!r}); "
+                    f"{obj_path}: mtllib {excerpt(lib)}: file not found (looked for {str(full)!r}); "
                     "faces using its materials get the default material"
                 )
                 continue
@@ -207,7 +220,7 @@ class ObjImport:
                 self.warn(w)
             for name, material in mtl.materials.items():
                 if name in library:
-                    self.warn(f"{full}: material {name!r} is also defined in {origin[name]}; using the first")
+                    self.warn(f"{full}: material {excerpt(name)} is also defined in {origin[name]}; using the first")
                     continue
                 library[name] = material
                 origin[name] = str(full)
