@@ -111,6 +111,41 @@ def test_scene_from_dict_makes_no_python_call_per_face(dicts):
     assert counts[1_000_000] == counts[1_000]
 
 
+def _list_scene_dict(n_triangles: int, quads: bool) -> dict:
+    """The wavy square as nested Python lists (what TOML gives); with `quads`,
+    every other cell one quad instead of two triangles (ragged faces)."""
+    positions, faces = _grid(n_triangles)
+    if quads:
+        k = int((n_triangles / 2) ** 0.5)
+        i = (np.arange(k)[None, :] + (k + 1) * np.arange(k)[:, None]).ravel()
+        even, odd = i[::2], i[1::2]
+        faces = (np.stack([even, even + 1, even + k + 2, even + k + 1], 1).tolist()
+                 + np.stack([odd, odd + 1, odd + k + 2], 1).tolist() + np.stack([odd, odd + k + 2, odd + k + 1], 1).tolist())
+    else:
+        faces = faces.tolist()
+    return {"objects": [{"mesh": {"positions": positions.tolist(), "faces": faces}}]}
+
+
+@pytest.mark.parametrize("quads", [False, True])
+def test_scene_from_dict_of_nested_lists_makes_no_python_call_per_face(quads):
+    """Lists of rows are checked by the types and lengths of all rows at
+    once and converted with one np.array, not walked row by row. (Quads are
+    also checked for self-crossings, vectorized over batches of
+    `polygon_crossings._BATCH` faces: a few dozen calls per batch.)"""
+    from rasterizer.geometry.polygon_crossings import _BATCH
+
+    counts = {}
+    for n in (1_000, 200_000):
+        d = _list_scene_dict(n, quads)
+        spec = scene_from_dict(d).objects[0].mesh  # imports and first-call work out of the way
+        assert isinstance(spec.faces, tuple if quads else np.ndarray) and len(spec.faces) > 0.7 * n
+        counts[n] = _python_calls(lambda: scene_from_dict(d))
+    if quads:
+        assert counts[200_000] - counts[1_000] < 200 * (200_000 // _BATCH)
+    else:
+        assert counts[200_000] == counts[1_000]
+
+
 @pytest.mark.parametrize("overrides", [{}, {"width": 24}, {"shading": "gouraud"}])
 def test_render_makes_no_python_call_per_triangle(scenes, overrides):
     counts = {}

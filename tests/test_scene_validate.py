@@ -700,6 +700,20 @@ def test_inline_mesh_errors(mesh, path, needle):
     assert needle in line, line
 
 
+def test_a_face_over_the_corner_limit_is_an_error_naming_it():
+    from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
+
+    k = MAX_FACE_CORNERS + 1
+    t = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    positions = np.stack([np.cos(t), np.sin(t), np.zeros(k)], axis=1)
+    big = list(range(k))
+    line = single_error({"objects": [{"mesh": {"positions": positions, "faces": [[0, 1, 2], big]}}]})
+    assert line == (f"{SRC}: objects[0].mesh.faces[1]: expected at most {MAX_FACE_CORNERS} vertex indices "
+                    f"(the limit for a face, MAX_FACE_CORNERS), got {k}")
+    line = single_error({"objects": [{"mesh": {"positions": positions, "faces": np.array([big])}}]})
+    assert line.startswith(f"{SRC}: objects[0].mesh.faces: expected at most {MAX_FACE_CORNERS} vertex indices")
+
+
 def test_many_bad_rows_are_summarised():
     positions = [[0, 0, 0]] * 3 + [[math.nan, 0, 0]] * 100
     errs = errors_of({"objects": [{"mesh": {"positions": positions, "faces": [[0, 1, 2]]}}]})

@@ -31,7 +31,7 @@ def pack_faces(faces) -> tuple[np.ndarray, np.ndarray]:
             np.arange(n_faces + 1, dtype=np.int64) * k,
         )
     faces = list(faces)
-    sizes = np.fromiter((len(f) for f in faces), dtype=np.int64, count=len(faces))
+    sizes = np.fromiter(map(len, faces), dtype=np.int64, count=len(faces))
     offsets = np.zeros(len(faces) + 1, dtype=np.int64)
     np.cumsum(sizes, out=offsets[1:])
     if len(faces) and np.all(sizes == sizes[0]):

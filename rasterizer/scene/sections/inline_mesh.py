@@ -3,16 +3,26 @@ rows and face indices, checked row by row with at most MAX_ROW_ERRORS errors per
 
 NumPy arrays are accepted wherever a list of numbers is, so notebooks can
 pass large meshes without building Python lists.
+
+Both are checked whole-array, with no Python work per row: an array by its
+dtype and shape, a list of rows (what TOML gives) by the set of its rows'
+types and lengths and of its numbers' types, taken with `map` and `set` at
+C speed, then converted with one `np.array`. Only a list that fails those
+tests (a string, a bool, a ragged row, an int beyond int64) is walked row
+by row, which finds and words each bad row exactly as before. A face has at
+most `geometry.triangulate.MAX_FACE_CORNERS` corners.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from itertools import chain
 from typing import Any
 
 import numpy as np
 
+from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
 from rasterizer.scene.checks import INVALID, Validator, as_row, describe, fmt_vec, is_int, is_number, to_float
 from rasterizer.scene.schema import MeshSpec
 
@@ -82,6 +92,9 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
             return arr
     if not isinstance(value, (list, tuple)):
         return v.fail(path, expected, value)
+    arr = _number_rows(value)
+    if arr is not None:
+        return _finite_rows(v, arr, value, path, what, nonzero)
     rows = []
     bad = 0
     for i, row in enumerate(value):
@@ -108,6 +121,44 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
     return arr
 
 
+_ROW_TYPES = {list, tuple}
+
+
+def _numbers(types: set, kinds: tuple) -> bool:
+    """Every type in `types` is one of `kinds` and none a boolean (`True == 1`, but not here)."""
+    return all(issubclass(t, kinds) and not issubclass(t, (bool, np.bool_)) for t in types)
+
+
+def _number_rows(value: list | tuple) -> np.ndarray | None:
+    """A list of [x, y, z] rows of numbers as an (N, 3) float64 array, without
+    a Python call per row; None when it is anything else (the caller's
+    row-by-row check then finds and reports what)."""
+    if not value or not set(map(type, value)) <= _ROW_TYPES or set(map(len, value)) != {3}:
+        return None
+    if not _numbers(set(map(type, chain.from_iterable(value))), (int, float, np.integer, np.floating)):
+        return None
+    try:
+        return np.array(value, dtype=np.float64)
+    except (OverflowError, ValueError, TypeError):  # an int beyond float range: the row check words it
+        return None
+
+
+def _finite_rows(v: Validator, arr: np.ndarray, value: list | tuple, path: tuple, what: str,
+                 nonzero: bool) -> Any:
+    """`arr` (the rows of `value`) read-only, once no row is infinite, NaN or (`nonzero`) all zero."""
+    ok = np.isfinite(arr).all(axis=1)
+    if nonzero:
+        ok &= arr.any(axis=1)
+    bad_rows = np.flatnonzero(~ok)
+    for i in bad_rows[:MAX_ROW_ERRORS]:
+        v.fail(path + (int(i),), "3 finite numbers" + (", not all zero" if nonzero else ""), value[int(i)])
+    _too_many(v, path, len(bad_rows), f"{what} rows")
+    if len(bad_rows):
+        return INVALID
+    arr.flags.writeable = False
+    return arr
+
+
 def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> Any:
     """Faces of 3 or more indices in [0, n_vertices) (n_vertices None: >= 0):
     a read-only (F, k) int64 array when every face has k corners (always for
@@ -121,25 +172,22 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
         if value.dtype.kind in "iu" and value.ndim == 2:
             if value.shape[1] < 3 and value.shape[0] > 0:
                 return v.fail(path, "faces of 3 or more vertex indices", value)
+            if value.shape[1] > MAX_FACE_CORNERS and value.shape[0] > 0:
+                return v.fail(path, _MOST_CORNERS, value)
             arr = value.astype(np.int64)
-            bad_mask = (arr < 0).any(axis=1)
-            if n_vertices is not None:
-                bad_mask |= (arr >= n_vertices).any(axis=1)
-            bad_rows = np.flatnonzero(bad_mask)
-            for i in bad_rows[:MAX_ROW_ERRORS]:
-                v.fail(path + (int(i),), _index_range(n_vertices), None,
-                       got_text=fmt_vec(arr[i].tolist()))
-            _too_many(v, path, len(bad_rows), "faces")
-            if len(bad_rows):
-                return INVALID
-            arr.flags.writeable = False
-            return arr
+            return _faces_in_range(v, arr, path, n_vertices, lambda i: arr[i].tolist(), arr)
         if value.dtype.kind == "O" and value.ndim == 1:
             value = list(value)
         else:
             return v.fail(path, expected, value)
     if not isinstance(value, (list, tuple)):
         return v.fail(path, expected, value)
+    packed = _index_rows(value)
+    if packed is not None:
+        indices, offsets, uniform = packed
+        faces = value
+        out = indices if uniform else tuple(map(tuple, faces))
+        return _faces_in_range(v, indices, path, n_vertices, lambda i: list(faces[i]), out, offsets)
     out = []
     bad = 0
     for i, face in enumerate(value):
@@ -149,9 +197,11 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
             problem = ("a list of integer vertex indices", describe(face))
         elif len(items) < 3:
             problem = ("3 or more vertex indices", str(len(items)))
+        elif len(items) > MAX_FACE_CORNERS:
+            problem = (_MOST_CORNERS, str(len(items)))
         else:
             idx = [int(x) for x in items]
-            if min(idx) < 0 or (n_vertices is not None and max(idx) >= n_vertices):
+            if min(idx) < 0 or max(idx) >= (_NO_INDEX if n_vertices is None else n_vertices):
                 problem = (_index_range(n_vertices), fmt_vec(idx))
         if problem is not None:
             bad += 1
@@ -169,6 +219,58 @@ def _faces(v: Validator, value: object, path: tuple, n_vertices: int | None) -> 
     return tuple(out)
 
 
+#: What a face over the limit was expected to be.
+_MOST_CORNERS = f"at most {MAX_FACE_CORNERS} vertex indices (the limit for a face, MAX_FACE_CORNERS)"
+
+
+def _index_rows(value: list | tuple) -> tuple[np.ndarray, np.ndarray | None, bool] | None:
+    """A list of faces of 3 to MAX_FACE_CORNERS integers, packed without a
+    Python call per face: (F, k) int64 indices, None, True when every face
+    has k corners, else flat indices, (F + 1,) offsets, False (for ragged
+    faces only plain ints, which the tuples kept then hold as they are).
+    None when it is anything else (the row-by-row check finds what)."""
+    if not value or not set(map(type, value)) <= _ROW_TYPES:
+        return None
+    sizes = np.fromiter(map(len, value), dtype=np.int64, count=len(value))
+    lo, hi = int(sizes.min()), int(sizes.max())
+    if lo < 3 or hi > MAX_FACE_CORNERS:
+        return None
+    types = set(map(type, chain.from_iterable(value)))
+    if not (_numbers(types, (int, np.integer)) if lo == hi else types <= {int}):
+        return None
+    try:
+        if lo == hi:
+            return np.array(value, dtype=np.int64), None, True
+        offsets = np.zeros(len(value) + 1, dtype=np.int64)
+        np.cumsum(sizes, out=offsets[1:])
+        return np.fromiter(chain.from_iterable(value), dtype=np.int64, count=int(offsets[-1])), offsets, False
+    except OverflowError:  # an index beyond int64: the row check words it
+        return None
+
+
+def _faces_in_range(v: Validator, indices: np.ndarray, path: tuple, n_vertices: int | None, row,
+                    out: Any, offsets: np.ndarray | None = None) -> Any:
+    """`out` (read-only if an array) once every index is in [0, n_vertices):
+    `indices` (F, k), or flat with face f at offsets[f]:offsets[f + 1];
+    `row(f)` is face f's indices for a message."""
+    bad_index = indices < 0
+    if n_vertices is not None:
+        bad_index |= indices >= n_vertices
+    if offsets is None:
+        bad_mask = bad_index.any(axis=1)
+    else:
+        bad_mask = np.logical_or.reduceat(bad_index, offsets[:-1]) if len(indices) else np.zeros(0, dtype=bool)
+    bad_rows = np.flatnonzero(bad_mask)
+    for i in bad_rows[:MAX_ROW_ERRORS]:
+        v.fail(path + (int(i),), _index_range(n_vertices), None, got_text=fmt_vec(row(int(i))))
+    _too_many(v, path, len(bad_rows), "faces")
+    if len(bad_rows):
+        return INVALID
+    if isinstance(out, np.ndarray):
+        out.flags.writeable = False
+    return out
+
+
 def _simple_faces(v: Validator, positions: np.ndarray, faces: tuple, path: tuple) -> bool:
     """Reject faces whose edges cross (bow-ties, pentagrams): they have no
     well-defined inside (`geometry.polygon_crossings`)."""
@@ -181,9 +283,13 @@ def _simple_faces(v: Validator, positions: np.ndarray, faces: tuple, path: tuple
     return not crossing
 
 
+#: No vertex index reaches this (int64), even when the vertex count is unknown.
+_NO_INDEX = 1 << 63
+
+
 def _index_range(n_vertices: int | None) -> str:
     if n_vertices is None:
-        return "vertex indices >= 0"
+        return "vertex indices >= 0 (below 2**63)"
     if n_vertices == 0:
         return "vertex indices, but there are no vertices"
     return f"vertex indices in [0, {n_vertices - 1}] ({n_vertices} vertices)"
