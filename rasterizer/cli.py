@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from rasterizer.overrides import OverrideError, apply_override, parse_key_path, parse_value  # noqa: F401
+from rasterizer.quoting import excerpt
 
 EX_OK = 0
 EX_USAGE = 2
@@ -51,14 +52,14 @@ PROG = "rasterizer"
 def _override_arg(text: str) -> tuple[str, str]:
     key, sep, value = text.partition("=")
     if not sep or not key.strip():
-        raise argparse.ArgumentTypeError(f"expected key.path=value, got '{text}'")
+        raise argparse.ArgumentTypeError(f"expected key.path=value, got {excerpt(text)}")
     return key.strip(), value.strip()
 
 
 def _size_arg(text: str) -> tuple[int, int]:
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if m is None or int(m.group(1)) < 1 or int(m.group(2)) < 1:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT with positive integers, e.g. 320x240, got '{text}'")
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT with positive integers, e.g. 320x240, got {excerpt(text)}")
     return int(m.group(1)), int(m.group(2))
 
 
@@ -66,7 +67,7 @@ def _positive_int(text: str) -> int:
     try:
         n = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got '{text}'") from None
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {excerpt(text)}") from None
     if n < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {n}")
     return n
@@ -95,15 +96,16 @@ def _aov_list(text: str) -> tuple[str, ...]:
         if not name:
             continue
         if name not in AOV_CHOICES:
-            close = difflib.get_close_matches(name.lower(), AOV_CHOICES, n=1)
+            # Suggest only for words a person types (a huge one would make difflib crawl).
+            close = difflib.get_close_matches(name.lower(), AOV_CHOICES, n=1) if len(name) <= 64 else []
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise argparse.ArgumentTypeError(
-                f"unknown AOV '{name}'{hint}; expected a comma-separated list of {', '.join(AOV_CHOICES)}"
+                f"unknown AOV {excerpt(name)}{hint}; expected a comma-separated list of {', '.join(AOV_CHOICES)}"
             )
         if name not in names:
             names.append(name)
     if not names:
-        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(AOV_CHOICES)}, got '{text}'")
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(AOV_CHOICES)}, got {excerpt(text)}")
     return tuple(names)
 
 
@@ -112,7 +114,7 @@ def _frames_arg(text: str):
     if text.strip() == "scene":
         return "scene"
     if m is None or (m.group(2) is not None and int(m.group(2)) < int(m.group(1))):
-        raise argparse.ArgumentTypeError(f"expected FIRST..LAST (e.g. 1..120), one frame number, or 'scene'; got '{text}'")
+        raise argparse.ArgumentTypeError(f"expected FIRST..LAST (e.g. 1..120), one frame number, or 'scene'; got {excerpt(text)}")
     first = int(m.group(1))
     return first, int(m.group(2)) if m.group(2) is not None else first
 
@@ -123,9 +125,9 @@ def _finite_float(text: str) -> float:
     try:
         x = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+        raise argparse.ArgumentTypeError(f"expected a number, got {excerpt(text)}") from None
     if not math.isfinite(x):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got '{text}'")
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {excerpt(text)}")
     return x
 
 

@@ -24,6 +24,8 @@ LAYERS = {
     "rasterizer.jit": 0,
     "rasterizer.frame_buffers": 0,  # per-frame arrays that visibility, shading and image allocate
     "rasterizer.overrides": 0,  # key-path overrides of a scene dict (the CLI, sweeps, animation)
+    "rasterizer.quoting": 0,  # short, escaped excerpts of user text in messages
+    "rasterizer.interrupts": 0,  # signals as exceptions, sections they must not split (stdlib only)
     # Polygon-mesh math (Mesh, its assembly, Newell normals, triangulation):
     # it imports nothing above the base, and the OBJ import of the scene
     # layer needs whole-mesh normals from it.
@@ -45,6 +47,7 @@ LAYERS = {
     "rasterizer.result": 7,
     "rasterizer.pipeline": 7,
     "rasterizer.jobs": 7,
+    "rasterizer.memory": 7,  # the memory budget: estimates a render from the validated scene
     "rasterizer.cli": 8,
     "rasterizer.__main__": 8,
 }

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from rasterizer.scene import world_range
+from rasterizer.scene.world_range import point as world_point
 from rasterizer.scene.checks import INVALID, MISSING, Validator, describe, fmt_num, fmt_vec
 from rasterizer.scene.schema import PROJECTIONS, Camera
 
@@ -36,7 +36,7 @@ def check_camera(v: Validator, value: object) -> Camera:
         kw["projection"] = v.enum(t["projection"], path + ("projection",), PROJECTIONS)
     for key in ("position", "look_at"):
         if key in t:
-            kw[key] = world_range.point(v, t[key], path + (key,))
+            kw[key] = world_point(v, t[key], path + (key,))
     if "up" in t:
         kw["up"] = v.vec3(t["up"], path + ("up",), nonzero=True)
     if "fov" in t:

@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from rasterizer.scene import world_range
+from rasterizer.scene.world_range import point as world_point
 from rasterizer.scene.checks import INVALID, MISSING, Validator, fmt_vec, one_of
 from rasterizer.scene.schema import LIGHT_TYPES, Light
 
@@ -76,7 +76,7 @@ def _light(v: Validator, value: object, path: tuple) -> Any:
         kind = INVALID
     kw: dict[str, Any] = {}
     if "position" in t:
-        kw["position"] = world_range.point(v, t["position"], path + ("position",))
+        kw["position"] = world_point(v, t["position"], path + ("position",))
     if "direction" in t:
         direction = v.vec3(t["direction"], path + ("direction",), nonzero=True)
         if direction is not INVALID:

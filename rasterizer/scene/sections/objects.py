@@ -25,9 +25,10 @@ from rasterizer.scene.checks import (
     to_float,
 )
 from rasterizer.conventions import MAX_COORDINATE
-from rasterizer.scene import world_range
+from rasterizer.scene.world_range import check_extent, mesh_half_extent, point as world_point, scale_in_range
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import InputRefused, checked_input, tree_root
+from rasterizer.quoting import excerpt
 from rasterizer.scene.schema import PRIMITIVES, MeshSpec, SceneObject, Transform
 from rasterizer.scene.sections.inline_mesh import check_inline_mesh
 from rasterizer.scene.sections.materials import check_material_name
@@ -135,10 +136,10 @@ def _object(v: Validator, value: object, path: tuple, material_names: set[str]) 
     if mesh is INVALID or any(x is INVALID for x in kw.values()):
         return INVALID
     try:
-        half_extent = world_range.mesh_half_extent(mesh)
+        half_extent = mesh_half_extent(mesh)
     except (SceneError, OSError):
         half_extent = 0.0  # an unreadable OBJ: its import below reports why
-    world_range.check_extent(v, kw.get("transform", Transform()), half_extent, path)
+    check_extent(v, kw.get("transform", Transform()), half_extent, path)
     if mesh.kind == "file":
         # OBJ/MTL import (obj_scene.py): parse the OBJ; without a `material`
         # it becomes one object per `usemtl` group with the file's materials.
@@ -157,8 +158,8 @@ def _mesh(v: Validator, value: object, path: tuple, obj: Mapping, params: Mappin
             guess = did_you_mean(value, PRIMITIVES)
             hint = f"; did you mean {guess!r}?" if guess is not None else ""
             if guess is None and ("." in value or "/" in value or "\\" in value):
-                hint = f"; for a mesh file write file = {value!r}"
-            v.err.add(path, f"expected a primitive name ({one_of(PRIMITIVES)}), got {value!r}{hint}")
+                hint = f"; for a mesh file write file = {excerpt(value)}"
+            v.err.add(path, f"expected a primitive name ({one_of(PRIMITIVES)}), got {excerpt(value)}{hint}")
             return INVALID
         values: dict[str, float | int] = {}
         bad = False
@@ -195,16 +196,16 @@ def _mesh_file(v: Validator, value: object, path: tuple) -> Any:
         exists = False
     if not exists:
         where = "" if full == p else f" (looked for {str(full)!r})"
-        v.err.add(path, f"mesh file {value!r} does not exist{where}")
+        v.err.add(path, f"mesh file {excerpt(value)} does not exist{where}")
         return INVALID
     try:
         # Inside the scene's tree, a regular file, under the size limit (scene.files).
         checked_input(full, "OBJ", root=tree_root(v.base_dir), allow_outside=v.allow_outside)
     except InputRefused as exc:
-        v.err.add(path, f"mesh file {value!r}: {exc.reason}")
+        v.err.add(path, f"mesh file {excerpt(value)}: {exc.reason}")
         return INVALID
     except FileNotFoundError:  # removed since the check above
-        v.err.add(path, f"mesh file {value!r} does not exist")
+        v.err.add(path, f"mesh file {excerpt(value)} does not exist")
         return INVALID
     return MeshSpec(kind="file", path=full)
 
@@ -215,13 +216,13 @@ def _transform(v: Validator, value: object, path: tuple) -> Any:
         return INVALID
     kw: dict[str, Any] = {}
     if "translate" in t:
-        kw["translate"] = world_range.point(v, t["translate"], path + ("translate",))
+        kw["translate"] = world_point(v, t["translate"], path + ("translate",))
     if "rotate" in t:
         kw["rotate"] = v.vec3(t["rotate"], path + ("rotate",))
     if "scale" in t:
         kw["scale"] = _scale(v, t["scale"], path + ("scale",))
         if kw["scale"] is not INVALID:
-            kw["scale"] = world_range.scale_in_range(v, kw["scale"], path + ("scale",), t["scale"])
+            kw["scale"] = scale_in_range(v, kw["scale"], path + ("scale",), t["scale"])
     if "matrix" in t:
         kw["matrix"] = _matrix(v, t["matrix"], path + ("matrix",))
     if any(x is INVALID for x in kw.values()):

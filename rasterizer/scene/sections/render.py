@@ -10,6 +10,7 @@ import numpy as np
 
 from rasterizer.conventions import MAX_IMAGE_SIDE
 from rasterizer.scene.checks import INVALID, MISSING, Validator, describe, did_you_mean, fmt_num, one_of
+from rasterizer.quoting import excerpt
 from rasterizer.scene.schema import (
     BACKENDS,
     BITS,
@@ -118,7 +119,7 @@ def _dither(v: Validator, value: object, path: tuple) -> Any:
             return str(value)
         guess = did_you_mean(value, DITHERS)
         hint = f"; did you mean {guess!r}?" if guess is not None else ""
-        v.err.add(path, f"expected true, false or {one_of(DITHERS)}, got {value!r}{hint}")
+        v.err.add(path, f"expected true, false or {one_of(DITHERS)}, got {excerpt(value)}{hint}")
         return INVALID
     v.err.add(path, f"expected true or false, got {describe(value)}; or a method, {one_of(DITHERS)}")
     return INVALID
