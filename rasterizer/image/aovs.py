@@ -150,14 +150,7 @@ def aov_writers(
     return writers
 
 
-def write_aovs(
-    base_path,
-    names,
-    depth,
-    normal,
-    face,
-    metadata: Mapping[str, str] | None = None,
-) -> list[Path]:
+def write_aovs(base_path, names, depth, normal, face, metadata: Mapping[str, str] | None = None) -> list[Path]:
     """Write each named AOV beside `base_path` (format by its extension); returns the paths.
 
     All are committed together (`image.write.commit_together`): a failure
