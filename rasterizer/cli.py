@@ -349,6 +349,14 @@ def _memory(scene, args, aovs=()):
     return est, budget
 
 
+def _print_view_warnings(scene) -> None:
+    """Clip planes that cut objects away, a scene without lights (`plan.view_warnings`)."""
+    from rasterizer.plan import view_warnings
+
+    for warning in view_warnings(scene):
+        print(f"warning: {warning}", file=sys.stderr)
+
+
 def _memory_line(est, budget) -> str:
     return f"memory: {est.describe()}, within the budget of {budget.describe()}"
 
@@ -375,6 +383,7 @@ def _print_kernels(scene, render_plan, aovs) -> None:
 def cmd_check(args) -> int:
     scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
     est, budget = _memory(scene, args)
+    _print_view_warnings(scene)
     print(
         f"{args.scene}: ok ({len(scene.objects)} objects, {len(scene.lights)} lights, "
         f"{len(scene.materials)} materials)"
@@ -581,6 +590,8 @@ def cmd_render(args) -> int:
                        allow_outside=args.allow_outside)
     # Over the memory budget: fail now, in well under a second, before Numba loads.
     _, budget = _memory(scene, args, aovs)
+    if not args.quiet:
+        _print_view_warnings(scene)
     try:
         _check_output_path(out)
         if aovs:

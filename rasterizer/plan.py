@@ -36,6 +36,7 @@ The plan is plain data: `str(plan)` is the `--explain` text, and
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -157,8 +158,53 @@ def _spot_reaches(light: Light, spheres) -> bool:
     return False
 
 
-def object_spheres(scene: Scene, packed=None):
-    """World-space bounding spheres of the scene's objects."""
+def view_warnings(scene: Scene, spheres=None) -> list[str]:
+    """What a user should know before looking at the image: objects the
+    camera's near and far planes cut away (wholly or partly, and by how
+    much along the view), and a scene with no lights.
+
+    No lights is OpenGL's behaviour, kept: only the global ambient light
+    and emission show, so every lit surface is flat. A reference renderer
+    adds no light the scene did not ask for; the warning says how to add one.
+    """
+    warnings = []
+    if not scene.lights:
+        r, g, b = scene.ambient
+        warnings.append(f"the scene has no lights: only the global ambient light ({r:g}, {g:g}, {b:g}) and "
+                        "emission show, so surfaces look flat (as in OpenGL with no light enabled); add a "
+                        "[[lights]] table, e.g. type = \"directional\", direction = [-1, -1, -1]")
+    if spheres is None:
+        spheres = _object_spheres_cached(scene)
+    cam = scene.camera
+    eye = np.asarray(cam.position, dtype=np.float64)
+    forward = np.asarray(cam.look_at, dtype=np.float64) - eye
+    forward = forward / np.abs(forward).max()
+    forward = forward / np.linalg.norm(forward)
+    near, far = float(cam.near), float(cam.far)
+    for obj, sphere in zip(scene.objects, spheres):
+        if sphere is None:
+            continue
+        center, radius = sphere
+        depth = float((center - eye) @ forward)  # along the view, as the clip planes measure it
+        lo, hi = depth - radius, depth + radius
+        name = obj.name
+        if hi < near or lo > far:
+            side = f"camera.near = {near:g}" if hi < near else f"camera.far = {far:g}"
+            warnings.append(f"{side} cuts {name} away entirely: it lies {max(lo, 0.0):.4g} to {hi:.4g} along the "
+                            f"view; set camera.near and camera.far to contain it")
+        elif lo > 0 and (lo < near or hi > far):
+            beyond = [f"{near - lo:.4g} in front of camera.near = {near:g}" if lo < near else "",
+                      f"{hi - far:.4g} beyond camera.far = {far:g}" if hi > far else ""]
+            share = (max(near - lo, 0.0) + max(hi - far, 0.0)) / max(hi - lo, 1e-300)
+            warnings.append(f"the clip planes may cut up to {share:.0%} of {name}'s depth: its bounds reach "
+                            + " and ".join(b for b in beyond if b) + "; set camera.near and camera.far to contain it")
+    return warnings
+
+
+def object_spheres(scene: Scene, packed=None, keep_empty: bool = False):
+    """World-space bounding spheres (centre, radius) of the scene's objects;
+    with `keep_empty`, None in place of an object without vertices (so the
+    list runs beside `scene.objects`)."""
     from rasterizer.geometry.build import mesh_from_spec
     from rasterizer.geometry.transforms import apply_points, world_from_object
 
@@ -166,11 +212,30 @@ def object_spheres(scene: Scene, packed=None):
     for obj in scene.objects:
         mesh = mesh_from_spec(obj.mesh)
         if mesh.n_vertices == 0:
+            if keep_empty:
+                spheres.append(None)
             continue
         p = apply_points(world_from_object(obj.transform), mesh.positions)
         lo, hi = p.min(axis=0), p.max(axis=0)
         center = (lo + hi) / 2
         spheres.append((center, float(np.linalg.norm(p - center, axis=1).max())))
+    return spheres
+
+
+#: The last few scenes' bounding spheres, keyed by the identity of their
+#: objects tuple (a scene is immutable; a render loop passes the same one):
+#: a render of an unchanged scene does no work per vertex here.
+_SPHERES: OrderedDict = OrderedDict()
+
+
+def _object_spheres_cached(scene: Scene):
+    hit = _SPHERES.get(id(scene.objects))
+    if hit is not None and hit[0] is scene.objects:
+        return hit[1]
+    spheres = object_spheres(scene, keep_empty=True)
+    _SPHERES[id(scene.objects)] = (scene.objects, spheres)
+    while len(_SPHERES) > 4:
+        _SPHERES.popitem(last=False)
     return spheres
 
 
@@ -187,8 +252,10 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
     warnings = list(scene.warnings)
 
     light_plans = []
-    if spheres is None and any(l.type == "spot" for l in scene.lights):
-        spheres = object_spheres(scene)
+    all_spheres = _object_spheres_cached(scene)
+    warnings += view_warnings(scene, all_spheres)
+    if spheres is None:
+        spheres = [sp for sp in all_spheres if sp is not None]
     for i, light in enumerate(scene.lights):
         why = ""
         if _black(light.ambient) and _black(light.diffuse) and _black(light.specular):

@@ -401,8 +401,8 @@ def test_ctrl_c_exits_130(tmp_path, fake_render, monkeypatch, capsys):
     scene = write_scene(tmp_path, CUBE)
     out = tmp_path / "out.png"
     assert main(["render", str(scene), "-o", str(out)]) == 130
-    err = capsys.readouterr().err
-    assert err.strip() == "rasterizer: interrupted by SIGINT; no output was written"
+    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("warning: ")]
+    assert err == ["rasterizer: interrupted by SIGINT; no output was written"]
     assert list(p.name for p in tmp_path.iterdir()) == ["scene.toml"]
 
 
@@ -421,7 +421,8 @@ def test_progress_callback_is_silent_without_a_tty(tmp_path, fake_render, capsys
     # stderr is captured (not a TTY), so no bar may appear: only the summary line.
     scene = write_scene(tmp_path, CUBE)
     assert main(["render", str(scene), "-o", str(tmp_path / "p.png")]) == 0
-    err = capsys.readouterr().err
+    # (The lightless test scene's warning comes first; it is about the scene, not progress.)
+    err = "".join(line for line in capsys.readouterr().err.splitlines(keepends=True) if not line.startswith("warning: "))
     assert err.count("\n") == 1 and err.startswith("wrote ")
 
 

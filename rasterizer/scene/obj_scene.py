@@ -310,12 +310,43 @@ def bounding_sphere(data: ObjData) -> tuple[np.ndarray, float]:
     return centre, radius
 
 
+def _projected_area(extent: np.ndarray, d: np.ndarray) -> float:
+    """Area of an axis-aligned box of side lengths `extent` seen along unit `d`."""
+    sx, sy, sz = extent
+    return float(sy * sz * abs(d[0]) + sx * sz * abs(d[1]) + sx * sy * abs(d[2]))
+
+
+def view_direction(data: ObjData) -> np.ndarray:
+    """Where the default camera looks from (a unit vector from the model's centre).
+
+    The front view CAMERA_ELEVATION degrees above the horizontal, unless it
+    sees the model's bounding box at a grazing angle (under half the box's
+    largest projected area: a flat model standing in an x-plane, or lying
+    flat, seen 20 degrees from its plane); then the
+    one of the front view, a three-quarter view from the front right and
+    above, and a view from the right that shows the box the most.
+    """
+    elev = math.radians(CAMERA_ELEVATION)
+    front = np.array([0.0, math.sin(elev), math.cos(elev)])
+    pts = data.positions
+    if len(pts) == 0:
+        return front
+    extent = pts.max(axis=0) - pts.min(axis=0)
+    largest = max(_projected_area(extent, axis) for axis in np.eye(3))
+    if _projected_area(extent, front) >= largest / 2.0:
+        return front
+    three_quarter = np.array([1.0, 1.0, 1.0]) / math.sqrt(3.0)
+    right = np.array([math.cos(elev), math.sin(elev), 0.0])
+    return max((front, three_quarter, right), key=lambda d: _projected_area(extent, d))
+
+
 def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
     """The scene dict that renders the OBJ at `path` on its own.
 
     The OBJ is the one object (expanded by its materials like any `file`
     object); the camera looks from +z, CAMERA_ELEVATION degrees above the
-    horizontal, at the centre of the bounding sphere, with fov CAMERA_FOV
+    horizontal (or from another side where that sees the model edge-on:
+    `view_direction`), at the centre of the bounding sphere, with fov CAMERA_FOV
     and near/far just outside the sphere; one white point light above-left
     of the camera and a global ambient of 0.2, as OpenGL's defaults; 640x480.
     Missing file: FileNotFoundError; bad content: SceneError.
@@ -330,8 +361,7 @@ def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
     centre, radius = bounding_sphere(data)
     half = math.radians(CAMERA_FOV / 2)
     distance = radius / (math.sin(half) * FRAME_FILL)
-    elev = math.radians(CAMERA_ELEVATION)
-    direction = np.array([0.0, math.sin(elev), math.cos(elev)])
+    direction = view_direction(data)
     position = centre + distance * direction
     # Above-left of the camera: its left is -x, its up about +y.
     light = position + distance * np.array([-0.6, 0.6, 0.0])
