@@ -17,6 +17,7 @@ import dataclasses
 from rasterizer.frontend.screen import scene_screen_triangles
 from rasterizer.passes import prepare
 from rasterizer.passes.frame import STAGES, Frame, Progress, StageClock
+from rasterizer.plan import fit_clip_planes
 from rasterizer.result import Result
 from rasterizer.scene.digest import scene_hash
 from rasterizer.scene.schema import Scene
@@ -41,7 +42,8 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     allocating anything."""
     from rasterizer import memory
 
-    scene = _with_overrides(as_scene(scene), overrides)
+    # The clip planes the scene left unset fit its bounds, after the overrides moved the camera.
+    scene = fit_clip_planes(_with_overrides(as_scene(scene), overrides))
     budget = _budget(max_memory)
     names = aov_names(aovs)
     planned = memory.check(scene, budget, names)
@@ -126,7 +128,7 @@ def planned_kernels(scene: Scene, render_plan, aovs=()) -> tuple[str, ...]:
 
 def screen_triangles(scene: Scene, **overrides):
     """The front end's output for a scene, with render() overrides (for traces and notebooks)."""
-    return scene_screen_triangles(_with_overrides(scene, overrides))
+    return scene_screen_triangles(fit_clip_planes(_with_overrides(scene, overrides)))
 
 
 def as_scene(scene) -> Scene:

@@ -158,6 +158,49 @@ def _spot_reaches(light: Light, spheres) -> bool:
     return False
 
 
+def fit_clip_planes(scene: Scene) -> Scene:
+    """The scene with the clip planes it left unset (`Camera.fit`) widened to
+    contain every object's bounding sphere along the view: far at least
+    the farthest point, near at most the nearest one in front of the eye.
+
+    Widened from the defaults (0.1 and 100), never narrowed: a scene that
+    fits in them renders as before, and float64 depth leaves precision to
+    spare for wide ranges. Computed after the render's overrides, so a
+    moved camera keeps the model."""
+    import dataclasses
+
+    cam = scene.camera
+    if not cam.fit or not scene.objects:
+        return scene
+    depths = _view_depths(scene, _object_spheres_cached(scene))
+    if not depths:
+        return scene
+    lo = min(d - r for d, r in depths)
+    hi = max(d + r for d, r in depths)
+    near, far = float(cam.near), float(cam.far)
+    margin = 1e-3 * max(hi - lo, abs(hi), 1e-300)
+    if "far" in cam.fit and hi + margin > far:
+        far = hi + margin
+    if "near" in cam.fit:
+        if cam.projection != "perspective":
+            near = min(near, lo - margin)
+        elif lo > 0 and lo * (1 - 1e-3) < near:
+            near = lo * (1 - 1e-3)  # a positive near keeps the perspective divide defined
+    if (near, far) == (cam.near, cam.far):
+        return scene
+    return dataclasses.replace(scene, camera=dataclasses.replace(cam, near=near, far=far))
+
+
+def _view_depths(scene: Scene, spheres) -> list[tuple[float, float]]:
+    """(depth of the centre along the view, radius) of each object's sphere."""
+    cam = scene.camera
+    eye = np.asarray(cam.position, dtype=np.float64)
+    forward = np.asarray(cam.look_at, dtype=np.float64) - eye
+    forward = forward / np.abs(forward).max()
+    forward = forward / np.linalg.norm(forward)
+    return [(float((c - eye) @ forward), r) for c, r in (sp for sp in spheres if sp is not None)]
+
+
 def view_warnings(scene: Scene, spheres=None) -> list[str]:
     """What a user should know before looking at the image: objects the
     camera's near and far planes cut away (wholly or partly, and by how
@@ -175,18 +218,12 @@ def view_warnings(scene: Scene, spheres=None) -> list[str]:
                         "[[lights]] table, e.g. type = \"directional\", direction = [-1, -1, -1]")
     if spheres is None:
         spheres = _object_spheres_cached(scene)
+    scene = fit_clip_planes(scene)  # only planes the scene set can cut
     cam = scene.camera
-    eye = np.asarray(cam.position, dtype=np.float64)
-    forward = np.asarray(cam.look_at, dtype=np.float64) - eye
-    forward = forward / np.abs(forward).max()
-    forward = forward / np.linalg.norm(forward)
     near, far = float(cam.near), float(cam.far)
-    for obj, sphere in zip(scene.objects, spheres):
-        if sphere is None:
-            continue
-        center, radius = sphere
-        depth = float((center - eye) @ forward)  # along the view, as the clip planes measure it
-        lo, hi = depth - radius, depth + radius
+    objects = [obj for obj, sphere in zip(scene.objects, spheres) if sphere is not None]
+    for obj, (depth, radius) in zip(objects, _view_depths(scene, spheres)):
+        lo, hi = depth - radius, depth + radius  # along the view, as the clip planes measure it
         name = obj.name
         if hi < near or lo > far:
             side = f"camera.near = {near:g}" if hi < near else f"camera.far = {far:g}"

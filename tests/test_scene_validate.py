@@ -118,7 +118,9 @@ def test_empty_dict_is_an_empty_scene_with_defaults():
     scene = scene_from_dict({})
     assert scene == Scene()
     assert scene.render == RenderSettings()
-    assert scene.camera == Camera()
+    # near and far are not set, so both fit the scene's bounds at render time
+    # (plan.fit_clip_planes); a Camera built in Python keeps its planes.
+    assert scene.camera == Camera(fit=("near", "far"))
     assert scene.lights == () and scene.objects == ()
     assert isinstance(scene.materials, MappingProxyType) and len(scene.materials) == 0
     assert scene.source == "<dict>" and scene.base_dir is None

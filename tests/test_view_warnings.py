@@ -4,6 +4,8 @@ camera of an OBJ rendered on its own, which never sees a flat model edge-on."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -21,7 +23,7 @@ def _scene(camera, objects, lights=LIGHT):
 
 
 def test_an_object_beyond_the_far_plane_is_named_with_its_depth():
-    scene = _scene({"position": [0, 0, 160], "look_at": [0, 0, 0]},
+    scene = _scene({"position": [0, 0, 160], "look_at": [0, 0, 0], "far": 100},
                    [{"mesh": "sphere", "name": "ball"}, {"mesh": "sphere", "transform": {"translate": [0, 0, 150]}}])
     (warning,) = view_warnings(scene)  # the nearer sphere, 10 units from the eye, is inside
     assert warning.startswith("camera.far = 100 cuts ball away entirely: it lies 15")
@@ -39,6 +41,27 @@ def test_a_partly_cut_object_gets_the_share_of_its_depth_cut():
     # The bounding sphere (about the vertices' box centre) is a bound: "up to".
     assert warning.startswith("the clip planes may cut up to 2") and "% of ball's depth: its bounds reach 0.5" in warning
     assert "in front of camera.near = 9.5; set camera.near and camera.far" in warning
+
+
+def test_unset_clip_planes_widen_to_contain_the_scene_after_the_camera_moves():
+    from rasterizer.plan import fit_clip_planes
+
+    ball = [{"mesh": "sphere", "name": "ball", "transform": {"scale": 20}}]
+    scene = _scene({"position": [0, 0, 160], "look_at": [0, 0, 0]}, ball)
+    assert scene.camera.fit == ("near", "far")
+    assert view_warnings(scene) == []
+    fitted = fit_clip_planes(scene).camera
+    assert fitted.near == 0.1 and 180 < fitted.far < 182  # widened, never narrowed
+    assert (rz.render(scene).face >= 0).sum() > 50
+    # Moved by an override, the camera keeps the model: the planes fit after overrides.
+    moved = rz.scene_from_dict({"camera": {"position": [0, 0, 30]}, "objects": ball, "lights": LIGHT,
+                                "render": {"width": 48, "height": 36}})
+    assert (rz.render(moved, width=48).face >= 0).sum() > 50
+    far_away = dataclasses.replace(moved, camera=dataclasses.replace(moved.camera, position=(0.0, 0.0, 400.0)))
+    assert (rz.render(far_away).face >= 0).sum() > 5
+    # Planes the scene sets are kept, and say what they cut.
+    pinned = _scene({"position": [0, 0, 160], "look_at": [0, 0, 0], "near": 0.1, "far": 100}, ball)
+    assert fit_clip_planes(pinned) is pinned and (rz.render(pinned).face >= 0).sum() == 0
 
 
 def test_objects_inside_the_clip_planes_and_a_lit_scene_get_no_warning():

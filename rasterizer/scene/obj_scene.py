@@ -346,8 +346,8 @@ def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
     The OBJ is the one object (expanded by its materials like any `file`
     object); the camera looks from +z, CAMERA_ELEVATION degrees above the
     horizontal (or from another side where that sees the model edge-on:
-    `view_direction`), at the centre of the bounding sphere, with fov CAMERA_FOV
-    and near/far just outside the sphere; one white point light above-left
+    `view_direction`), at the centre of the bounding sphere, with fov CAMERA_FOV,
+    near and far fitted to the model at render time; one white point light above-left
     of the camera and a global ambient of 0.2, as OpenGL's defaults; 640x480.
     Missing file: FileNotFoundError; bad content: SceneError.
     """
@@ -373,8 +373,8 @@ def scene_dict_from_obj(path: str | Path) -> dict[str, Any]:
             "look_at": centre.tolist(),
             "up": [0.0, 1.0, 0.0],
             "fov": CAMERA_FOV,
-            "near": 0.5 * (distance - radius),
-            "far": 1.5 * (distance + radius),
+            # near and far are left to fit the model (plan.fit_clip_planes), so a
+            # camera moved with -D camera.position=... keeps it.
         },
         "ambient": {"color": [0.2, 0.2, 0.2]},
         "lights": [{"type": "point", "position": light.tolist(), "color": [1.0, 1.0, 1.0]}],

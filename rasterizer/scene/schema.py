@@ -92,6 +92,10 @@ class Camera:
     height: float = 2.0  # orthographic: world-space height of the view, > 0
     near: float = 0.1  # 0 < near < far (orthographic: near may be <= 0)
     far: float = 100.0
+    # The clip planes a render may widen to contain the scene's bounds
+    # (`plan.fit_clip_planes`): those a scene file leaves unset. A Camera
+    # built in Python keeps the planes it is given unless it names them here.
+    fit: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -272,7 +276,8 @@ class Animation:
 @dataclass(frozen=True)
 class Scene:
     render: RenderSettings = field(default_factory=RenderSettings)
-    camera: Camera = field(default_factory=Camera)
+    # A scene file without [camera] (or Scene()): both clip planes fit the scene.
+    camera: Camera = field(default_factory=lambda: Camera(fit=("near", "far")))
     ambient: Vec3 = (0.2, 0.2, 0.2)  # global ambient; OpenGL's default
     lights: tuple[Light, ...] = ()
     materials: Mapping[str, Material] = field(default_factory=lambda: MappingProxyType({}))

@@ -11,6 +11,8 @@ from rasterizer.scene.checks import INVALID, MISSING, Validator, describe, fmt_n
 from rasterizer.scene.schema import PROJECTIONS, Camera
 
 CAMERA_KEYS = ("projection", "position", "look_at", "up", "fov", "height", "near", "far")
+#: A scene file's camera without near and far: both fit the scene (`plan.fit_clip_planes`).
+FIT_BOTH = ("near", "far")
 
 
 def _unit(vec: np.ndarray) -> np.ndarray:
@@ -26,12 +28,13 @@ def check_camera(v: Validator, value: object) -> Camera:
     camera), look_at apart from position, and up not parallel to the view.
     """
     if value is MISSING:
-        return Camera()
+        return Camera(fit=FIT_BOTH)
     path = ("camera",)
     t = v.table(value, path, CAMERA_KEYS)
     if t is None:
         return Camera()
-    kw: dict[str, Any] = {}
+    # Planes the scene does not set are widened at render time to contain it.
+    kw: dict[str, Any] = {"fit": tuple(k for k in ("near", "far") if k not in t)}
     if "projection" in t:
         kw["projection"] = v.enum(t["projection"], path + ("projection",), PROJECTIONS)
     for key in ("position", "look_at"):
