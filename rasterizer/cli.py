@@ -167,6 +167,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="let the scene read mesh and material files outside its own directory tree",
     )
 
+    strict = argparse.ArgumentParser(add_help=False)
+    strict.add_argument(
+        "--strict",
+        action="store_true",
+        help="read OBJ and MTL files strictly: a line the reader cannot use is an error, not a skipped line "
+        "with a warning (sets strict = true on every file object)",
+    )
+
     budget = argparse.ArgumentParser(add_help=False)
     budget.add_argument(
         "--max-memory",
@@ -178,7 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser(
         "render",
-        parents=[overrides, budget],
+        parents=[overrides, budget, strict],
         help="render a scene to an image",
         description="Render SCENE to an image (.png; .npy or .pfm for float32 linear radiance).",
     )
@@ -212,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser(
         "plan",
-        parents=[overrides, budget],
+        parents=[overrides, budget, strict],
         help="show the render plan without rendering",
         description="Print what rendering SCENE would run and what it would skip, and why.",
     )
@@ -222,7 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser(
         "check",
-        parents=[overrides, budget],
+        parents=[overrides, budget, strict],
         help="validate a scene without rendering it",
         description="Validate SCENE and report what it contains; renders nothing.",
     )
@@ -319,13 +327,21 @@ def _apply_all(d: dict, settings: list[tuple[str, Any]], overrides: list[tuple[s
             raise _Exit(EX_DATAERR) from None
 
 
+def _strict_settings(d: dict) -> list[tuple[str, Any]]:
+    """--strict: `strict = true` on every file object of the scene dict `d`."""
+    objects = d.get("objects")
+    if not isinstance(objects, list):
+        return []  # validation reports it
+    return [(f"objects[{i}].strict", True) for i, o in enumerate(objects) if isinstance(o, dict) and "file" in o]
+
+
 def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str, str]], quiet: bool = False,
-          allow_outside: bool = False):
+          allow_outside: bool = False, strict: bool = False):
     from rasterizer.scene import SceneError, scene_from_dict
 
     try:
         d = _read_dict(path)
-        _apply_all(d, settings, overrides)
+        _apply_all(d, settings + (_strict_settings(d) if strict else []), overrides)
         scene = scene_from_dict(d, source=str(path), base_dir=path.parent, allow_outside=allow_outside)
     except SceneError as exc:
         _print_scene_error(exc)
@@ -362,7 +378,7 @@ def _memory_line(est, budget) -> str:
 
 
 def cmd_plan(args) -> int:
-    scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
+    scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside, strict=args.strict)
     est, budget = _memory(scene, args)
     from rasterizer.plan import plan
 
@@ -381,7 +397,7 @@ def _print_kernels(scene, render_plan, aovs) -> None:
 
 
 def cmd_check(args) -> int:
-    scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside)
+    scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside, strict=args.strict)
     est, budget = _memory(scene, args)
     _print_view_warnings(scene)
     print(
@@ -587,7 +603,7 @@ def cmd_render(args) -> int:
     aovs = args.aov or ()
 
     scene = _in_worker(_load, args.scene, settings, args.overrides, quiet=args.quiet,
-                       allow_outside=args.allow_outside)
+                       allow_outside=args.allow_outside, strict=args.strict)
     # Over the memory budget: fail now, in well under a second, before Numba loads.
     _, budget = _memory(scene, args, aovs)
     if not args.quiet:

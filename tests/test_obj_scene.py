@@ -199,20 +199,20 @@ def test_two_obj_files_with_one_name_and_different_materials_collide(tmp_path):
 
 def test_bad_obj_lines_are_validation_errors(tmp_path):
     write_model(tmp_path, obj="v 0 0 0\nv 1 0\nf 1 2 3\nusemtl x\n")
-    errors = scene_errors(tmp_path, {"file": "models/two.obj"})
+    errors = scene_errors(tmp_path, {"file": "models/two.obj", "strict": True})
     obj = tmp_path / "models" / "two.obj"
     assert errors == [
         f"{obj}:2: vertex: expected 3 coordinates (optionally w or r g b), got 2",
         f"{obj}:3: vertex index 2 out of range (1 vertices defined)",
     ]
     # Also with a named material: `check` sees a broken mesh file.
-    errors = scene_errors(tmp_path, {"file": "models/two.obj", "material": "default"})
+    errors = scene_errors(tmp_path, {"file": "models/two.obj", "material": "default", "strict": True})
     assert len(errors) == 2
 
 
 def test_bad_mtl_lines_are_validation_errors(tmp_path):
     write_model(tmp_path, mtl="newmtl red\nKd 1 0\nillum 12\n")
-    errors = scene_errors(tmp_path, {"file": "models/two.obj"}, {"mesh": "cube", "material": "nope"})
+    errors = scene_errors(tmp_path, {"file": "models/two.obj", "strict": True}, {"mesh": "cube", "material": "nope"})
     mtl = tmp_path / "models" / "two.mtl"
     assert errors[:2] == [
         f"{mtl}:2: Kd: expected r g b (or one number for all three), got 2 numbers",
@@ -361,17 +361,23 @@ def test_obj_rendered_directly_is_centred(tmp_path):
 
 def test_obj_without_faces_or_with_one_point_gets_a_camera(tmp_path):
     p = write_model(tmp_path, obj="v 1 1 1\n", mtl=None, name="p.obj")
-    scene = load_scene(p)
-    np.testing.assert_allclose(scene.camera.look_at, (1, 1, 1))
-    assert scene.camera.near > 0
+    np.testing.assert_allclose(scene_dict_from_obj(p)["camera"]["look_at"], (1, 1, 1))
+    # With nothing to draw, the scene is an error rather than a blank image.
+    with pytest.raises(SceneError) as info:
+        load_scene(p)
+    assert info.value.errors == [f"{p}: has no faces to draw (no f statements, 1 vertex)"]
 
 
 def test_missing_and_bad_obj(tmp_path):
     with pytest.raises(FileNotFoundError):
         load_scene(tmp_path / "nope.obj")
-    p = write_model(tmp_path, obj="v 0 0\n", mtl=None, name="bad.obj")
+    p = write_model(tmp_path, obj="v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", mtl=None, name="bad.obj")
     with pytest.raises(SceneError) as info:
         load_scene(p)
+    assert info.value.errors == [f"{p}: has no faces to draw (2 lines skipped: 1 vertex with bad coordinates, "
+                                 "1 face using a skipped vertex)"]
+    with pytest.raises(SceneError) as info:
+        scene_from_dict({"objects": [{"file": "bad.obj", "strict": True}]}, base_dir=p.parent)
     assert info.value.errors[0].startswith(f"{p}:1: ")
 
 

@@ -176,10 +176,16 @@ def test_an_obj_with_a_pentagram_face_is_rejected_at_its_line(tmp_path):
     path = tmp_path / "star.obj"
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(rz.SceneError) as e:
-        rz.scene_from_dict({"objects": [{"file": str(path)}]}, base_dir=tmp_path)  # the scene's tree
+        rz.scene_from_dict({"objects": [{"file": str(path), "strict": True}]}, base_dir=tmp_path)  # the scene's tree
     text = str(e.value)
     assert "star.obj:7:" in text and "crosses itself" in text
     assert "star.obj:6:" not in text
+    # Read leniently (the default), the pentagram is skipped with a warning and the pentagon drawn.
+    scene = rz.scene_from_dict({"objects": [{"file": str(path)}]}, base_dir=tmp_path)
+    assert [w.split(": ", 1)[1] for w in scene.warnings] == [
+        'skipped 1 face whose edges cross (at line 7); such a face has no inside to fill (docs/scene-format.md, '
+        '"Faces")']
+    assert scene.objects[0].mesh.kind == "file"
 
 
 def test_weakly_simple_faces_with_a_bridge_edge_are_accepted():

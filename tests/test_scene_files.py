@@ -54,8 +54,11 @@ def test_a_mesh_file_outside_the_tree_is_refused_without_reading_it(tree):
     assert "resolves to" in _errors({"objects": [{"file": "link.obj"}]}, base)
     # Lifted on request: then the file is read (and its bad first line reported, briefly).
     with pytest.raises(SceneError) as info:
-        scene_from_dict({"objects": [{"file": "../outside/secret.obj"}]}, base_dir=base, allow_outside=True)
+        scene_from_dict({"objects": [{"file": "../outside/secret.obj", "strict": True}]}, base_dir=base,
+                        allow_outside=True)
     assert "unknown statement" in "\n".join(info.value.errors)
+    scene = scene_from_dict({"objects": [{"file": "../outside/secret.obj"}]}, base_dir=base, allow_outside=True)
+    assert "skipped 1 unknown statement" in scene.warnings[0]
 
 
 def test_an_mtllib_outside_the_tree_is_refused(tree):
@@ -101,9 +104,13 @@ def test_bad_lines_are_quoted_short_and_escaped(tree):
     long_token = "x" * 500 + "\x1b[2J"
     (tree / "scene" / "bad.obj").write_text(f"{long_token}\n" + TRIANGLE)
     with pytest.raises(SceneError) as info:
-        scene_from_dict({"objects": [{"file": "bad.obj"}]}, base_dir=tree / "scene")
+        scene_from_dict({"objects": [{"file": "bad.obj", "strict": True}]}, base_dir=tree / "scene")
     (line,) = info.value.errors
     assert "(504 characters)" in line and len(line) < 200 and "\x1b" not in line
+    # Read leniently, the warning quotes it as briefly.
+    (line,) = scene_from_dict({"objects": [{"file": "bad.obj"}]}, base_dir=tree / "scene").warnings
+    assert "skipped 1 unknown statement" in line and "(504 characters)" in line
+    assert len(line) < 200 and "\x1b" not in line
 
 
 def test_the_command_line_refuses_and_allows(tree, capsys):

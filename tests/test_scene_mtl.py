@@ -17,7 +17,7 @@ def one(text, name="m"):
 
 def mtl_errors(text):
     with pytest.raises(SceneError) as info:
-        parse_mtl(text, "m.mtl")
+        parse_mtl(text, "m.mtl", strict=True)
     return info.value.errors
 
 
@@ -219,12 +219,14 @@ def test_read_mtl_names_the_file(tmp_path):
     p = tmp_path / "bad.mtl"
     p.write_text("newmtl m\nKd 1\nillum x\n")
     with pytest.raises(SceneError) as info:
-        read_mtl(p)
+        read_mtl(p, strict=True)
     assert info.value.errors == [f"{p}:3: illum: expected an integer in 0..10, got 'x'"]
     with pytest.raises(FileNotFoundError):
         read_mtl(tmp_path / "missing.mtl")
     with pytest.raises(SceneError, match="is a directory"):
         read_mtl(tmp_path)
+    assert read_mtl(p).warnings == (f"{p}: skipped 1 statement with a bad value: illum (at line 3); "
+                                    "each material keeps its earlier value for it, or the default",)
 
 
 def test_latin1_names(tmp_path):
@@ -239,7 +241,7 @@ def test_a_line_over_the_limit_is_an_error_naming_it(tmp_path):
     p = tmp_path / "long.mtl"
     p.write_text("newmtl a\nKd 1 0 0\nnewmtl " + "b" * MAX_LINE_BYTES + "\nKd x\n")
     with pytest.raises(SceneError) as info:
-        read_mtl(p)
+        read_mtl(p, strict=True)
     first, second = info.value.errors
     assert first.startswith(f"{p}:3: line of {MAX_LINE_BYTES + 7} bytes, over the limit of {MAX_LINE_BYTES} bytes")
     assert len(first) < 300 and second.startswith(f"{p}:4: Kd: expected a number")

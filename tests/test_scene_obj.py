@@ -29,7 +29,7 @@ def write(tmp_path, text, name="m.obj"):
 
 def obj_errors(text, source="m.obj"):
     with pytest.raises(SceneError) as info:
-        parse_obj(text, source)
+        parse_obj(text, source, strict=True)
     return info.value.errors
 
 
@@ -152,6 +152,7 @@ def test_forward_positive_references_resolve_against_final_count():
 def test_empty_file_is_an_empty_mesh():
     data = parse_obj("")
     assert data.positions.shape == (0, 3) and data.faces == () and data.normals is None
+    assert data.skipped == () and data.warnings == ()
 
 
 @pytest.mark.parametrize(
@@ -212,7 +213,7 @@ def test_continuation_line_errors_name_the_first_line():
 def test_read_obj_names_the_file_and_handles_filesystem_errors(tmp_path):
     p = write(tmp_path, "v 0 0\n", "bad.obj")
     with pytest.raises(SceneError) as info:
-        read_obj(p)
+        read_obj(p, strict=True)
     assert info.value.errors[0].startswith(f"{p}:1: ")
     with pytest.raises(FileNotFoundError):
         read_obj(tmp_path / "missing.obj")
@@ -256,10 +257,16 @@ def test_round_trip(mesh):
     if crossing:
         # Random corners often make faces whose edges cross: rejected, each at its own line.
         with pytest.raises(SceneError) as e:
-            parse_obj("\n".join(lines))
+            parse_obj("\n".join(lines), strict=True)
         want = [f"<obj>:{len(pts) + f + 1}:" for f, _, _ in crossing][:MAX_ERRORS]
         assert [line.split(" ", 1)[0] for line in e.value.errors[:len(want)]] == want
         assert all("crosses itself" in line for line in e.value.errors[:len(want)])
+        # Read leniently, those faces are skipped and the others kept, in order.
+        data = parse_obj("\n".join(lines))
+        bad = {f for f, _, _ in crossing}
+        assert data.faces == tuple(tuple(f) for i, f in enumerate(faces) if i not in bad)
+        (skip,) = data.skipped
+        assert skip.count == len(bad) and skip.first_line == len(pts) + min(bad) + 1
         return
     data = parse_obj("\n".join(lines))
     assert np.array_equal(data.positions, positions)
@@ -365,7 +372,7 @@ def test_a_line_of_the_limit_is_read_and_one_byte_more_is_an_error(tmp_path):
     assert data.faces == ((0, 1, 2),)
     p = write(tmp_path, TRIANGLE + exact + " \nf 1 2 3\n", "over.obj")
     with pytest.raises(SceneError) as info:
-        read_obj(p)
+        read_obj(p, strict=True)
     (line,) = info.value.errors
     assert line.startswith(f"{p}:4: line of {MAX_LINE_BYTES + 1} bytes, over the limit of {MAX_LINE_BYTES} bytes")
     assert "it starts 'v 0 0 0 " in line and len(line) < 300
@@ -381,7 +388,7 @@ def test_a_20_mb_line_is_read_past_in_bounded_memory(tmp_path):
     tracemalloc.start()
     try:
         with pytest.raises(SceneError) as info:
-            read_obj(p)
+            read_obj(p, strict=True)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()

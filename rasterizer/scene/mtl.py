@@ -29,8 +29,15 @@ is illum 2 (with Ks absent that is plain Lambert anyway).
 
 Texture maps, `Tf`, `sharpness`, `bump`, `refl`, the PBR extension (`Pr`,
 `Pm`, ...) are tolerated and ignored, one note per statement kind collected
-into the warnings. Anything else is an error: `file:LINE: message`, up to
-MAX_ERRORS bad lines collected before one SceneError is raised.
+into the warnings.
+
+Anything else is a line the reader cannot use. Read leniently (the
+default), it is skipped and counted by kind (`PROBLEMS`), one warning per
+kind: a statement with a bad value leaves that value at the schema's default,
+a second `newmtl` of one name is skipped with its statements (the first
+definition is used), and so is a `newmtl` without a name. With
+`strict=True` each is an error: `file:LINE: message`, up to MAX_ERRORS bad
+lines collected before one SceneError is raised.
 """
 
 from __future__ import annotations
@@ -43,9 +50,10 @@ from typing import Iterable, Mapping
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Material
 from rasterizer.scene.files import QUOTE_CHARS, excerpt
-from rasterizer.scene.wavefront import OVERLONG, read_lines, statements
+from rasterizer.scene.wavefront import MAX_LINE_BYTES, OVERLONG, Problem, Tally, read_lines, statements
 
-__all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "SHININESS_MIN", "SHININESS_MAX"]
+__all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "PROBLEMS", "SHININESS_MIN",
+           "SHININESS_MAX"]
 
 MAX_ERRORS = 20
 
@@ -110,8 +118,28 @@ class MtlData:
     warnings: tuple[str, ...] = ()
 
 
+#: What a lenient read skips, by kind (every one an error in strict mode).
+PROBLEMS: dict[str, Problem] = {
+    "value": Problem("statement with a bad value", "statements with bad values",
+                     "each material keeps its earlier value for it, or the default"),
+    "unknown": Problem("unknown statement", "unknown statements"),
+    "orphan": Problem("statement before any newmtl", "statements before any newmtl"),
+    "unnamed": Problem("newmtl without a name", "newmtl statements without a name",
+                       "the statements up to the next newmtl are skipped too"),
+    "twice": Problem("material defined a second time", "materials defined a second time",
+                     "the first definition is used and the later one's statements are skipped"),
+    "overlong": Problem(f"line over {MAX_LINE_BYTES >> 20} MiB", f"lines over {MAX_LINE_BYTES >> 20} MiB",
+                        "the limit for a line or statement"),
+}
+
+
 class _MtlError(Exception):
-    """One bad MTL statement; collected into the file's SceneError."""
+    """One bad MTL statement; collected into the file's SceneError (strict),
+    or counted by `kind` (a key of PROBLEMS), with `name` for the warning."""
+
+    def __init__(self, message: str, kind: str = "value", name: str | None = None):
+        super().__init__(message)
+        self.kind, self.name = kind, name
 
 
 def _shown(numbers: str) -> str:
@@ -207,10 +235,12 @@ def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
     return Material(name=p.name, **kw)  # type: ignore[arg-type]
 
 
-def parse_mtl(text: str | Iterable[list], source: str = "<mtl>") -> MtlData:
+def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool = False) -> MtlData:
     """Parse MTL text, or the lines `wavefront.read_lines` reads from a file;
-    `source` names it in error and warning messages."""
+    `source` names it in error and warning messages. Lenient unless
+    `strict` (module docstring)."""
     errors: list[str] = []
+    tally = Tally()
     dropped = 0
     warnings: list[str] = []
     ignored: dict[str, list[int]] = {}  # statement -> lines, for one note each
@@ -233,13 +263,19 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>") -> MtlData:
     for start, keyword, args in statements(text):
         try:
             if keyword == OVERLONG:
-                raise _MtlError(args[0])
+                if not strict and args[1] == "newmtl":
+                    current = _Pending("", start)  # its statements are not the previous material's
+                raise _MtlError(args[0], "overlong")
             if keyword == "newmtl":
                 name = " ".join(args)
+                if not strict:
+                    # The statements of a material skipped below go to one never kept.
+                    current = _Pending(name, start)
                 if not name:
-                    raise _MtlError("newmtl: expected a material name")
+                    raise _MtlError("newmtl: expected a material name", "unnamed")
                 if name in first_line:
-                    raise _MtlError(f"material {excerpt(name)} defined twice (first on line {first_line[name]})")
+                    raise _MtlError(f"material {excerpt(name)} defined twice (first on line {first_line[name]})",
+                                    "twice", excerpt(name))
                 first_line[name] = start
                 current = _Pending(name, start)
                 pending.append(current)
@@ -247,9 +283,10 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>") -> MtlData:
             known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum")
             ignorable = keyword in _IGNORED or keyword.startswith("map_")
             if not known and not ignorable:
-                raise _MtlError(f"unknown statement {excerpt(keyword)}")
+                raise _MtlError(f"unknown statement {excerpt(keyword)}", "unknown", excerpt(keyword))
             if current is None:
-                raise _MtlError(f"{keyword} before any newmtl: expected newmtl NAME first")
+                raise _MtlError(f"{keyword} before any newmtl: expected newmtl NAME first", "orphan",
+                               excerpt(keyword) if keyword.startswith("map_") else keyword)
             if ignorable:
                 ignore(keyword, start, _IGNORED.get(keyword, "texture maps are not supported"))
             elif keyword in _COLOURS:
@@ -287,7 +324,10 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>") -> MtlData:
                     raise _MtlError(f"illum: expected an integer in 0..10, got {illum}")
                 current.set("illum", illum)
         except _MtlError as e:
-            bad(start, str(e))
+            if strict:
+                bad(start, str(e))
+            else:
+                tally.add(e.kind, start, keyword if e.kind == "value" else e.name)
 
     if errors:
         if dropped:
@@ -298,9 +338,11 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>") -> MtlData:
         more = f" (and {len(where) - 1} more line{'s' if len(where) > 2 else ''})" if len(where) > 1 else ""
         warnings.append(f"{source}:{where[0]}: {keyword} ignored: {ignored_reason[keyword]}{more}")
     materials = {p.name: _material(p, source, warnings) for p in pending}
-    return MtlData(materials=materials, warnings=tuple(warnings))
+    skipped = [skip.warning(source) for skip in tally.skips(PROBLEMS)]
+    return MtlData(materials=materials, warnings=tuple(skipped + warnings))
 
 
-def read_mtl(path: str | Path) -> MtlData:
-    """Read an MTL file. Missing file: FileNotFoundError; bad content: SceneError."""
-    return parse_mtl(read_lines(path, "MTL"), str(path))
+def read_mtl(path: str | Path, *, strict: bool = False) -> MtlData:
+    """Read an MTL file (lenient unless `strict`). Missing file:
+    FileNotFoundError; bad content (strict): SceneError."""
+    return parse_mtl(read_lines(path, "MTL"), str(path), strict=strict)

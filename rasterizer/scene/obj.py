@@ -2,12 +2,22 @@
 
 Only geometry is read; texture coordinates are counted (so face references to
 them can be checked) but not kept, and materials are recorded by name per
-face (`usemtl`) without reading the .mtl file. Free-form curve and surface
-statements are standard OBJ and are skipped; a statement that is not OBJ at
-all is an error, since it usually means the file is not what it claims.
+face (`usemtl`) without reading the .mtl file. Vertex colours (`v x y z r g
+b`) are read past with a warning: the shading has no per-vertex colour yet.
 
-Errors are `path:LINE: message`; up to MAX_ERRORS bad lines are collected
-before one SceneError is raised. The file is read line by line
+Lenient by default (docs/scene-format.md, "Reading OBJ and MTL files"): a
+line that cannot be used is skipped and counted by kind (`PROBLEMS`), one
+warning per kind in `ObjData.warnings` ("m.obj: skipped 12 faces with fewer
+than 3 vertices (first at line 40)"). A vertex, normal or texture
+coordinate with bad numbers keeps its place, so the indices after it still
+mean what the file meant, and the faces using a skipped vertex are skipped
+too. `l`, `p`, free-form curves and surfaces and `call` are skipped with a
+warning in both modes; `s`, `mg`, `lod` and the other display attributes
+silently.
+
+`strict=True` reads as the reader always did: every such line is an error
+`path:LINE: message`, up to MAX_ERRORS bad lines collected before one
+SceneError is raised. The file is read line by line
 (`wavefront.read_lines`): a line over `wavefront.MAX_LINE_BYTES` is a bad
 line, not a MemoryError, and so is a face of more than
 `geometry.triangulate.MAX_FACE_CORNERS` corners.
@@ -17,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import accumulate, chain
 from pathlib import Path
 from typing import Iterable
 
@@ -25,22 +36,61 @@ import numpy as np
 from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import excerpt
-from rasterizer.scene.wavefront import OVERLONG, read_lines, statements
+from rasterizer.scene.wavefront import OVERLONG, MAX_LINE_BYTES, Problem, Skip, Tally, read_lines, statements
 
-__all__ = ["ObjData", "read_obj", "parse_obj", "MAX_ERRORS"]
+__all__ = ["ObjData", "read_obj", "parse_obj", "MAX_ERRORS", "PROBLEMS"]
 
 MAX_ERRORS = 20
 
-# Statements of the OBJ spec (and common extensions) that carry no polygon
-# geometry: skipped without complaint.
-_IGNORED = frozenset(
-    {
-        "vp", "l", "p", "s", "mg", "maplib", "usemap", "lod", "bevel", "c_interp",
-        "d_interp", "shadow_obj", "trace_obj", "ctech", "stech", "cstype", "deg", "bmat",
-        "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con",
-        "call", "csh",
-    }
+# Statements of the OBJ spec (and common extensions) that carry nothing this
+# renderer draws: display and render attributes, skipped without complaint...
+_QUIET = frozenset(
+    {"s", "mg", "maplib", "usemap", "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj"}
+)
+# ... and geometry it does not draw, skipped with a warning (in both modes:
+# they are standard OBJ, never errors).
+_FREE_FORM = frozenset(
+    {"vp", "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end",
+     "con", "ctech", "stech"}
 )  # fmt: skip
+_IGNORED = _QUIET | _FREE_FORM | {"l", "p", "call", "csh"}
+
+#: What a lenient read skips (or uses in part), by kind; `error`: strict mode
+#: rejects the line (today's messages), else it is a warning in both modes.
+PROBLEMS: dict[str, Problem] = {
+    "vertex": Problem("vertex with bad coordinates", "vertices with bad coordinates",
+                      "faces using a skipped vertex are skipped too"),
+    "normal": Problem("normal with bad numbers", "normals with bad numbers",
+                      "faces using a skipped normal get computed normals"),
+    "texcoord": Problem("texture coordinate with bad numbers", "texture coordinates with bad numbers",
+                        "texture coordinates are not used"),
+    "short": Problem("face with fewer than 3 vertices", "faces with fewer than 3 vertices"),
+    "long": Problem(f"face of more than {MAX_FACE_CORNERS} corners", f"faces of more than {MAX_FACE_CORNERS} corners",
+                    "the limit for a face (MAX_FACE_CORNERS)"),
+    "corner": Problem("face with a malformed corner", "faces with a malformed corner",
+                      "expected v, v/vt, v/vt/vn or v//vn with integer indices"),
+    "zero": Problem("face with vertex index 0", "faces with vertex index 0",
+                    "OBJ indices start at 1 (or count back from -1)"),
+    "range": Problem("face with a vertex index out of range", "faces with a vertex index out of range"),
+    "bad vertex": Problem("face using a skipped vertex", "faces using skipped vertices"),
+    "crossing": Problem("face whose edges cross", "faces whose edges cross",
+                        "such a face has no inside to fill (docs/scene-format.md, \"Faces\")"),
+    "normal index": Problem("face with a bad normal index", "faces with a bad normal index",
+                            "their normals are computed instead", verb="ignored the normals of"),
+    "texcoord index": Problem("face with a bad texture coordinate index", "faces with a bad texture coordinate index",
+                              "texture coordinates are not used", verb="ignored the texture coordinates of"),
+    "unknown": Problem("unknown statement", "unknown statements"),
+    "overlong": Problem(f"line over {MAX_LINE_BYTES >> 20} MiB", f"lines over {MAX_LINE_BYTES >> 20} MiB",
+                        "the limit for a line or statement"),
+    "l": Problem("line element (l)", "line elements (l)", "lines are not drawn", error=False),
+    "p": Problem("point element (p)", "point elements (p)", "points are not drawn", error=False),
+    "free-form": Problem("free-form curve or surface statement", "free-form curve and surface statements",
+                         "only polygons are drawn", error=False),
+    "call": Problem("call or csh statement", "call or csh statements",
+                    "other files are not read and commands are not run", error=False),
+    "colour": Problem("vertex", "vertices", "vertex colours are not used yet; the material's diffuse colour is",
+                      error=False, verb="ignored the colours (v x y z r g b) of"),
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,27 +102,50 @@ class ObjData:
     face_group: tuple[str | None, ...]  # `g` names (space-joined) in force for each face
     face_object: tuple[str | None, ...]  # `o` name in force for each face
     mtllibs: tuple[str, ...] = ()  # material libraries named by `mtllib`, unread
+    skipped: tuple[Skip, ...] = ()  # what the read skipped or used in part, by kind (`PROBLEMS`)
+    source: str = "<obj>"  # the file, as messages name it
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """One warning per kind of line skipped (or used in part)."""
+        return tuple(s.warning(self.source) for s in self.skipped)
+
+    @property
+    def skipped_lines(self) -> int:
+        """Statements skipped whole (not those used in part)."""
+        return sum(s.count for s in self.skipped if s.problem.verb == "skipped")
+
+    @property
+    def strict_ok(self) -> bool:
+        """Whether a strict read would have accepted the file (and given this data)."""
+        return not any(s.problem.error for s in self.skipped)
 
 
 class _ObjError(Exception):
-    """One bad OBJ statement; collected into the file's SceneError."""
+    """One bad OBJ statement; collected into the file's SceneError (strict),
+    or counted by `kind` (a key of PROBLEMS), with `name` for the warning."""
+
+    def __init__(self, message: str, kind: str, name: str | None = None):
+        super().__init__(message)
+        self.kind, self.name = kind, name
 
 
 _PLURAL = {"vertex": "vertices", "normal": "normals", "texture coordinate": "texture coordinates"}
+_KIND = {"vertex": "vertex", "normal": "normal", "texture coordinate": "texcoord"}
 
 
 def _floats(tokens: list[str], lo: int, hi: int, what: str) -> list[float]:
     if not lo <= len(tokens) <= hi:
         count = f"{lo}" if lo == hi else f"{lo} to {hi}"
-        raise _ObjError(f"{what}: expected {count} numbers, got {len(tokens)}")
+        raise _ObjError(f"{what}: expected {count} numbers, got {len(tokens)}", _KIND[what])
     out = []
     for tok in tokens:
         try:
             x = float(tok)
         except ValueError:
-            raise _ObjError(f"{what}: expected a number, got {excerpt(tok)}") from None
+            raise _ObjError(f"{what}: expected a number, got {excerpt(tok)}", _KIND[what]) from None
         if not math.isfinite(x):
-            raise _ObjError(f"{what}: expected a finite number, got {excerpt(tok)}")
+            raise _ObjError(f"{what}: expected a finite number, got {excerpt(tok)}", _KIND[what])
         out.append(x)
     return out
 
@@ -83,25 +156,32 @@ def _index(tok: str, count: int, what: str) -> int:
     try:
         i = int(tok)
     except ValueError:
-        raise _ObjError(f"expected an integer {what} index, got {excerpt(tok)}") from None
+        raise _ObjError(f"expected an integer {what} index, got {excerpt(tok)}", "corner") from None
     if i == 0:
-        raise _ObjError(f"{what} index 0: OBJ indices start at 1 (or count back from -1)")
+        raise _ObjError(f"{what} index 0: OBJ indices start at 1 (or count back from -1)", "zero")
     if i < 0:
         if -i > count:
-            raise _ObjError(f"{what} index {i} out of range ({count} {_PLURAL[what]} defined so far)")
+            raise _ObjError(f"{what} index {i} out of range ({count} {_PLURAL[what]} defined so far)", "range")
         return count + i
     return i - 1
 
 
-def parse_obj(text: str | Iterable[list], source: str = "<obj>") -> ObjData:
+_ORIGIN = [0.0, 0.0, 0.0]  # the place of a skipped vertex or normal (never used by a face)
+#: Face flags (lenient reading): a corner's texture coordinate or normal index could not be used.
+_BAD_TEXCOORD, _BAD_NORMAL = 1, 2
+
+
+def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool = False) -> ObjData:
     """Parse OBJ text, or the lines `wavefront.read_lines` reads from a file;
-    `source` names it in error messages."""
+    `source` names it in error and warning messages. Lenient unless
+    `strict` (module docstring)."""
     # Syntax errors are found in line order, index range errors only at the
     # end; keeping the first MAX_ERRORS of each and merging gives exactly the
     # first MAX_ERRORS bad lines overall.
     errors: list[tuple[int, str]] = []
     range_errors: list[tuple[int, str]] = []
     dropped = 0
+    tally = Tally()
 
     def bad(lineno: int, message: str, into: list[tuple[int, str]]) -> None:
         nonlocal dropped
@@ -113,9 +193,12 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>") -> ObjData:
     positions: list[list[float]] = []
     normals: list[list[float]] = []
     n_texcoords = 0
+    # Lenient: the places of vertices and normals that were skipped.
+    bad_vertices: list[int] = []
+    bad_normals: list[int] = []
     # Per face: line number, vertex, normal (None when a corner has none) and
-    # texture coordinate indices.
-    faces: list[tuple[int, list[int], list[int] | None, list[int]]] = []
+    # texture coordinate indices, and (lenient) _BAD_* flags.
+    faces: list[tuple[int, list[int], list[int] | None, list[int], int]] = []
     face_material: list[str | None] = []
     face_group: list[str | None] = []
     face_object: list[str | None] = []
@@ -125,12 +208,15 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>") -> ObjData:
     for start, keyword, args in statements(text):
         try:
             if keyword == OVERLONG:
-                raise _ObjError(args[0])
+                raise _ObjError(args[0], "overlong", args[1] if len(args) > 1 else "")
             if keyword == "v":
                 # x y z, optionally w (rational weight) or r g b (vertex colour): keep xyz.
                 if len(args) not in (3, 4, 6, 7):
-                    raise _ObjError(f"vertex: expected 3 coordinates (optionally w or r g b), got {len(args)}")
+                    raise _ObjError(f"vertex: expected 3 coordinates (optionally w or r g b), got {len(args)}",
+                                    "vertex")
                 positions.append(_floats(args, len(args), len(args), "vertex")[:3])
+                if len(args) >= 6:
+                    tally.add("colour", start)
             elif keyword == "vn":
                 normals.append(_floats(args, 3, 3, "normal"))
             elif keyword == "vt":
@@ -138,27 +224,39 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>") -> ObjData:
                 n_texcoords += 1
             elif keyword == "f" or keyword == "fo":
                 if len(args) < 3:
-                    raise _ObjError(f"face with {len(args)} vertices: expected 3 or more")
+                    raise _ObjError(f"face with {len(args)} vertices: expected 3 or more", "short")
                 if len(args) > MAX_FACE_CORNERS:
                     raise _ObjError(f"face with {len(args)} vertices: over the limit of {MAX_FACE_CORNERS} "
-                                    "corners for a face (MAX_FACE_CORNERS)")
+                                    "corners for a face (MAX_FACE_CORNERS)", "long")
                 vidx: list[int] = []
                 nidx: list[int] | None = []
                 tidx: list[int] = []
+                flags = 0
                 for corner in args:
                     parts = corner.split("/")
                     if len(parts) > 3 or parts[0] == "":
-                        raise _ObjError(f"face: expected v, v/vt, v/vt/vn or v//vn, got {excerpt(corner)}")
+                        raise _ObjError(f"face: expected v, v/vt, v/vt/vn or v//vn, got {excerpt(corner)}", "corner")
                     vidx.append(_index(parts[0], len(positions), "vertex"))
                     if len(parts) >= 2 and parts[1] != "":
-                        tidx.append(_index(parts[1], n_texcoords, "texture coordinate"))
+                        try:
+                            tidx.append(_index(parts[1], n_texcoords, "texture coordinate"))
+                        except _ObjError:
+                            if strict:
+                                raise
+                            flags |= _BAD_TEXCOORD
                     if len(parts) == 3 and parts[2] != "":
-                        n = _index(parts[2], len(normals), "normal")
+                        try:
+                            n = _index(parts[2], len(normals), "normal")
+                        except _ObjError:
+                            if strict:
+                                raise
+                            flags |= _BAD_NORMAL
+                            n = 0
                         if nidx is not None:
                             nidx.append(n)
                     else:
                         nidx = None
-                faces.append((start, vidx, nidx, tidx))
+                faces.append((start, vidx, nidx, tidx, flags))
                 face_material.append(material)
                 face_group.append(group)
                 face_object.append(obj)
@@ -171,66 +269,146 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>") -> ObjData:
             elif keyword == "mtllib":
                 mtllibs.extend(args)
             elif keyword in _IGNORED:
-                continue  # standard OBJ statements that carry nothing this renderer uses
+                # Standard OBJ statements that carry nothing this renderer draws.
+                if keyword in _QUIET:
+                    continue
+                if keyword in _FREE_FORM:
+                    tally.add("free-form", start, keyword)
+                elif keyword == "l" or keyword == "p":
+                    tally.add(keyword, start)
+                else:
+                    tally.add("call", start, keyword)
             else:
-                raise _ObjError(f"unknown statement {excerpt(keyword)}")
+                raise _ObjError(f"unknown statement {excerpt(keyword)}", "unknown", excerpt(keyword))
         except _ObjError as e:
-            bad(start, str(e), errors)
+            if strict:
+                bad(start, str(e), errors)
+                continue
+            tally.add(e.kind, start, e.name if e.kind != "overlong" else None)
+            # A skipped vertex, normal or texture coordinate keeps its place,
+            # so later indices (negative ones above all) mean what they meant.
+            slot = e.name if e.kind == "overlong" else keyword
+            if slot == "v" or e.kind == "vertex":
+                bad_vertices.append(len(positions))
+                positions.append(_ORIGIN)
+            elif slot == "vn" or e.kind == "normal":
+                bad_normals.append(len(normals))
+                normals.append(_ORIGIN)
+            elif slot == "vt" or e.kind == "texcoord":
+                n_texcoords += 1
 
     n_vertices = len(positions)
     n_normals = len(normals)
-    # Positive indices may point forward (some exporters write faces first),
-    # so they are checked against the final counts.
-    for start, vidx, nidx, tidx in faces:
-        for indices, count, what in (
-            (vidx, n_vertices, "vertex"),
-            (nidx or (), n_normals, "normal"),
-            (tidx, n_texcoords, "texture coordinate"),
-        ):
-            over = [i for i in indices if i >= count]
-            if over:
-                bad(start, f"{what} index {over[0] + 1} out of range ({count} {_PLURAL[what]} defined)",
-                    range_errors)
-
     pos = np.array(positions, dtype=np.float64).reshape(n_vertices, 3)
-    if not range_errors:
-        from rasterizer.geometry.polygon_crossings import crossing_polygons, describe_crossing
+    normal_array = np.array(normals, dtype=np.float64).reshape(n_normals, 3)
+    if strict:
+        # Positive indices may point forward (some exporters write faces first),
+        # so they are checked against the final counts.
+        for start, vidx, nidx, tidx, _ in faces:
+            for indices, count, what in (
+                (vidx, n_vertices, "vertex"),
+                (nidx or (), n_normals, "normal"),
+                (tidx, n_texcoords, "texture coordinate"),
+            ):
+                over = [i for i in indices if i >= count]
+                if over:
+                    bad(start, f"{what} index {over[0] + 1} out of range ({count} {_PLURAL[what]} defined)",
+                        range_errors)
+        if not range_errors:
+            from rasterizer.geometry.polygon_crossings import crossing_polygons, describe_crossing
 
-        for f, i, j in crossing_polygons(pos, [vidx for _, vidx, _, _ in faces]):
-            bad(faces[f][0], describe_crossing(len(faces[f][1]), i, j), range_errors)
+            for f, i, j in crossing_polygons(pos, [face[1] for face in faces]):
+                bad(faces[f][0], describe_crossing(len(faces[f][1]), i, j), range_errors)
 
-    if errors or range_errors:
-        merged = sorted(errors + range_errors, key=lambda e: e[0])
-        dropped += max(0, len(merged) - MAX_ERRORS)
-        lines = [f"{source}:{n}: {msg}" for n, msg in merged[:MAX_ERRORS]]
-        if dropped:
-            lines.append(f"{source}: ... and {dropped} more bad lines")
-        raise SceneError(lines)
+        if errors or range_errors:
+            merged = sorted(errors + range_errors, key=lambda e: e[0])
+            dropped += max(0, len(merged) - MAX_ERRORS)
+            lines = [f"{source}:{n}: {msg}" for n, msg in merged[:MAX_ERRORS]]
+            if dropped:
+                lines.append(f"{source}: ... and {dropped} more bad lines")
+            raise SceneError(lines)
+        kept = faces
+        out_faces = tuple(tuple(face[1]) for face in kept)
+    else:
+        kept, keep = _usable_faces(faces, pos, n_vertices, n_normals, n_texcoords, bad_vertices, bad_normals, tally)
+        if keep is not None:
+            face_material = [face_material[i] for i in keep]
+            face_group = [face_group[i] for i in keep]
+            face_object = [face_object[i] for i in keep]
+        if bad_vertices:
+            # Drop the skipped vertices' places now that every index is resolved
+            # (one gather for all the faces' corners, then cut back into faces).
+            good = np.ones(n_vertices, dtype=bool)
+            good[bad_vertices] = False
+            new_index = np.cumsum(good) - 1
+            pos = pos[good]
+            n_vertices = len(pos)
+            flat = new_index[np.fromiter(chain.from_iterable(face[1] for face in kept), dtype=np.int64)].tolist()
+            sizes = [len(face[1]) for face in kept]
+            out_faces = tuple(tuple(flat[end - k:end]) for k, end in zip(sizes, accumulate(sizes)))
+        else:
+            out_faces = tuple(tuple(face[1]) for face in kept)
 
     pos.flags.writeable = False
     return ObjData(
         positions=pos,
-        faces=tuple(tuple(vidx) for _, vidx, _, _ in faces),
-        normals=_vertex_normals(faces, np.array(normals, dtype=np.float64).reshape(n_normals, 3), n_vertices),
+        faces=out_faces,
+        normals=_vertex_normals(out_faces, [face[2] for face in kept], normal_array, n_vertices),
         face_material=tuple(face_material),
         face_group=tuple(face_group),
         face_object=tuple(face_object),
         mtllibs=tuple(mtllibs),
+        skipped=tally.skips(PROBLEMS),
+        source=source,
     )
 
 
-def _vertex_normals(faces, normals: np.ndarray, n_vertices: int) -> np.ndarray | None:
+def _usable_faces(faces, pos, n_vertices, n_normals, n_texcoords, bad_vertices, bad_normals, tally):
+    """Lenient reading: the faces that can be drawn (each with its normal
+    indices dropped when one cannot be used), and their indices in `faces`
+    (None: all of them); what was dropped is counted in `tally`."""
+    from rasterizer.geometry.polygon_crossings import crossing_polygons
+
+    skipped_vertex = set(bad_vertices)
+    skipped_normal = set(bad_normals)
+    kept: list = []
+    keep: list[int] = []
+    for f, (start, vidx, nidx, tidx, flags) in enumerate(faces):
+        if max(vidx) >= n_vertices:
+            tally.add("range", start)
+            continue
+        if skipped_vertex and not skipped_vertex.isdisjoint(vidx):
+            tally.add("bad vertex", start)
+            continue
+        if nidx is not None and (flags & _BAD_NORMAL or max(nidx) >= n_normals
+                                 or (skipped_normal and not skipped_normal.isdisjoint(nidx))):
+            tally.add("normal index", start)
+            nidx = None
+        if flags & _BAD_TEXCOORD or (tidx and max(tidx) >= n_texcoords):
+            tally.add("texcoord index", start)
+        kept.append((start, vidx, nidx, tidx, flags))
+        keep.append(f)
+    crossing = {f for f, _, _ in crossing_polygons(pos, [face[1] for face in kept])}
+    if crossing:
+        for f in sorted(crossing):
+            tally.add("crossing", kept[f][0])
+        keep = [k for f, k in enumerate(keep) if f not in crossing]
+        kept = [face for f, face in enumerate(kept) if f not in crossing]
+    return kept, (None if len(keep) == len(faces) else keep)
+
+
+def _vertex_normals(faces, face_normals, normals: np.ndarray, n_vertices: int) -> np.ndarray | None:
     """Per-vertex normals, when the file gives each vertex exactly one.
 
     OBJ normals belong to face corners; a vertex used with two different
     normals (a crease) cannot be expressed per vertex, so then None, and the
     mesh code computes its own. Unreferenced vertices get a zero normal.
     """
-    if not faces or any(nidx is None for _, _, nidx, _ in faces):
+    if not faces or any(nidx is None for nidx in face_normals):
         return None
     out = np.zeros((n_vertices, 3), dtype=np.float64)
     seen = np.zeros(n_vertices, dtype=bool)
-    for _, vidx, nidx, _ in faces:
+    for vidx, nidx in zip(faces, face_normals):
         for v, n in zip(vidx, nidx):
             vec = normals[n]
             if seen[v]:
@@ -243,6 +421,7 @@ def _vertex_normals(faces, normals: np.ndarray, n_vertices: int) -> np.ndarray |
     return out
 
 
-def read_obj(path: str | Path) -> ObjData:
-    """Read an OBJ file. Missing file: FileNotFoundError; bad content: SceneError."""
-    return parse_obj(read_lines(path, "OBJ"), str(path))
+def read_obj(path: str | Path, *, strict: bool = False) -> ObjData:
+    """Read an OBJ file (lenient unless `strict`). Missing file:
+    FileNotFoundError; bad content (strict): SceneError."""
+    return parse_obj(read_lines(path, "OBJ"), str(path), strict=strict)

@@ -15,8 +15,13 @@ before it is split, so material boundaries do not become creases: the
 expanded objects shade exactly as the single mesh would.
 
 Nothing here renders. Missing material libraries and unknown `usemtl` names
-are warnings (their faces use the default material); the warnings end up in
-`Scene.warnings`.
+are warnings (their faces use the default material); so are the lines the
+lenient OBJ and MTL readers skip, one warning per kind and file
+(`obj.PROBLEMS`, `mtl.PROBLEMS`). A `file` object with `strict = true`
+reads its OBJ and MTL files strictly: those lines are errors. The warnings
+end up in `Scene.warnings` (printed by `check` and `render`, and in
+`stats["plan"]["warnings"]`). An OBJ with no face to draw is an error in
+either mode, not a blank image.
 
 `scene_dict_from_obj(path)` is what `load_scene("x.obj")` reads: a scene
 dict with the OBJ as its one object, a perspective camera framing the
@@ -84,22 +89,27 @@ _CACHE: OrderedDict[bytes, ObjData] = OrderedDict()
 _CACHE_SIZE = 4
 
 
-def read_obj_cached(path: Path) -> ObjData:
-    """The parsed OBJ file at `path`, from a small cache keyed by content."""
+def read_obj_cached(path: Path, strict: bool = False) -> ObjData:
+    """The parsed OBJ file at `path` (lenient unless `strict`), from a small
+    cache keyed by content."""
     # Keyed by content, not modification time: a file rewritten within the
     # file system's timestamp resolution must not hit a stale entry. The
     # file is hashed in blocks (never held whole), then parsed line by line;
     # the entry is keyed by the hash of what the parse read, so a file that
-    # changed in between is still cached under its own content.
+    # changed in between is still cached under its own content. One entry
+    # serves both modes: a lenient read that skipped nothing a strict one
+    # rejects is what the strict read gives (`ObjData.strict_ok`), and a
+    # strict read that succeeds is what the lenient one gives.
     digest = hashlib.blake2b(digest_size=20)
     for block in read_blocks(path, "OBJ"):  # a regular file under the size limit; missing: FileNotFoundError
         digest.update(block)
     hit = _CACHE.get(digest.digest())
-    if hit is not None:
+    if hit is not None and (hit.strict_ok or not strict):
         _CACHE.move_to_end(digest.digest())
-        return hit
+        # The same content under another name: its messages name this file.
+        return hit if hit.source == str(path) else dataclasses.replace(hit, source=str(path))
     parsed = hashlib.blake2b(digest_size=20)
-    data = parse_obj(read_lines(path, "OBJ", digest=parsed), str(path))
+    data = parse_obj(read_lines(path, "OBJ", digest=parsed), str(path), strict=strict)  # strict: SceneError
     key = parsed.digest()
     _CACHE[key] = data
     while len(_CACHE) > _CACHE_SIZE:
@@ -140,16 +150,18 @@ class ObjImport:
         if message not in self.warnings:
             self.warnings.append(message)
 
-    def expand(self, obj: SceneObject, path: tuple, named_material: bool) -> tuple[SceneObject, ...]:
+    def expand(self, obj: SceneObject, path: tuple, named_material: bool,
+               strict: bool = False) -> tuple[SceneObject, ...]:
         """`obj` (mesh kind "file") as the objects it renders as; () after recording errors.
 
         The OBJ is always parsed, so a broken file is reported by validation
-        (and `rasterizer check`), not only when rendering.
+        (and `rasterizer check`), not only when rendering. `strict`: read the
+        OBJ and its MTL files strictly (the object's `strict` key).
         """
         assert obj.mesh.kind == "file" and obj.mesh.path is not None
         obj_path = obj.mesh.path
         try:
-            data = read_obj_cached(obj_path)
+            data = read_obj_cached(obj_path, strict)
         except SceneError as e:
             for line in e.errors:
                 self.err.add_line(line)
@@ -157,10 +169,15 @@ class ObjImport:
         except FileNotFoundError:  # removed since the validator looked
             self.err.add(path + ("file",), f"mesh file {str(obj_path)!r} does not exist")
             return ()
-        if named_material or not data.faces or not (data.mtllibs or any(data.face_material)):
+        for warning in data.warnings:
+            self.warn(warning)
+        if not data.faces:
+            self.err.add_line(_no_faces(obj_path, data))
+            return ()
+        if named_material or not (data.mtllibs or any(data.face_material)):
             return (obj,)
 
-        library, origin = self._read_libraries(data, obj_path, path)
+        library, origin = self._read_libraries(data, obj_path, path, strict)
         if library is None:
             return ()
         used = [m for m in dict.fromkeys(data.face_material) if m is not None]
@@ -193,7 +210,7 @@ class ObjImport:
                 return ()
         return self._split(obj, data, library)
 
-    def _read_libraries(self, data: ObjData, obj_path: Path, path: tuple):
+    def _read_libraries(self, data: ObjData, obj_path: Path, path: tuple, strict: bool = False):
         """The materials of every mtllib (first definition wins), and the file each came from."""
         library: dict[str, Material] = {}
         origin: dict[str, str] = {}
@@ -204,7 +221,7 @@ class ObjImport:
             try:
                 checked_input(full, "MTL", root=self.root, allow_outside=self.allow_outside,
                               shown=f"{obj_path}: mtllib {excerpt(lib)}")
-                mtl = read_mtl(full)
+                mtl = read_mtl(full, strict=strict)
             except FileNotFoundError:
                 self.warn(
                     f"{obj_path}: mtllib {excerpt(lib)}: file not found (looked for {str(full)!r}); "
@@ -282,6 +299,18 @@ class ObjImport:
             materials=MappingProxyType(materials),
             warnings=tuple(scene.warnings) + tuple(w for w in self.warnings if w not in scene.warnings),
         )
+
+
+def _no_faces(obj_path: Path, data: ObjData) -> str:
+    """The error for an OBJ with nothing to draw, saying what the file held instead."""
+    n = data.skipped_lines
+    if n:
+        kinds = ", ".join(s.what for s in data.skipped if s.problem.verb == "skipped")
+        why = f"{n} line{'s' if n != 1 else ''} skipped: {kinds}"
+    else:
+        v = len(data.positions)
+        why = f"no f statements, {v} {'vertex' if v == 1 else 'vertices'}" if v else "no vertices and no f statements"
+    return f"{obj_path}: has no faces to draw ({why})"
 
 
 def _show_path(path: Sequence) -> str:

@@ -10,13 +10,25 @@ which the readers turn into an error naming the line (with its length, the
 limit and a short excerpt of its start). A statement continued over several
 lines by trailing backslashes is held to the same limit.
 
-Wavefront files declare no encoding and names in g/usemtl/newmtl may be
-Latin-1: a line that is not UTF-8 is read as Latin-1.
+Wavefront files declare no encoding. `read_lines` reads UTF-8 with or
+without a byte order mark, UTF-16 LE and BE (with a BOM, or without one when
+the first block's NUL bytes show the pattern of UTF-16 text) and UTF-32 with
+a BOM; any other line that is not UTF-8 is read as Latin-1 (names in
+g/usemtl/newmtl often are). UTF-16 and UTF-32 are decoded block by block and
+handed on as UTF-8, so the line limit counts UTF-8 bytes and memory stays
+bounded by the block size.
+
+The readers are lenient by default (docs/scene-format.md, "Reading OBJ and
+MTL files"): a line they cannot use is skipped and counted by kind in a
+`Tally`, which words one warning per kind (`Problem`); in strict mode the
+same lines are errors.
 """
 
 from __future__ import annotations
 
+import codecs
 import re
+from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
 from typing import Iterable, Iterator
@@ -28,7 +40,10 @@ from rasterizer.quoting import QUOTE_CHARS, excerpt
 #: MAX_FACE_CORNERS corners with full v/vt/vn indices is ~ 0.5 MiB).
 MAX_LINE_BYTES = 1 << 20
 #: The keyword `statements` gives a statement over MAX_LINE_BYTES (no real
-#: keyword holds a space); its one argument is the error message.
+#: keyword holds a space); its arguments are the error message and the
+#: keyword the statement starts with ("" if none shows in its first
+#: QUOTE_CHARS characters), so a lenient reader can keep its place (a
+#: vertex's slot).
 OVERLONG = "<statement too long>"
 #: Bytes read from the file at a time.
 _BLOCK = 1 << 20
@@ -71,7 +86,72 @@ def read_lines(path: str | Path, kind: str, digest=None, **kw) -> Iterator[list]
     blocks = read_blocks(Path(path), kind, _BLOCK, **kw)
     if digest is not None:
         blocks = _hashed(blocks, digest)
-    return split_lines(blocks)
+    return split_lines(as_utf8(blocks))
+
+
+#: Byte order marks, longest first (the UTF-32 LE mark begins with UTF-16 LE's).
+_BOMS = (
+    (codecs.BOM_UTF32_LE, "utf-32-le"),
+    (codecs.BOM_UTF32_BE, "utf-32-be"),
+    (codecs.BOM_UTF8, "utf-8"),
+    (codecs.BOM_UTF16_LE, "utf-16-le"),
+    (codecs.BOM_UTF16_BE, "utf-16-be"),
+)
+#: Bytes of the first block looked at for UTF-16 without a BOM.
+_SNIFF = 4096
+
+
+def sniff_encoding(head: bytes) -> tuple[str | None, int]:
+    """(codec, length of its byte order mark) of a file starting with `head`:
+    a BOM names it; else UTF-16 LE (BE) when at least half the 2-byte units
+    of the first _SNIFF bytes have a NUL high (low) byte and at most one in
+    20 the other one (ASCII text in UTF-16: every unit; a binary or UTF-8
+    file has NULs on both sides or none); else (None, 0): UTF-8, or Latin-1
+    line by line."""
+    for bom, codec in _BOMS:
+        if head.startswith(bom):
+            return codec, len(bom)
+    sample = head[: min(len(head), _SNIFF) // 2 * 2]
+    units = len(sample) // 2
+    if units >= 2:
+        low, high = sample[0::2].count(0), sample[1::2].count(0)
+        if 2 * high >= units and 20 * low <= units:
+            return "utf-16-le", 0
+        if 2 * low >= units and 20 * high <= units:
+            return "utf-16-be", 0
+    return None, 0
+
+
+def as_utf8(blocks: Iterable[bytes]) -> Iterator[bytes]:
+    """The blocks of a file with a UTF-8 BOM dropped and UTF-16 or UTF-32
+    (`sniff_encoding`) decoded block by block (undecodable units become
+    U+FFFD) and encoded as UTF-8; other files as they are."""
+    blocks = iter(blocks)
+    first = b""
+    for block in blocks:  # files come in 1 MiB blocks; a short first one is joined to the next ones
+        first += block
+        if len(first) >= _SNIFF:
+            break
+    if not first:
+        return
+    codec, bom = sniff_encoding(first)
+    if codec is None:
+        yield first
+        yield from blocks
+        return
+    if codec == "utf-8":
+        if first[bom:]:
+            yield first[bom:]
+        yield from blocks
+        return
+    decoder = codecs.getincrementaldecoder(codec)(errors="replace")
+    for block in chain((first[bom:],), blocks):
+        text = decoder.decode(block)
+        if text:
+            yield text.encode("utf-8")
+    text = decoder.decode(b"", final=True)
+    if text:
+        yield text.encode("utf-8")
 
 
 def _hashed(blocks: Iterable[bytes], digest) -> Iterator[bytes]:
@@ -180,10 +260,14 @@ def statements(source: str | Iterable[list]) -> Iterator[tuple[int, str, list[st
     blank lines skipped; a trailing backslash continues a statement on the
     next line (OBJ spec), reported at the line it starts on.
 
-    `source` is text, or lists of lines as `read_lines` gives them. A
-    statement over MAX_LINE_BYTES (characters, for text) comes as keyword
-    OVERLONG with the error message as its one argument."""
-    lines: Iterator = iter(source.splitlines()) if isinstance(source, str) else chain.from_iterable(source)
+    `source` is text (a leading BOM dropped), or lists of lines as
+    `read_lines` gives them. A statement over MAX_LINE_BYTES (characters,
+    for text) comes as keyword OVERLONG with the error message and the
+    statement's keyword as its arguments."""
+    if isinstance(source, str):
+        lines: Iterator = iter(source.removeprefix("\ufeff").splitlines())
+    else:
+        lines = chain.from_iterable(source)
     lineno = 0
     for line in lines:
         lineno += 1
@@ -220,7 +304,8 @@ def statements(source: str | Iterable[list]) -> Iterator[tuple[int, str, list[st
             what = "line" if lineno == start else f"statement (lines {start}-{lineno})"
             yield start, OVERLONG, [
                 f"{what} of {over.length} bytes, over the limit of {MAX_LINE_BYTES} bytes "
-                f"({MAX_LINE_BYTES / (1 << 20):g} MiB) for a line or statement; it starts {excerpt(over.head)}..."
+                f"({MAX_LINE_BYTES / (1 << 20):g} MiB) for a line or statement; it starts {excerpt(over.head)}...",
+                _keyword(over.head),
             ]
             continue
         line = line.split("#", 1)[0].strip()
@@ -228,3 +313,83 @@ def statements(source: str | Iterable[list]) -> Iterator[tuple[int, str, list[st
             continue
         tokens = line.split()
         yield start, tokens[0], tokens[1:]
+
+
+def _keyword(head: str) -> str:
+    """The keyword a statement starting with `head` has, or "" when `head`
+    shows none whole (a comment, or one token running to its end)."""
+    body = head.split("#", 1)[0].lstrip()
+    token = body.split(None, 1)
+    return token[0] if token and len(body) > len(token[0]) else ""
+
+
+# ---------------------------------------------------------------------------
+# Lenient reading: what was skipped, counted by kind, one warning each
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One kind of line a lenient reader skips (or keeps in part), as its
+    warning words it: "{source}: {verb} {count} {one|many}[: names] (first
+    at line L)[; note]"."""
+
+    one: str  # the noun for one line: "face with fewer than 3 vertices"
+    many: str  # and for several: "faces with fewer than 3 vertices"
+    note: str = ""  # what it means for the render, after "; "
+    error: bool = True  # an error in strict mode (False: skipped in both modes, with the warning)
+    verb: str = "skipped"  # what the reader did with the lines (the line count of a file counts "skipped" only)
+
+
+#: Names (keywords) a warning lists before "...".
+NAMES_SHOWN = 5
+
+
+class Tally:
+    """The lines a reader skipped or used in part, by `Problem` kind: how
+    many, the first line and the first few names (keywords)."""
+
+    __slots__ = ("counts",)
+
+    def __init__(self) -> None:
+        self.counts: dict[str, list] = {}  # kind -> [count, first line, names]
+
+    def add(self, kind: str, lineno: int, name: str | None = None) -> None:
+        entry = self.counts.get(kind)
+        if entry is None:
+            entry = self.counts[kind] = [0, lineno, []]
+        entry[0] += 1
+        if lineno < entry[1]:
+            entry[1] = lineno
+        if name is not None and name not in entry[2] and len(entry[2]) <= NAMES_SHOWN:
+            entry[2].append(name)
+
+    def __bool__(self) -> bool:
+        return bool(self.counts)
+
+    def skips(self, kinds: dict[str, Problem]) -> tuple["Skip", ...]:
+        """One `Skip` per kind seen, in the order of their first lines."""
+        out = [Skip(kinds[k], count, first, tuple(names)) for k, (count, first, names) in self.counts.items()]
+        return tuple(sorted(out, key=lambda s: s.first_line))
+
+
+@dataclass(frozen=True)
+class Skip:
+    """The lines of one `Problem` kind in one file."""
+
+    problem: Problem
+    count: int
+    first_line: int
+    names: tuple[str, ...] = ()
+
+    @property
+    def what(self) -> str:
+        """`3 faces with fewer than 3 vertices`."""
+        return f"{self.count} {self.problem.one if self.count == 1 else self.problem.many}"
+
+    def warning(self, source: str) -> str:
+        names = ""
+        if self.names:
+            names = ": " + ", ".join(self.names[:NAMES_SHOWN]) + (", ..." if len(self.names) > NAMES_SHOWN else "")
+        at = f"first at line {self.first_line}" if self.count > 1 else f"at line {self.first_line}"
+        note = f"; {self.problem.note}" if self.problem.note else ""
+        return f"{source}: {self.problem.verb} {self.what}{names} ({at}){note}"

@@ -161,7 +161,14 @@ def obj_lines(n_vertices: int):
                          "curv 0 1 1 2", "# comment", "", "   ", "\t", "bogus 1 2 3", "f", "v", "usemtl",
                          "\ufeffv 0 0 0", "f 1 2 3 \\"]),
     )
-    return st.lists(st.one_of(sane_vertex, sane_vertex, vertex, face, face, other), max_size=25)
+    body = st.lists(st.one_of(sane_vertex, sane_vertex, vertex, face, face, other), max_size=25)
+    # Half the files start with one drawable triangle: read leniently (the
+    # default), the hostile lines after it are skipped and it still renders.
+    return st.tuples(st.booleans(), body).map(lambda t: (DRAWABLE if t[0] else []) + t[1])
+
+
+#: A triangle in front of the fuzz scene's camera.
+DRAWABLE = ["v -0.5 -0.5 0", "v 0.5 -0.5 0", "v 0 0.5 0", "f 1 2 3"]
 
 
 mtl_lines = st.lists(st.one_of(

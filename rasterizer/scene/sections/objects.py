@@ -33,7 +33,7 @@ from rasterizer.scene.schema import PRIMITIVES, MeshSpec, SceneObject, Transform
 from rasterizer.scene.sections.inline_mesh import check_inline_mesh
 from rasterizer.scene.sections.materials import check_material_name
 
-OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_material")
+OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_material", "strict")
 TRANSFORM_KEYS = ("translate", "rotate", "scale", "matrix")
 
 
@@ -133,7 +133,8 @@ def _object(v: Validator, value: object, path: tuple, material_names: set[str]) 
         kw["name"] = v.string(t["name"], path + ("name",))
     else:
         kw["name"] = f"objects[{path[-1]}]"
-    if mesh is INVALID or any(x is INVALID for x in kw.values()):
+    strict = _strict(v, t, path)
+    if mesh is INVALID or strict is INVALID or any(x is INVALID for x in kw.values()):
         return INVALID
     try:
         half_extent = mesh_half_extent(mesh)
@@ -147,8 +148,24 @@ def _object(v: Validator, value: object, path: tuple, material_names: set[str]) 
 
         if v.obj_import is None:
             v.obj_import = ObjImport(v.err, tree_root(v.base_dir), v.allow_outside)
-        return v.obj_import.expand(SceneObject(mesh=mesh, **kw), path, named_material="material" in t)
+        return v.obj_import.expand(SceneObject(mesh=mesh, **kw), path, named_material="material" in t,
+                                   strict=strict)
     return SceneObject(mesh=mesh, **kw)
+
+
+def _strict(v: Validator, t: Mapping, path: tuple) -> Any:
+    """`strict` (file objects only): read the OBJ and its MTL files strictly, a
+    line they cannot use an error instead of a warning (`--strict` sets it
+    on every file object). False when absent."""
+    if "strict" not in t:
+        return False
+    strict = v.boolean(t["strict"], path + ("strict",))
+    if strict is not INVALID and "file" not in t:
+        # Like render.output.gamma: a key that silently does nothing is worse than an error.
+        v.err.add(path + ("strict",), "only used with file (it sets how an OBJ file is read); "
+                                      "expected no strict on a mesh object")
+        return INVALID
+    return strict
 
 
 def _mesh(v: Validator, value: object, path: tuple, obj: Mapping, params: Mapping[str, _Param]) -> Any:
