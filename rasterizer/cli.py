@@ -346,6 +346,10 @@ def _load(path: Path, settings: list[tuple[str, Any]], overrides: list[tuple[str
     except SceneError as exc:
         _print_scene_error(exc)
         raise _Exit(EX_DATAERR) from None
+    except MemoryError:
+        _error(f"{path}: ran out of memory while reading the scene and its mesh files; "
+               "split large meshes into smaller files or free memory")
+        raise _Exit(EX_DATAERR) from None
     if not quiet:
         for warning in scene.warnings:
             print(f"warning: {warning}", file=sys.stderr)
@@ -621,7 +625,13 @@ def cmd_render(args) -> int:
         _error(str(exc))
         return EX_CANTCREAT
 
-    from rasterizer.pipeline import render
+    # Numba loads here, in the worker too, so the main thread only waits: a
+    # signal that landed mid-import of Numba or LLVM in the main thread left
+    # their exit handlers to crash (seen once as SIGSEGV on a cold CI run);
+    # interrupted in the worker, the process exits at once (`_in_worker`).
+    import importlib
+
+    render = _in_worker(importlib.import_module, "rasterizer.pipeline").render
 
     _modules_loaded()
     if args.explain:
@@ -915,12 +925,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return args.func(args)
     except _Exit as exc:
         return exc.code
-    except interrupts.Interrupted as exc:
-        _report_interrupt(exc.signum, exc.detail or "no output was written")
-        return exc.exit_code
-    except KeyboardInterrupt:
-        _report_interrupt(2, "no output was written")
-        return EX_INTERRUPTED
+    except (interrupts.Interrupted, KeyboardInterrupt) as exc:
+        signum = exc.signum if isinstance(exc, interrupts.Interrupted) else 2
+        _report_interrupt(signum, getattr(exc, "detail", "") or "no output was written")
+        return 128 + signum
     finally:
         _gc.finish()
         _gc = outer

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.schema import Scene
+from rasterizer.system_memory import available_memory
 
 SAMPLE_BYTES = 56
 FILTER_BYTES = 56
@@ -58,11 +59,6 @@ FRAGMENT_BYTES = 320
 TRIANGLE_BYTES = 800
 #: What any render holds besides (kernel scratch, small arrays).
 BASE_BYTES = 16 << 20
-
-#: Address space the render's runtime maps once loaded, against `ulimit -v`:
-#: Numba and LLVM, and per thread a stack and a malloc arena.
-RUNTIME_MAPPING = 384 << 20
-THREAD_MAPPING = 72 << 20
 
 #: The default budget, as a fraction of the memory available when the render starts.
 DEFAULT_FRACTION = 0.8
@@ -131,91 +127,10 @@ def parse_size(text: str) -> Budget:
     return Budget(limit, "--max-memory" if unit else "--max-memory, in bytes")
 
 
-def available_memory() -> tuple[int, str]:
-    """(bytes this process can still allocate, where the figure comes from)."""
-    candidates: list[tuple[int, str]] = []
-    meminfo = _read_meminfo()
-    if "MemAvailable" in meminfo:
-        candidates.append((meminfo["MemAvailable"], "available"))
-    else:
-        try:
-            candidates.append((os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"), "free"))
-        except (ValueError, OSError, AttributeError):
-            pass
-    cgroup = _cgroup_room()
-    if cgroup is not None:
-        candidates.append((cgroup, "left in this cgroup"))
-    address_space = _address_space_room()
-    if address_space is not None:
-        candidates.append((address_space, "left under the address-space limit"))
-    if not candidates:
-        return 8 << 30, "assumed (the system does not say)"
-    return min(candidates)
-
-
 def default_budget() -> Budget:
     available, where = available_memory()
     return Budget(int(available * DEFAULT_FRACTION),
                   f"{DEFAULT_FRACTION:.0%} of the {format_bytes(available)} {where}; --max-memory changes it")
-
-
-def _read_meminfo() -> dict[str, int]:
-    out: dict[str, int] = {}
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                name, _, rest = line.partition(":")
-                parts = rest.split()
-                if parts and parts[0].isdigit():
-                    out[name] = int(parts[0]) * (1024 if len(parts) > 1 and parts[1] == "kB" else 1)
-    except OSError:
-        pass
-    return out
-
-
-def _cgroup_room() -> int | None:
-    """cgroup v2: memory.max less memory.current of this process's group."""
-    try:
-        with open("/proc/self/cgroup") as f:
-            rel = next((line.strip().split("::", 1)[1] for line in f if line.startswith("0::")), None)
-        if rel is None:
-            return None
-        base = os.path.join("/sys/fs/cgroup", rel.lstrip("/"))
-        with open(os.path.join(base, "memory.max")) as f:
-            limit = f.read().strip()
-        if limit == "max":
-            return None
-        with open(os.path.join(base, "memory.current")) as f:
-            current = int(f.read().strip())
-        return max(int(limit) - current, 0)
-    except (OSError, ValueError, IndexError):
-        return None
-
-
-def _address_space_room() -> int | None:
-    try:
-        import resource
-
-        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
-    except (ImportError, OSError, ValueError):
-        return None
-    if soft == resource.RLIM_INFINITY:
-        return None
-    mapped = 0
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmSize:"):
-                    mapped = int(line.split()[1]) * 1024
-    except (OSError, ValueError):
-        pass
-    import sys
-
-    if "numba" not in sys.modules:
-        # Not yet mapped, counted against the same limit: Numba and LLVM
-        # (about 330 MiB measured), a stack and a malloc arena per thread.
-        mapped += RUNTIME_MAPPING + THREAD_MAPPING * (os.cpu_count() or 1)
-    return max(int(soft) - mapped, 0)
 
 
 # --------------------------------------------------------------------------

@@ -25,6 +25,7 @@ LAYERS = {
     "rasterizer.frame_buffers": 0,  # per-frame arrays that visibility, shading and image allocate
     "rasterizer.overrides": 0,  # key-path overrides of a scene dict (the CLI, sweeps, animation)
     "rasterizer.quoting": 0,  # short, escaped excerpts of user text in messages
+    "rasterizer.system_memory": 0,  # how much memory the process may still take (stdlib only)
     "rasterizer.interrupts": 0,  # signals as exceptions, sections they must not split (stdlib only)
     # Polygon-mesh math (Mesh, its assembly, Newell normals, triangulation):
     # it imports nothing above the base, and the OBJ import of the scene

@@ -408,3 +408,36 @@ def test_bundled_obj_scene():
     assert any("material 'glass': illum 6 asks for refraction" in w for w in scene.warnings)
     assert scene.materials["shapes.obj/sign"].model == "unlit"
     assert scene.materials["shapes.obj/green_matte"].model == "lambert"
+
+
+def test_parsing_an_obj_stays_within_its_stated_memory_bound(tmp_path):
+    import tracemalloc
+
+    from rasterizer.scene import obj_scene
+
+    n = 60
+    lines = [f"v {i * 0.37:.6f} {j * 0.91:.6f} {(i * j) % 7 * 0.11:.6f}" for i in range(n) for j in range(n)]
+    lines += [f"f {i * n + j + 1} {i * n + j + 2} {(i + 1) * n + j + 2} {(i + 1) * n + j + 1}"
+              for i in range(n - 1) for j in range(n - 1)]
+    path = tmp_path / "grid.obj"
+    path.write_text("\n".join(lines * 40) + "\n")  # ~7 MB: 144k vertices, 139k faces
+    tracemalloc.start()
+    try:
+        obj_scene.read_obj_cached(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak <= path.stat().st_size * obj_scene.PARSE_BYTES_PER_FILE_BYTE
+    assert peak >= path.stat().st_size * 4  # the bound is of the right order, not loose by far
+
+
+def test_an_obj_whose_parse_would_not_fit_in_memory_is_refused_before_reading_it(tmp_path, monkeypatch):
+    import rasterizer.system_memory as system_memory
+    from rasterizer.scene import obj_scene
+
+    path = tmp_path / "big.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n" * 1000)
+    monkeypatch.setattr(system_memory, "available_memory", lambda: (100_000, "available"))
+    monkeypatch.setattr(obj_scene, "parse_obj", lambda *a, **k: pytest.fail("parsed anyway"))
+    with pytest.raises(SceneError, match=r"big.obj: reading this OBJ needs about .* GiB while parsing, over 80% of"):
+        obj_scene.read_obj_cached(path)

@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 from collections import OrderedDict
 from itertools import chain
 from pathlib import Path
@@ -108,6 +109,7 @@ def read_obj_cached(path: Path, strict: bool = False) -> ObjData:
         _CACHE.move_to_end(digest.digest())
         # The same content under another name: its messages name this file.
         return hit if hit.source == str(path) else dataclasses.replace(hit, source=str(path))
+    _check_parse_memory(path)
     parsed = hashlib.blake2b(digest_size=20)
     data = parse_obj(read_lines(path, "OBJ", digest=parsed), str(path), strict=strict)  # strict: SceneError
     key = parsed.digest()
@@ -115,6 +117,27 @@ def read_obj_cached(path: Path, strict: bool = False) -> ObjData:
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return data
+
+
+#: Peak memory of parsing an OBJ, per byte of the file: the parser keeps
+#: Python lists of numbers and faces (a 22 MB, 300k-vertex file peaks at
+#: about 17 times its size; tests/test_obj_scene.py checks the bound).
+PARSE_BYTES_PER_FILE_BYTE = 24
+#: The share of the available memory a parse may take.
+PARSE_MEMORY_FRACTION = 0.8
+
+
+def _check_parse_memory(path: Path) -> None:
+    """SceneError before parsing an OBJ whose parse would not fit in memory
+    (the render's own budget, `rasterizer.memory`, counts its triangles after)."""
+    from rasterizer.system_memory import available_memory
+
+    need = os.stat(path).st_size * PARSE_BYTES_PER_FILE_BYTE
+    available, where = available_memory()
+    if need > PARSE_MEMORY_FRACTION * available:
+        raise SceneError(f"{path}: reading this OBJ needs about {need / (1 << 30):.1f} GiB while parsing, over "
+                         f"{PARSE_MEMORY_FRACTION:.0%} of the {available / (1 << 30):.1f} GiB {where}; split the "
+                         "model into smaller files or free memory")
 
 
 #: Names a message lists before "and N more".
