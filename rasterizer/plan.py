@@ -42,6 +42,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from rasterizer.scene.schema import DEFAULT_MATERIAL, Light, Material, Scene
+from rasterizer.scene.world_range import unit_direction
 from rasterizer.shading import variants as vr
 from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.shading.variants import describe as describe_variant
@@ -195,9 +196,7 @@ def _view_depths(scene: Scene, spheres) -> list[tuple[float, float]]:
     """(depth of the centre along the view, radius) of each object's sphere."""
     cam = scene.camera
     eye = np.asarray(cam.position, dtype=np.float64)
-    forward = np.asarray(cam.look_at, dtype=np.float64) - eye
-    forward = forward / np.abs(forward).max()
-    forward = forward / np.linalg.norm(forward)
+    forward = unit_direction(np.asarray(cam.look_at, dtype=np.float64) - eye)
     return [(float((c - eye) @ forward), r) for c, r in (sp for sp in spheres if sp is not None)]
 
 

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from rasterizer.scene.schema import Camera, Transform
+from rasterizer.scene.world_range import unit_direction
 
 
 def translation(t) -> np.ndarray:
@@ -51,19 +52,11 @@ def world_from_object(t: Transform) -> np.ndarray:
     return m
 
 
-def _unit(vec: np.ndarray) -> np.ndarray:
-    """vec / |vec| for a finite nonzero vec, scaled by its largest component
-    first so |vec|**2 neither overflows (a look_at 1e300 away) nor underflows
-    (a camera 1e-200 from it)."""
-    vec = vec / np.abs(vec).max()
-    return vec / np.linalg.norm(vec)
-
-
 def view_from_world(camera: Camera) -> np.ndarray:
     """gluLookAt: the camera's basis as rows, then the eye moved to the origin."""
     eye = np.asarray(camera.position, dtype=np.float64)
-    forward = _unit(np.asarray(camera.look_at, dtype=np.float64) - eye)
-    right = _unit(np.cross(forward, _unit(np.asarray(camera.up, dtype=np.float64))))
+    forward = unit_direction(np.asarray(camera.look_at, dtype=np.float64) - eye)
+    right = unit_direction(np.cross(forward, unit_direction(np.asarray(camera.up, dtype=np.float64))))
     up = np.cross(right, forward)
     m = np.eye(4)
     m[0, :3] = right

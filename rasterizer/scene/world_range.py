@@ -18,6 +18,15 @@ import numpy as np
 from rasterizer.conventions import MAX_COORDINATE
 from rasterizer.scene.checks import INVALID, Validator, fmt_vec
 
+def unit_direction(vec) -> np.ndarray:
+    """vec / |vec| for a finite nonzero vec, scaled by its largest component
+    first so |vec|**2 neither overflows (a look_at 1e300 away) nor underflows
+    (a camera 1e-200 from it): directions may have any length."""
+    vec = np.asarray(vec, dtype=np.float64)
+    vec = vec / np.abs(vec).max()
+    return vec / np.linalg.norm(vec)
+
+
 POINT_WHAT = f"3 numbers within +-{MAX_COORDINATE:g} (the supported world range)"
 
 
@@ -81,4 +90,4 @@ def check_extent(v: Validator, transform, half_extent: float, path: tuple) -> No
                         f"+-{MAX_COORDINATE:g} (the supported world range): scale the scene down")
 
 
-__all__ = ["POINT_WHAT", "point", "scale_in_range", "object_extent", "mesh_half_extent", "check_extent"]
+__all__ = ["unit_direction", "POINT_WHAT", "point", "scale_in_range", "object_extent", "mesh_half_extent", "check_extent"]

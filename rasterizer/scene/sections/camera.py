@@ -6,19 +6,13 @@ from typing import Any
 
 import numpy as np
 
-from rasterizer.scene.world_range import point as world_point
 from rasterizer.scene.checks import INVALID, MISSING, Validator, describe, fmt_num, fmt_vec
 from rasterizer.scene.schema import PROJECTIONS, Camera
+from rasterizer.scene.world_range import point as world_point, unit_direction
 
 CAMERA_KEYS = ("projection", "position", "look_at", "up", "fov", "height", "near", "far")
 #: A scene file's camera without near and far: both fit the scene (`plan.fit_clip_planes`).
 FIT_BOTH = ("near", "far")
-
-
-def _unit(vec: np.ndarray) -> np.ndarray:
-    """vec / |vec| for any finite nonzero vec, even when |vec|**2 would under- or overflow."""
-    vec = vec / np.abs(vec).max()
-    return vec / np.linalg.norm(vec)
 
 
 def check_camera(v: Validator, value: object) -> Camera:
@@ -81,7 +75,7 @@ def check_camera(v: Validator, value: object) -> Camera:
                 t.get(key, val[key]),
             )
         elif up is not INVALID:
-            cross = np.cross(_unit(view), _unit(np.asarray(up)))
+            cross = np.cross(unit_direction(view), unit_direction(up))
             if np.linalg.norm(cross) < 1e-9:
                 key = "up" if "up" in t else "look_at" if "look_at" in t else "position"
                 v.fail(
