@@ -479,6 +479,7 @@ def _in_worker(fn, *args, _detail: str = "no output was written", **kwargs):
     once with the signal's code, saying `_detail` (the worker thread cannot
     be stopped mid-kernel, and writes nothing itself); called in-process,
     raise and leave the worker to finish on its own."""
+    import signal
     import threading
 
     from rasterizer import interrupts
@@ -486,6 +487,12 @@ def _in_worker(fn, *args, _detail: str = "no output was written", **kwargs):
     box: dict = {}
 
     def run() -> None:
+        # Signals go to the main thread only: blocked here, and so in every
+        # thread this one starts (Numba's, the compile notice's), they never
+        # arrive inside LLVM or a kernel, whose code is not signal-safe (two
+        # cold CI runs ended in SIGSEGV and SIGABRT on a signal mid-compile).
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_BLOCK, interrupts.SIGNALS)
         try:
             box["value"] = fn(*args, **kwargs)
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread as is

@@ -80,6 +80,10 @@ def install() -> None:
     if _in_main_thread():
         for s in SIGNALS:
             signal.signal(s, _raise)
+        # A process started from a thread that blocks them (the command
+        # line's worker) inherits the block: lift it here.
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
 
 
 @contextlib.contextmanager
