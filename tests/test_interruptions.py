@@ -146,7 +146,25 @@ def _slow_scene() -> str:
 _SLOW_SCENE = _slow_scene()
 
 
+def _compiled(tmp_path: Path, extra=()) -> None:
+    """Compile (or load) the slow scene's kernels first, on a tiny image.
+
+    A signal that lands while Numba compiles on a cold cache can still abort
+    the process inside LLVM (an assertion, seen as SIGABRT or SIGSEGV, about
+    1 in 6 under load; an open bug of issue 20): these tests signal a render
+    whose kernels are compiled, inside its long kernels."""
+    scene = tmp_path / "warm.toml"
+    scene.write_text(_SLOW_SCENE.replace("width = 500\nheight = 500", "width = 8\nheight = 8"))
+    subprocess.run([sys.executable, "-m", "rasterizer", "render", str(scene), "-o", str(tmp_path / "warm.png"),
+                    "-q", *extra], cwd=tmp_path, check=True, timeout=600)
+    scene.unlink()
+    (tmp_path / "warm.png").unlink()
+    for aov in tmp_path.glob("warm.*.png"):
+        aov.unlink()
+
+
 def _start_render(tmp_path: Path, extra=()) -> subprocess.Popen:
+    _compiled(tmp_path, extra)
     scene = tmp_path / "slow.toml"
     scene.write_text(_SLOW_SCENE)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
@@ -240,6 +258,7 @@ def test_a_held_sigint_reaches_the_default_handler_as_keyboard_interrupt():
 
 
 def test_sigterm_stops_a_sweep_and_its_workers_without_a_half_written_file(tmp_path):
+    _compiled(tmp_path)
     scene = tmp_path / "slow.toml"
     scene.write_text(_SLOW_SCENE.replace("width = 500\nheight = 500", "width = 200\nheight = 200"))
     proc = subprocess.Popen(
