@@ -229,3 +229,13 @@ def test_engine_runs_as_plain_python_for_teaching(tmp_path):
     jitted = rz.render(rz.load_scene(os.path.join(root, "scenes", "spheres.toml")), visibility="scanline",
                        width=45, height=12).face
     np.testing.assert_array_equal(plain, jitted)
+
+
+def test_trace_edge_table_gives_the_seeds_x_increment():
+    """Seed 003's edge-table entry: x of the upper end, the other end's y and
+    the x increment per scanline, dx / dy in pixels."""
+    polys = [[(4.0, 3.0, 0.2), (8.0, 6.0, 0.2), (2.0, 11.0, 0.2)]]
+    trace = scanline_trace(polys, rows=[4], width=12, height=12)
+    edges = {(e["x_top"], e["y_top"], e["y_bottom"]): e["dx_per_row"] for e in trace["edge_table"]}
+    assert edges == {(4.0, 3.0, 6.0): pytest.approx(4 / 3), (4.0, 3.0, 11.0): pytest.approx(-2 / 8),
+                     (8.0, 6.0, 11.0): pytest.approx(-6 / 5)}

@@ -66,8 +66,9 @@ class EdgeTable:
         return -((-num) // self.den[e])
 
     def x_increment(self) -> np.ndarray:
-        """dx / dy in pixels per row: the seed's x increment, as a float for display."""
-        return self.step / self.den * SUBPIXEL_SCALE
+        """dx / dy in pixels per row: the seed's x increment, as a float for display
+        (step / den = 256 dx / (256 dy), both in the same fixed point)."""
+        return self.step / self.den
 
 
 def build_edge_table(x: np.ndarray, y: np.ndarray, offsets: np.ndarray, height: int) -> EdgeTable:
