@@ -84,6 +84,9 @@ BACKEND_CHOICES = ("numba", "numpy")
 PRECISION_CHOICES = ("float64", "float32")  # schema.SHADING_PRECISIONS
 TONE_CHOICES = ("none", "reinhard")  # schema.TONES
 AOV_CHOICES = ("depth", "normal", "face")  # shading.aov.AOV_NAMES
+TERM_CHOICES = ("emission", "ambient", "diffuse", "specular", "fog", "background")  # shading.aov.TERM_NAMES
+LIGHT_TERM_CHOICES = ("ambient", "diffuse", "specular")  # shading.aov.LIGHT_TERM_NAMES, as "diffuse@0"
+_LIGHT_TERM = re.compile(r"(ambient|diffuse|specular)@(0|[1-9][0-9]{0,5})")
 
 
 def _aov_list(text: str) -> tuple[str, ...]:
@@ -95,12 +98,14 @@ def _aov_list(text: str) -> tuple[str, ...]:
         name = raw.strip()
         if not name:
             continue
-        if name not in AOV_CHOICES:
+        if name not in AOV_CHOICES + TERM_CHOICES and not _LIGHT_TERM.fullmatch(name):
             # Suggest only for words a person types (a huge one would make difflib crawl).
-            close = difflib.get_close_matches(name.lower(), AOV_CHOICES, n=1) if len(name) <= 64 else []
+            close = (difflib.get_close_matches(name.lower(), AOV_CHOICES + TERM_CHOICES, n=1)
+                     if len(name) <= 64 else [])
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise argparse.ArgumentTypeError(
-                f"unknown AOV {excerpt(name)}{hint}; expected a comma-separated list of {', '.join(AOV_CHOICES)}"
+                f"unknown AOV {excerpt(name)}{hint}; expected a comma-separated list of "
+                f"{', '.join(AOV_CHOICES + TERM_CHOICES)}, or {'/'.join(LIGHT_TERM_CHOICES)}@N for light N"
             )
         if name not in names:
             names.append(name)
@@ -204,7 +209,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="LIST",
         type=_aov_list,
         help=f"also write AOVs beside OUT, comma-separated from {','.join(AOV_CHOICES)} "
-        "(OUT.depth.png, ...; .npy/.pfm raw values when OUT is .npy/.pfm)",
+        "(OUT.depth.png, ...; .npy/.pfm raw values when OUT is .npy/.pfm) and the lighting terms "
+        f"{','.join(TERM_CHOICES)}, per light {'/'.join(LIGHT_TERM_CHOICES)}@N (N: the light's index "
+        "from 0), which sum to the linear image: float32 linear RGB in OUT.diffuse.pfm "
+        "(OUT.diffuse.npy when OUT is .npy)",
     )
     r.add_argument("--exposure", metavar="STOPS", type=_finite_float, help="scale radiance by 2**STOPS before the tone curve")
     r.add_argument("--tone", choices=TONE_CHOICES, help="tone curve (reinhard: x / (1 + x))")

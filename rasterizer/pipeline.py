@@ -21,7 +21,7 @@ from rasterizer.plan import fit_clip_planes
 from rasterizer.result import Result
 from rasterizer.scene.digest import scene_hash
 from rasterizer.scene.schema import Scene
-from rasterizer.shading.aov import aov_names
+from rasterizer.shading.aov import aov_names, check_light_terms
 
 _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage",
                      "two_sided", "viewer", "shading_precision"}
@@ -33,7 +33,10 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     validated first). Keyword overrides replace `[render]` settings
     (visibility, shading, width, height, samples, backend, background, ...).
     `aovs` names extra outputs to compute (shading/aov.py): "normal" fills
-    `Result.normal`; "depth" and "face" are always there.
+    `Result.normal`; "depth" and "face" are always there; the lighting
+    terms ("ambient", "diffuse", "specular", "emission", "fog",
+    "background", and per light "diffuse@0", ...; shading/terms.py) fill
+    `Result.aov[name]`, linear RGB images that sum to `Result.rgb`.
 
     `max_memory` is the memory budget (`rasterizer.memory`): bytes, a size
     such as "4G" or "50%", a `memory.Budget`, or None for the default (a
@@ -46,6 +49,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     scene = fit_clip_planes(_with_overrides(as_scene(scene), overrides))
     budget = _budget(max_memory)
     names = aov_names(aovs)
+    check_light_terms(names, scene)
     planned = memory.check(scene, budget, names)
     frame = _begin(scene, names, prune, progress)
     frame.memory_estimate, frame.memory_budget = planned, budget
@@ -93,8 +97,8 @@ def _memory_stats(frame: Frame) -> dict:
     """The estimate, the budget and the bytes of the buffers the render did
     allocate (its outputs, and what the passes counted)."""
     planned = frame.memory_estimate
-    allocated = {"outputs": int(sum(a.nbytes for a in (frame.rgb, frame.depth, frame.face, frame.normal)
-                                    if a is not None))}
+    allocated = {"outputs": int(sum(a.nbytes for a in (frame.rgb, frame.depth, frame.face, frame.normal,
+                                                       *frame.terms.values()) if a is not None))}
     allocated.update(frame.allocated)
     return {"estimate": planned.total, "estimate_parts": dict(planned.parts), "budget": frame.memory_budget.limit,
             "allocated": allocated}
@@ -109,7 +113,7 @@ def _finish(frame: Frame, summary: dict) -> Result:
     stats.update(summary)
     stats["time"]["render"] = sum(v for k, v in stats["time"].items() if k in STAGES)
     return Result(rgb=frame.rgb, depth=frame.depth, face=frame.face, stats=stats, output=frame.settings.output,
-                  normal=frame.normal)
+                  normal=frame.normal, terms={name: frame.terms[name] for name in frame.aovs if name in frame.terms})
 
 
 def planned_kernels(scene: Scene, render_plan, aovs=()) -> tuple[str, ...]:

@@ -40,6 +40,24 @@ class Result:
     # (H, W, 3) float view-space unit normal of the visible surface, zeros
     # where empty; None unless rendered with aovs=("normal",).
     normal: np.ndarray | None = None
+    # The lighting-term AOVs asked for (`shading.terms`): name -> (H, W, 3)
+    # float64 linear RGB; read them through `aov`.
+    terms: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def aov(self) -> Mapping[str, np.ndarray]:
+        """Every AOV of this result by name: "depth", "face", "normal" (when
+        rendered with it) and the lighting terms rendered with
+        (`render(scene, aovs=("ambient", "diffuse", "specular", "emission"))`;
+        per light "diffuse@0", ...). Their sum, with "fog" and "background",
+        is `rgb` (docs/aovs.md)."""
+        from types import MappingProxyType
+
+        out: dict[str, np.ndarray] = {"depth": self.depth, "face": self.face}
+        if self.normal is not None:
+            out["normal"] = self.normal
+        out.update(self.terms)
+        return MappingProxyType(out)
 
     @property
     def width(self) -> int:
@@ -103,22 +121,24 @@ class Result:
         if aovs:
             from rasterizer.image.aovs import aov_writers
 
-            items += aov_writers(path, aovs, self.depth, self.normal, self.face, meta)
+            items += aov_writers(path, aovs, self.depth, self.normal, self.face, meta, terms=self.terms)
         return items
 
     def save_aovs(self, base_path, names, metadata: Mapping[str, str] | None = None,
                   timings: bool = False) -> list[Path]:
         """Write AOVs beside `base_path`: `out.png` -> `out.depth.png`, `out.normal.png`, ...
 
-        `names`: some of "depth", "normal", "face" (a list or "depth,face").
-        The format follows `base_path`'s extension; the mappings are in
+        `names`: some of "depth", "normal", "face" (a list or "depth,face")
+        and the lighting terms the result was rendered with. The format
+        follows `base_path`'s extension (the terms are float files: `.npy`
+        beside a `.npy`, else `.pfm`); the mappings are in
         `rasterizer.image.aovs`. "normal" needs a Result rendered with
         aovs=("normal",). Returns the paths written, committed together.
         """
         from rasterizer.image.aovs import write_aovs
 
         meta = {**self.metadata(timings), **(metadata or {})}
-        return write_aovs(base_path, names, self.depth, self.normal, self.face, meta)
+        return write_aovs(base_path, names, self.depth, self.normal, self.face, meta, terms=self.terms)
 
     def _repr_png_(self) -> bytes:
         from PIL import Image

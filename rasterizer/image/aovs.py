@@ -19,6 +19,13 @@ holding the raw values; for `OUT.pfm`, `.pfm` files. The mappings:
   the same on every run and machine; empty pixels are black.
   Float: `.npy` holds the (H, W) int32 ids themselves, -1 where empty;
   `.pfm` (float only) holds them as float32, exact below 2**24 faces.
+- the lighting terms (ambient, diffuse, specular, emission, fog,
+  background, and per light "diffuse@0", ...; `shading.terms`): linear RGB,
+  which an 8-bit PNG would clip and encode, so they are always float files:
+  (H, W, 3) float32 radiance in `OUT.ambient.npy` beside an `OUT.npy`, else
+  in `OUT.ambient.pfm` (beside an `OUT.png` or `OUT.pfm`; PFM as the image's
+  own `.pfm`, bottom row first). float32, as the image's own float files:
+  their sum is the image to float32 rounding.
 """
 
 from __future__ import annotations
@@ -28,15 +35,20 @@ from typing import Mapping
 
 import numpy as np
 
-from rasterizer.shading.aov import AOV_NAMES
+from rasterizer.shading.aov import AOV_NAMES, split_term
 
 DEPTH_EMPTY_CODE = 65535
 
 
 def aov_path(base_path, name: str) -> Path:
-    """`out.png` + "depth" -> `out.depth.png` (same directory and extension)."""
+    """`out.png` + "depth" -> `out.depth.png` (same directory and extension);
+    a lighting term is a float file: `out.png` + "diffuse@0" -> `out.diffuse@0.pfm`,
+    `out.npy` + "ambient" -> `out.ambient.npy`."""
     base = Path(base_path)
-    return base.with_name(f"{base.stem}.{name}{base.suffix}")
+    suffix = base.suffix
+    if split_term(name) is not None and suffix.lower() != ".npy":
+        suffix = ".pfm"
+    return base.with_name(f"{base.stem}.{name}{suffix}")
 
 
 def depth_to_uint16(depth) -> np.ndarray:
@@ -114,11 +126,14 @@ def aov_writers(
     normal,
     face,
     metadata: Mapping[str, str] | None = None,
+    terms: Mapping[str, np.ndarray] | None = None,
 ) -> list[tuple[Path, object]]:
     """(path, write) per named AOV beside `base_path` (format by its
-    extension), for `image.write.commit_together`.
+    extension; the lighting terms, from `terms`, as float files), for
+    `image.write.commit_together`.
 
-    `normal` may be None only when "normal" is not among `names`.
+    `normal` may be None only when "normal" is not among `names`, and
+    `terms` must hold every lighting term among them.
     """
     from rasterizer.image.png import encode_png
     from rasterizer.image.pfm import pfm_bytes
@@ -131,10 +146,22 @@ def aov_writers(
     names = aov_names(names)
     if "normal" in names and normal is None:
         raise ValueError("the normal AOV was not computed; render with aovs=('normal',)")
+    terms = terms or {}
+    missing = [n for n in names if split_term(n) is not None and n not in terms]
+    if missing:
+        raise ValueError(f"the AOV {missing[0]!r} was not computed; render with aovs=({missing[0]!r},)")
     writers = []
     for name in names:
         path = aov_path(base, name)
-        if ext == ".png":
+        if name in terms:
+            # Linear RGB as float32, the image's own float format (module docstring).
+            radiance = np.ascontiguousarray(terms[name], dtype=np.float32)
+            if path.suffix.lower() == ".npy":
+                writers.append((path, lambda f, arr=radiance: np.save(f, arr, allow_pickle=False)))
+            else:
+                data = pfm_bytes(radiance)
+                writers.append((path, lambda f, data=data: f.write(data)))
+        elif ext == ".png":
             text = dict(metadata or {})
             text["rasterizer-aov"] = name
             data = encode_png(aov_png(name, depth, normal, face), text)
@@ -150,14 +177,15 @@ def aov_writers(
     return writers
 
 
-def write_aovs(base_path, names, depth, normal, face, metadata: Mapping[str, str] | None = None) -> list[Path]:
+def write_aovs(base_path, names, depth, normal, face, metadata: Mapping[str, str] | None = None,
+               terms: Mapping[str, np.ndarray] | None = None) -> list[Path]:
     """Write each named AOV beside `base_path` (format by its extension); returns the paths.
 
     All are committed together (`image.write.commit_together`): a failure
     leaves every earlier file as it was."""
     from rasterizer.image.write import commit_together
 
-    return commit_together(aov_writers(base_path, names, depth, normal, face, metadata))
+    return commit_together(aov_writers(base_path, names, depth, normal, face, metadata, terms=terms))
 
 
 __all__ = [

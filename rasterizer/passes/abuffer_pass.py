@@ -45,9 +45,18 @@ class ABufferPass(VisibilityPass):
         fragments = int(lists.count.sum()) + int((lists.cut_tri >= 0).sum())
         memory.check_more(fragments * memory.FRAGMENT_BYTES, frame.memory_estimate, frame.memory_budget,
                           f"the {fragments} stored A-buffer fragments to shade")
+        from rasterizer.shading.aov import term_names
+
+        terms = term_names(frame.aovs)
+        rows = None
+        if terms:
+            from rasterizer.shading.terms import light_rows
+
+            rows = light_rows(frame.plan.kept_lights)
         frame.inputs = frame_shading_inputs(frame)
-        frame.rgb, frame.depth, nearest, frame.shade_stats = shade_lists(
-            frame.visible, frame.screen, frame.inputs, frame.packed.materials, frame.settings.shading, frame.backend)
+        frame.rgb, frame.depth, nearest, frame.shade_stats, frame.terms = shade_lists(
+            frame.visible, frame.screen, frame.inputs, frame.packed.materials, frame.settings.shading, frame.backend,
+            terms, rows)
         frame.face = frame.packed.faces_of(nearest)
 
     def resolve(self, frame) -> None:

@@ -82,6 +82,8 @@ class Frame:
     depth: np.ndarray | None = None
     face: np.ndarray | None = None
     normal: np.ndarray | None = None
+    # the lighting-term AOVs asked for (`shading.terms`), name -> (H, W, 3)
+    terms: dict = field(default_factory=dict)
 
     @property
     def settings(self):

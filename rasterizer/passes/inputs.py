@@ -66,3 +66,16 @@ def planned_materials(materials, render_plan):
 def frame_shading_inputs(frame) -> ShadingInputs:
     """`shading_inputs` of a frame whose pack, camera and plan are done."""
     return shading_inputs(frame.scene, frame.packed, frame.matrices.view_from_world, frame.plan)
+
+
+def frame_terms(frame, frags) -> None:
+    """The lighting-term AOVs the frame asks for (`shading.terms`), of the
+    resolved `frags` its colour was shaded from, into `frame.terms`."""
+    from rasterizer.shading.aov import term_names
+
+    names = term_names(frame.aovs)
+    if names:
+        from rasterizer.shading.terms import fragment_terms, light_rows
+
+        frame.terms = fragment_terms(frags, frame.inputs, frame.settings.shading, names,
+                                     light_rows(frame.plan.kept_lights))

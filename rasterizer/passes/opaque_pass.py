@@ -17,7 +17,7 @@ from functools import partial
 import numpy as np
 
 from rasterizer.passes.base import Kernel, VisibilityPass
-from rasterizer.passes.inputs import frame_shading_inputs
+from rasterizer.passes.inputs import frame_shading_inputs, frame_terms
 from rasterizer.shading import shade as shading
 
 
@@ -36,7 +36,9 @@ class OpaqueRasterPass(VisibilityPass):
         """The fill, resolved into `Fragments` (with its stats)."""
 
     def fuses(self, backend: str, aovs: tuple[str, ...]) -> bool:
-        return backend == "numba" and "normal" not in aovs
+        from rasterizer.shading.aov import needs_fragments
+
+        return backend == "numba" and not needs_fragments(aovs)
 
     def kernels(self, mode: str, variant: int, fused: bool, precision: str) -> tuple[Kernel, ...]:
         if fused:
@@ -63,6 +65,7 @@ class OpaqueRasterPass(VisibilityPass):
             self.count_fragments(frame.pass_stats, frame.shade_stats.pop("covered_pixels"))
         else:
             frame.rgb, frame.shade_stats = shading.shade(frame.visible, frame.inputs, mode, frame.backend)
+            frame_terms(frame, frame.visible)
 
     def count_fragments(self, pass_stats: dict, covered_pixels: int) -> None:
         """Fill in the fill's fragment count where the fill does not know it."""

@@ -91,13 +91,22 @@ def downsample(frame) -> None:
     if s == 1:
         return
     h, w = frame.rgb.shape[0] // s, frame.rgb.shape[1] // s
-    blocks = frame.rgb.reshape(h, s, w, s, 3)
-    first = blocks[:, :1, :, :1]
-    frame.rgb = first[:, 0, :, 0] + (blocks - first).mean(axis=(1, 3))
+    frame.rgb = _box_filter(frame.rgb, s)
+    # The lighting-term AOVs through the same (linear) filter, so they still sum to the colour.
+    frame.terms = {name: _box_filter(image, s) for name, image in frame.terms.items()}
     frame.depth = frame.depth.reshape(h, s, w, s).min(axis=(1, 3))
     frame.face = frame.face.reshape(h, s, w, s)[:, s // 2, :, s // 2]
     if frame.normal is not None:
         frame.normal = frame.normal[s // 2 :: s, s // 2 :: s]
+
+
+def _box_filter(rgb, s: int):
+    """(H s, W s, 3) samples -> (H, W, 3): the first sample of each block plus
+    the mean of the differences from it (`downsample`)."""
+    h, w = rgb.shape[0] // s, rgb.shape[1] // s
+    blocks = rgb.reshape(h, s, w, s, 3)
+    first = blocks[:, :1, :, :1]
+    return first[:, 0, :, 0] + (blocks - first).mean(axis=(1, 3))
 
 
 __all__ = ["pack", "front_end", "choose", "load_kernels", "downsample"]

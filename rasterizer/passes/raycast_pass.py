@@ -42,6 +42,23 @@ class RaycastPass(VisibilityPass):
                 np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy",
             )
         frame.rgb = rgb
+        from rasterizer.shading.aov import term_names
+
+        names = term_names(frame.aovs)
+        if names:
+            from rasterizer.shading.terms import light_rows, point_terms
+
+            # The terms at the same hit points, lit the same way; the background where nothing is hit.
+            point_names = [n for n in names if n != "background"]
+            values = point_terms(hits.p_view[hit], hits.n_view[hit], rows[hits.obj[hit]], inputs, point_names,
+                                 light_rows(frame.plan.kept_lights))
+            for name in names:
+                image = np.zeros((len(hits.obj), 3))
+                if name == "background":
+                    image[~hit] = inputs.background
+                else:
+                    image[hit] = values[name]
+                frame.terms[name] = image
 
     def resolve(self, frame) -> None:
         from rasterizer.visibility.raycast import window_depth
@@ -51,6 +68,7 @@ class RaycastPass(VisibilityPass):
         hit = hits.obj >= 0
         h, w = settings.height * s, settings.width * s
         frame.rgb = frame.rgb.reshape(h, w, 3)
+        frame.terms = {name: image.reshape(h, w, 3) for name, image in frame.terms.items()}
         frame.depth = np.where(hit, window_depth(hits.z_view, scene), np.inf).reshape(h, w)
         first_face = np.r_[0, np.cumsum(np.bincount(frame.packed.face_object, minlength=len(scene.objects)))]
         frame.face = np.where(hit, first_face[np.maximum(hits.obj, 0)], -1).reshape(h, w)

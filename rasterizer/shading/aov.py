@@ -15,17 +15,52 @@ as `illumination.shade_point`, so a zero-length normal stays zero (never
 NaN). Empty pixels are (0, 0, 0). This holds for every shading mode: the AOV
 is the surface's smooth normal, not the flat-shaded face normal.
 
+The lighting-term AOVs (`TERM_NAMES`, computed by `shading.terms` only when
+asked) split the linear image into the terms of the lighting equation
+(`shading.illumination`): emission, ambient, diffuse, specular, the fog
+colour's share and the background, whose sum is `Result.rgb`. The ambient,
+diffuse and specular terms may also be asked per light, as
+``diffuse@0`` (the light's index in the scene's ``[[lights]]``, from 0):
+`LIGHT_TERM_NAMES`.
+
 NumPy only: this module never imports Numba.
 """
 
 from __future__ import annotations
 
+import re
 from typing import Iterable
 
 import numpy as np
 
 #: The AOV names, in the order files are written.
 AOV_NAMES = ("depth", "normal", "face")
+#: The lighting-term AOVs (`shading.terms`); their sum is the linear image
+#: before any range mapping (docs/aovs.md).
+TERM_NAMES = ("emission", "ambient", "diffuse", "specular", "fog", "background")
+#: The terms that may be asked per light: "<term>@<light index>".
+LIGHT_TERM_NAMES = ("ambient", "diffuse", "specular")
+_LIGHT_TERM = re.compile(r"(ambient|diffuse|specular)@(0|[1-9][0-9]{0,5})")
+
+
+def split_term(name: str) -> tuple[str, int | None] | None:
+    """("diffuse", 2) for "diffuse@2", ("fog", None) for "fog", None for an
+    AOV that is not a lighting term (depth, normal, face)."""
+    if name in TERM_NAMES:
+        return name, None
+    m = _LIGHT_TERM.fullmatch(name) if isinstance(name, str) else None
+    return (m.group(1), int(m.group(2))) if m else None
+
+
+def term_names(names) -> tuple[str, ...]:
+    """The lighting-term AOVs among `names` (checked names, `aov_names`)."""
+    return tuple(n for n in names if split_term(n) is not None)
+
+
+def needs_fragments(names) -> bool:
+    """Whether the AOVs need resolved fragments (barycentrics per pixel):
+    the normal and the lighting terms do, so the opaque passes do not fuse."""
+    return "normal" in names or bool(term_names(names))
 
 
 def aov_names(value: str | Iterable[str] | None) -> tuple[str, ...]:
@@ -42,11 +77,24 @@ def aov_names(value: str | Iterable[str] | None) -> tuple[str, ...]:
         name = item.strip() if isinstance(item, str) else item
         if name == "" and isinstance(value, str):
             continue
-        if name not in AOV_NAMES:
-            raise ValueError(f"unknown AOV {name!r}; expected some of {', '.join(AOV_NAMES)}")
+        if name not in AOV_NAMES and split_term(name) is None:
+            raise ValueError(f"unknown AOV {name!r}; expected some of {', '.join(AOV_NAMES + TERM_NAMES)}, "
+                             f"or {'/'.join(LIGHT_TERM_NAMES)}@<light index> (e.g. diffuse@0)")
         if name not in out:
             out.append(name)
     return tuple(out)
+
+
+def check_light_terms(names, scene) -> None:
+    """SceneError for a per-light term AOV whose light index the scene does not have."""
+    count = len(scene.lights)
+    bad = [n for n in names if (split_term(n) or (None, None))[1] is not None and split_term(n)[1] >= count]
+    if bad:
+        from rasterizer.scene.errors import SceneError
+
+        have = f"lights 0 to {count - 1}" if count > 1 else ("light 0" if count == 1 else "no lights")
+        raise SceneError([f"AOV {name!r}: the scene has {have} (the index counts its [[lights]] from 0)"
+                          for name in bad])
 
 
 def pixel_normals(triangle: np.ndarray, bary: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -106,4 +154,4 @@ def abuffer_normals(lists, screen, inputs) -> np.ndarray:
     return pixel_normals(triangle, bary, inputs.triangles, inputs.normals)
 
 
-__all__ = ["AOV_NAMES", "aov_names", "pixel_normals", "fragment_normals", "abuffer_normals"]
+__all__ = ["AOV_NAMES", "TERM_NAMES", "LIGHT_TERM_NAMES", "split_term", "term_names", "needs_fragments", "check_light_terms", "aov_names", "pixel_normals", "fragment_normals", "abuffer_normals"]

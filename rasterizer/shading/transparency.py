@@ -64,11 +64,14 @@ def fragment_opacity(source: np.ndarray, bary: np.ndarray, inputs: ShadingInputs
 
 
 def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingInputs, materials,
-                mode: str, backend: str):
-    """Shade every stored fragment once and composite: (rgb, depth, triangle, stats).
+                mode: str, backend: str, terms=(), light_rows=None):
+    """Shade every stored fragment once and composite: (rgb, depth, triangle, stats, term images).
 
     `depth` and `triangle` describe the nearest fragment of each pixel
-    (stored layer 0, else the opaque cut)."""
+    (stored layer 0, else the opaque cut). `terms`: lighting-term AOVs to
+    compute (`shading.terms`; `light_rows` maps scene lights to light-table
+    rows), each composited with the colour's weights, so their sum is the
+    composited colour: {name: (H, W, 3)}, empty when none is asked."""
     height, width, layers = lists.tri.shape
     row, col, k = np.nonzero(np.arange(layers)[None, None, :] < lists.count[:, :, None])
     crow, ccol = np.nonzero(lists.cut_tri >= 0)
@@ -98,6 +101,8 @@ def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingIn
         kern.composite(lists.count, lists.mask, layer_rgb, layer_alpha, lists.cut_tri, cut_rgb, background, n_samples, out)
     else:
         out = composite_numpy(lists, layer_rgb, layer_alpha, cut_rgb, background)
+    term_images = _composite_terms(lists, frags, inputs, mode, backend, terms, light_rows, (row, col, k, crow, ccol),
+                                   layer_alpha, background) if terms else {}
 
     nearest_tri = np.where(lists.count > 0, lists.tri[:, :, 0], lists.cut_tri)
     nearest_depth = np.where(lists.count > 0, lists.depth[:, :, 0], lists.cut_depth)
@@ -106,7 +111,40 @@ def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingIn
     nearest_source[covered] = screen.source[nearest_tri[covered]]
     stats["points_lit"] = len(t)
     stats["abuffer_composite_bytes"] = int(layer_rgb.nbytes + layer_alpha.nbytes + cut_rgb.nbytes + out.nbytes)
-    return out, nearest_depth, nearest_source, stats
+    return out, nearest_depth, nearest_source, stats, term_images
+
+
+def _composite_terms(lists, frags, inputs, mode, backend, terms, light_rows, where, layer_alpha, background) -> dict:
+    """Each term of the stored fragments composited as the colour is: the
+    same opacities and coverage, the background's share only in the
+    "background" term. The over operator is linear in the fragments'
+    colours, so the terms' composites sum to the colour's."""
+    from rasterizer.shading.terms import fragment_terms
+
+    row, col, k, crow, ccol = where
+    height, width, layers = lists.tri.shape
+    n_layer = len(row)
+    values = fragment_terms(frags, inputs, mode, [t for t in terms if t != "background"], light_rows or {})
+    black = np.zeros(3)
+    images = {}
+    for name in terms:
+        layer_rgb = np.zeros((height, width, layers, 3))
+        cut_rgb = np.zeros((height, width, 3))
+        if name != "background":
+            rgb = values[name][:, 0, :]
+            layer_rgb[row, col, k] = rgb[:n_layer]
+            cut_rgb[crow, ccol] = rgb[n_layer:]
+        behind = background if name == "background" else black
+        if backend == "numba":
+            from rasterizer.visibility import abuffer_kernels as kern
+
+            out = np.empty((height, width, 3))
+            kern.composite(lists.count, lists.mask, layer_rgb, layer_alpha, lists.cut_tri, cut_rgb, behind,
+                           lists.samples * lists.samples, out)
+        else:
+            out = composite_numpy(lists, layer_rgb, layer_alpha, cut_rgb, behind)
+        images[name] = out
+    return images
 
 
 def composite_numpy(lists: FragmentLists, layer_rgb, layer_alpha, cut_rgb, background) -> np.ndarray:

@@ -1,0 +1,184 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lights: attenuation, spotlights, directional light, depth cueing and fog
+#
+# Follows **`003_86b2427b9f1716a8.txt`** (Eckmann: the attenuation factor
+# $f(d_L) = 1/(a_0 + a_1 d_L + a_2 d_L^2)$, the directional (spot) light with its angular limit
+# and attenuation exponent $\cos^{a_l}\alpha$, depth cueing), **`000_6513f72eb49251f1.txt`**
+# ("Depth Cueing / Illumination": the problems of $1/d^2$, linear fade between front and back
+# distances, "a way to simulate fog"; "Improved light sources": distant light and spotlight) and
+# **`004_e399e93550d2857a.txt`** ("Light Sources": point sources, spotlights, distant lights).
+#
+# The images are the project's scenes (`scenes/attenuation.toml`, `spotlight.toml`,
+# `fog.toml`), loaded and changed one key at a time, at a smaller size.
+
+# %%
+# %matplotlib inline
+import os
+import tomllib
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import rasterizer
+from rasterizer import show
+from rasterizer.jit import python_function
+from rasterizer.overrides import apply_override
+from rasterizer.shading import fog
+
+QUICK = os.environ.get("RASTERIZER_NOTEBOOK_QUICK") == "1"
+SCALE = 0.3 if QUICK else 0.8  # of each scene's own image size
+BACKEND = "numpy" if QUICK else "numba"
+SCENES = next(p / "scenes" for p in [Path.cwd(), *Path.cwd().parents] if (p / "scenes" / "fog.toml").exists())
+
+
+def scene_file(name, **changes):
+    """A scene file, with key-path changes as the command line's -D KEY=VALUE (`__` for the dots
+    of a key path; None removes a table), at SCALE of its size."""
+    with open(SCENES / name, "rb") as f:
+        d = tomllib.load(f)
+    for key, value in changes.items():
+        if value is None:  # a table removed
+            d.pop(key)
+        else:
+            apply_override(d, key.replace("__", "."), value)
+    d["render"]["width"] = int(d["render"]["width"] * SCALE)
+    d["render"]["height"] = int(d["render"]["height"] * SCALE)
+    d["render"]["backend"] = BACKEND
+    return rasterizer.scene_from_dict(d, base_dir=SCENES)
+
+
+# %% [markdown]
+# ## Distance attenuation
+#
+# Light from a point source spreads over a sphere, so physically it falls as $1/d^2$. Seed 000
+# lists the problems of using that as is: "too little change when light moves in far-away
+# regions, wild change when object moves closer to light"; seed 003 therefore uses the inverse
+# quadratic $f(d) = 1/(a_0 + a_1 d + a_2 d^2)$ (OpenGL's constant, linear and quadratic
+# attenuation), whose $a_0$ keeps it finite near the light.
+
+# %%
+d = np.linspace(0.05, 14, 600)
+choices = {"1 / d² (physical)": (0, 0, 1), "1 / (1 + 0.05 d²) (the scene's)": (1, 0, 0.05),
+           "1 / (1 + 0.25 d)": (1, 0.25, 0), "1 (no attenuation)": (1, 0, 0)}
+fig, ax = plt.subplots(figsize=(7, 3.6))
+for label, (a0, a1, a2) in choices.items():
+    ax.plot(d, 1 / (a0 + a1 * d + a2 * d * d), label=label)
+for x in (3, 5.5, 8, 10.5, 13):
+    ax.axvline(x, color="0.8", lw=0.8, zorder=0)
+ax.set_ylim(0, 1.6)
+ax.set_xlabel("distance d from the light (grey: the spheres below)")
+ax.set_ylabel("attenuation f(d)")
+ax.set_title("f(d) = 1 / (a0 + a1 d + a2 d²)")
+ax.grid(alpha=0.3)
+ax.legend(fontsize=8)
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# `scenes/attenuation.toml`: a light (the small ball at the left) and identical spheres at
+# distances 3, 5.5, 8, 10.5 and 13 from it, with each attenuation above.
+
+# %%
+images = [rasterizer.render(scene_file("attenuation.toml", **{"lights[0]__attenuation": list(a)}))
+          for a in choices.values()]
+show(images, [f"attenuation = {list(a)}" for a in choices.values()], columns=1)
+
+# %% [markdown]
+# ## Spotlights: cutoff and exponent
+#
+# Seed 003's directional light source (Warn's model; OpenGL's spotlight): a cone around the
+# axis $V_l$, nothing lit outside the angular limit, and inside it the intensity falls as
+# $\cos^{a_l}\alpha$ with α the angle between the axis and the direction to the point ("if al is
+# 0, it's a point light source" limited to the cone). `scenes/spotlight.toml` sweeps the exponent
+# 0, 2, 8, 32, 128 at a 20° cutoff; below it, the cutoff 10°, 20°, 30°, 45° at exponent 2.
+
+# %%
+alpha = np.radians(np.linspace(0, 50, 500))
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
+for e in (0, 2, 8, 32, 128):
+    axes[0].plot(np.degrees(alpha), np.where(alpha <= np.radians(20), np.cos(alpha) ** e, 0), label=f"exponent {e}")
+axes[0].set_title("cutoff 20°: spot factor against the exponent")
+for c in (10, 20, 30, 45):
+    axes[1].plot(np.degrees(alpha), np.where(alpha <= np.radians(c), np.cos(alpha) ** 2, 0), label=f"cutoff {c}°")
+axes[1].set_title("exponent 2: spot factor against the cutoff")
+for ax in axes:
+    ax.set_xlabel("angle α from the spot axis (degrees)")
+    ax.set_ylabel("spot factor cos^e(α), 0 outside")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+fig.tight_layout()
+plt.show()
+
+spots = rasterizer.render(scene_file("spotlight.toml"))
+cutoffs = [10, 20, 30, 45]
+cutoff_changes = {f"lights[{i}]__cutoff": c for i, c in enumerate(cutoffs)}
+cutoff_changes.update({f"lights[{i}]__exponent": 2 for i in range(4)})
+cutoff_changes.update({"lights[4]__color": [0, 0, 0]})  # the fifth spot off
+cut = rasterizer.render(scene_file("spotlight.toml", **cutoff_changes))
+show([spots, cut], ["exponent 0, 2, 8, 32, 128 (cutoff 20 degrees), left to right",
+                    "cutoff 10, 20, 30, 45 degrees (exponent 2), left to right"], columns=1)
+
+# %% [markdown]
+# ## Directional (distant) light
+#
+# Seed 004: "Point on the surface to the light source doesn't change much as the distance
+# increases. Replace a point source with a parallel source", a direction instead of a position
+# (w = 0). On a flat floor a near point light gives a bright pool (L and the attenuation vary
+# across the floor); a directional light from the same direction lights every point of a flat
+# surface alike, so the floor is one flat tone and only the balls show shading.
+
+# %%
+point = scene_file("spotlight.toml", **{
+    "lights": [{"type": "point", "position": [0, 4, 0], "color": [1, 0.95, 0.85], "attenuation": [1, 0, 0.08]}]})
+directional = scene_file("spotlight.toml", **{
+    "lights": [{"type": "directional", "direction": [0, -1, 0], "color": [0.6, 0.57, 0.5]}]})
+show([rasterizer.render(point), rasterizer.render(directional)],
+     ["point light 4 above the middle ball", "directional light straight down"], columns=1)
+
+# %% [markdown]
+# ## Depth cueing and fog
+#
+# Seed 000: depth cueing fades with the distance d from the viewer between a front distance f
+# and a back distance b, "a way to simulate fog"; seed 003: "the nearer points … more intense
+# than the further points … the intensity can be multiplied by a factor". With
+# factor $f(d)$, OpenGL's fog blends $c' = f\,c + (1-f)\,c_{fog}$ (`apply = "blend"`); seed 000's
+# depth cueing multiplies the diffuse and specular terms only (`apply = "cue"`, the ambient light
+# stays). The factors below are the package's `shading.fog` functions.
+
+# %%
+fog_linear, fog_exp, fog_exp2 = (python_function(f) for f in (fog.fog_linear, fog.fog_exp, fog.fog_exp2))
+dist = np.linspace(0, 40, 500)
+fig, ax = plt.subplots(figsize=(7, 3.4))
+ax.plot(dist, fog_linear(dist, 4.0, 34.0), label="linear, front 4, back 34 (fog.toml)")
+ax.plot(dist, fog_exp(dist, 0.06), label="exp, density 0.06")
+ax.plot(dist, fog_exp2(dist, 0.06), label="exp2, density 0.06")
+ax.set_xlabel("eye distance d")
+ax.set_ylabel("fog factor f(d) (1: no fog)")
+ax.grid(alpha=0.3)
+ax.legend(fontsize=8)
+fig.tight_layout()
+plt.show()
+
+variants = {
+    "no fog": {"fog": None},
+    "linear fog, blend (fog.toml)": {},
+    "exp2 fog, density 0.06": {"fog": {"mode": "exp2", "density": 0.06, "color": [0.55, 0.6, 0.68]}},
+    "depth cueing (linear, cue)": {"fog": {"mode": "linear", "front": 4, "back": 34, "apply": "cue"},
+                                   "render__background": [0, 0, 0]},
+}
+show([rasterizer.render(scene_file("fog.toml", **changes)) for changes in variants.values()], list(variants),
+     columns=2)

@@ -1,0 +1,213 @@
+"""The lighting-term AOVs: the linear image split into the terms of the lighting equation.
+
+`shading.illumination`'s equation (seed 004_*'s Phong reflection model with
+its illumination matrix, seed 003_86b2427b9f1716a8.txt's attenuation, spot
+factor and depth cueing, seed 000_6513f72eb49251f1.txt's fog and depth cue):
+
+  I = emission + ka Ia_global
+      + sum_i att_i spot_i (ka Ia_i + cue (kd Id_i max(N.L, 0) + W Is_i spec_i))
+
+is a sum, and each AOV is one of its terms at every pixel (`shading.aov.TERM_NAMES`):
+
+  emission    the material's emission colour;
+  ambient     ka Ia_global + sum_i att_i spot_i ka Ia_i;
+  diffuse     sum_i att_i spot_i cue kd Id_i max(N.L, 0) (the normalized
+              models' and Cook-Torrance's diffuse part), and an unlit
+              material's colour;
+  specular    sum_i att_i spot_i cue W Is_i spec_i (Cook-Torrance: its lobe
+              with Fresnel);
+  fog         (1 - f) fog_color where `[fog] apply = "blend"` (else 0);
+  background  the background colour's share of each pixel (1 where nothing
+              is covered; what shows through translucent surfaces).
+
+How fog enters: with `apply = "blend"` the final colour is
+f I + (1 - f) fog_color, so every lit term above is multiplied by the same
+f (emission and ambient included) and the fog colour's share is its own
+`fog` term; with `apply = "cue"` the diffuse and specular terms carry the
+cue factor f already (seed 000's depth cueing) and `fog` is 0. So
+
+  emission + ambient + diffuse + specular + fog + background = Result.rgb
+
+before clamping, exposure and tone mapping, in every shading mode and
+visibility path, to rounding (the terms are summed in another order than
+the kernels sum them). Per light ("diffuse@2", `shading.aov.LIGHT_TERM_NAMES`):
+the ambient, diffuse and specular parts of light 2 alone (its index in
+the scene's [[lights]]); the sum over lights of diffuse@i is diffuse less
+any unlit colour, of ambient@i is ambient less ka Ia_global. A light the
+render plan dropped (it reaches nothing) has zero terms.
+
+How they are computed: each term is `illumination.illuminate` itself with
+the other terms switched off, on the NumPy path (plain Python on arrays,
+`jit.python_function`, in the render's shading precision): the variant bits
+of the other terms cleared (emission, ambient, specular), kd set to 0 where
+the diffuse term must vanish, one light's row of the light table for a
+per-light term, the global ambient 0 for a per-light ambient term, and the
+fog colour 0 so the fog blend scales by f and adds nothing. Every term is
+the one formulation of the lighting, evaluated at the same points the
+colour was (per pixel for Phong shading, per vertex then interpolated for
+Gouraud, per face for flat shading), then composited and filtered as the
+colour is: the A-buffer's over operator with the colour's weights
+(`transparency.shade_lists`), the supersampling filter
+(`passes.prepare.downsample`). A render without these AOVs never runs this
+module.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rasterizer.jit import python_function
+from rasterizer.shading import tables as tb
+from rasterizer.shading.models import UNLIT
+from rasterizer.shading import variants as vr
+from rasterizer.shading.aov import split_term
+from rasterizer.shading.float32 import for_precision
+from rasterizer.shading.illumination import facing, illuminate
+from rasterizer.visibility.edges import mix3
+
+_mix3 = python_function(mix3)
+#: The terms a shaded point has (the background is not a point's: `fragment_terms`).
+POINT_TERMS = ("emission", "ambient", "diffuse", "specular", "fog")
+_SWITCHED = vr.EMISSION | vr.AMBIENT | vr.SPECULAR
+
+
+def light_rows(kept_lights) -> dict[int, int]:
+    """Scene light index -> row of the shading light table (the plan's kept lights, in order)."""
+    return {int(index): row for row, index in enumerate(kept_lights)}
+
+
+def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
+    """(materials, lights, global ambient, environment, variant) with which
+    `illuminate` gives only `term` (of scene light `light`, or of all)."""
+    mats = np.array(inputs.materials, copy=True)
+    env = np.array(inputs.env(), copy=True)
+    ga = np.array(inputs.ambient(), copy=True)
+    lights = inputs.lights
+    variant = inputs.variant
+    # The fog blend f c + (1 - f) fog_color with a black fog colour is f c:
+    # every term is scaled by f, and the fog colour's share is the fog term.
+    if term != "fog":
+        env[tb.E_FOG_COLOR:tb.E_FOG_COLOR + 3] = 0.0
+    if term in ("emission", "fog"):
+        # No lights loop; kd 0 so an unlit material adds nothing but its emission.
+        mats[:, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
+        variant = variant & (vr.EMISSION | vr.FOG) if term == "emission" else variant & vr.FOG
+    else:
+        variant = variant & ~_SWITCHED
+        if term == "ambient":
+            variant |= inputs.variant & vr.AMBIENT
+        elif term == "specular":
+            variant |= inputs.variant & vr.SPECULAR
+        if term != "diffuse":
+            mats[:, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
+    if light is not None:
+        # An unlit colour is no light's: zero for every light's term.
+        mats[mats[:, tb.M_MODEL] == UNLIT, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
+        ga[:] = 0.0  # the global ambient is no light's either
+        row = rows.get(light)
+        lights = lights[row:row + 1] if row is not None else lights[0:0]
+    return mats, np.ascontiguousarray(lights), ga, env, variant
+
+
+def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, names, rows: dict[int, int]) -> dict:
+    """{name: (N, 3) float64} of the point terms `names` (not "background")
+    at N view-space points with normals `n` (as `illuminate` takes them) and
+    material rows `material`, lit in `inputs.precision`."""
+    body = python_function(for_precision(illuminate, inputs.precision))
+    p = np.ascontiguousarray(p, dtype=inputs.dtype)
+    n = np.ascontiguousarray(n, dtype=inputs.dtype)
+    material = np.asarray(material, dtype=np.int64)
+    groups = [(int(m), material == m) for m in np.unique(material)]
+    # Per light the share of it that reaches each point, where lights cast
+    # shadows (`ShadingInputs.shadow_factors`, (L, N)); None: nothing is shadowed.
+    shadow_factors = getattr(inputs, "shadow_factors", None)
+    shadow = shadow_factors(p, n) if shadow_factors is not None and len(p) else None
+    out = {}
+    for name in names:
+        term, light = split_term(name)
+        mats, lights, ga, env, variant = _switched_off(inputs, term, light, rows)
+        light_shadow = shadow
+        if shadow is not None and light is not None:
+            row = rows.get(light)
+            light_shadow = shadow[row:row + 1] if row is not None else shadow[0:0]
+        rgb = np.zeros((len(p), 3), dtype=np.float64)
+        for m, sel in groups:
+            q, v = p[sel], n[sel]
+            args = (q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], mats, m, lights, *ga, env, variant)
+            if light_shadow is None:
+                r, g, b = body(*args)
+            else:
+                r, g, b = body(*args, shadow=light_shadow[:, sel])
+            rgb[sel, 0], rgb[sel, 1], rgb[sel, 2] = r, g, b
+        out[name] = rgb
+    return out
+
+
+def fragment_terms(frags, inputs, mode: str, names, rows: dict[int, int]) -> dict:
+    """{name: (H, W, 3) float64} of the term AOVs `names` for resolved
+    `Fragments`, shaded as `shade.shade` shades them in `mode`: per pixel
+    (Phong), per vertex and interpolated (Gouraud), per face (flat), the
+    back lighting where a two-sided triangle shows its back; "background"
+    is the background colour where nothing is covered."""
+    s = inputs
+    height, width = frags.triangle.shape
+    point_names = [nm for nm in names if split_term(nm)[0] != "background"]
+    images = {nm: np.zeros((height, width, 3), dtype=np.float64) for nm in names}
+    covered = frags.covered
+    if "background" in images:
+        images["background"][~covered] = np.asarray(s.background, dtype=np.float64)
+    rows_px, cols_px = np.nonzero(covered)
+    if not point_names or len(rows_px) == 0:
+        return images
+    t = frags.triangle[rows_px, cols_px]
+    front = np.asarray(frags.front, dtype=np.bool_)[rows_px, cols_px]
+    tri_back = s.back_rows("triangle")
+    facing_py = python_function(for_precision(facing, s.precision))
+    if mode == "phong":
+        w = frags.bary[rows_px, cols_px].astype(s.dtype)  # lighting starts here, as in `shade._phong_numpy`
+        corners = s.triangles[t]
+        w0, w1, w2 = w[:, 0:1], w[:, 1:2], w[:, 2:3]
+        p, nv = s.positions, s.normals
+        pos = _mix3(w0, w1, w2, p[corners[:, 0]], p[corners[:, 1]], p[corners[:, 2]])
+        nrm = _mix3(w0, w1, w2, nv[corners[:, 0]], nv[corners[:, 1]], nv[corners[:, 2]])
+        sign, mat = facing_py(front, s.triangle_material[t], tri_back[t])
+        values = point_terms(pos, nrm * sign[:, None], mat, s, point_names, rows)
+        for nm in point_names:
+            images[nm][rows_px, cols_px] = values[nm]
+        return images
+    two_sided = bool((tri_back >= 0).any())
+    sign, _ = python_function(facing)(front, 0, tri_back[t])
+    back = (sign < 0)[:, None]
+    if mode == "gouraud":
+        front_v, back_v = _both_sides(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), s, point_names,
+                                      rows, two_sided)
+        corners = s.triangles[t]
+        w = frags.bary[rows_px, cols_px]
+        for nm in point_names:
+            c = [np.where(back, back_v[nm][corners[:, k]], front_v[nm][corners[:, k]]) for k in range(3)]
+            images[nm][rows_px, cols_px] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *c)
+        return images
+    if mode == "flat":
+        if len(s.face_centroids) != len(s.face_material):
+            raise ValueError("flat shading needs ShadingInputs with face centroids and normals (built for shading='flat')")
+        front_f, back_f = _both_sides(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), s,
+                                      point_names, rows, two_sided)
+        f = s.triangle_face[t]
+        for nm in point_names:
+            images[nm][rows_px, cols_px] = np.where(back, back_f[nm][f], front_f[nm][f])
+        return images
+    raise ValueError(f"unknown shading mode {mode!r}")
+
+
+def _both_sides(p, n, material, back_rows, s, names, rows, two_sided: bool):
+    """Front and back terms of lit vertices or faces, as `shade._back_colours`
+    lights them: the back with -n and the back material (the front terms
+    when nothing is two-sided)."""
+    front = point_terms(p, n, material, s, names, rows)
+    if not two_sided:
+        return front, front
+    back_material = np.where(back_rows >= 0, back_rows, material).astype(np.int64)
+    return front, point_terms(p, np.ascontiguousarray(-np.asarray(n)), back_material, s, names, rows)
+
+
+__all__ = ["POINT_TERMS", "light_rows", "point_terms", "fragment_terms"]
