@@ -8,7 +8,7 @@ imports Numba.
 """
 
 __all__ = ["load_scene", "scene_from_dict", "render", "render_many", "sweep_jobs", "frame_jobs", "Job", "Result",
-           "SceneError", "show"]
+           "SceneError", "show", "explain"]
 __version__ = "0.1.0"
 
 # Public name -> the module that defines it.
@@ -22,6 +22,7 @@ _LAZY = {
     "sweep_jobs": "rasterizer.jobs",
     "frame_jobs": "rasterizer.jobs",
     "Result": "rasterizer.result",
+    "explain": "rasterizer.explain",
     "show": "rasterizer.image.show",
 }
 

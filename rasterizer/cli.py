@@ -509,14 +509,23 @@ def _in_worker(fn, *args, _detail: str = "no output was written", **kwargs):
     worker = threading.Thread(target=run, name="rasterizer-render", daemon=True)
     worker.start()
     try:
-        while worker.is_alive():
-            worker.join(0.25)
+        # One blocking join, which a signal interrupts: the main thread runs
+        # no Python code while the worker works (a join that woke every
+        # 0.25 s allocated, and could set off a garbage collection beside
+        # the worker's compile).
+        worker.join()
     except (interrupts.Interrupted, KeyboardInterrupt) as exc:
         if _gc is not None and _gc.active:
-            import multiprocessing
+            import gc
             import os
 
-            children = multiprocessing.active_children()
+            # The process is about to exit: no collection may run here, beside
+            # a worker that may be inside Numba's compiler (collected compiler
+            # objects run finalizers that call into LLVM), and nothing is
+            # imported that is not loaded already.
+            gc.disable()
+            multiprocessing = sys.modules.get("multiprocessing")
+            children = multiprocessing.active_children() if multiprocessing is not None else []
             if children:
                 _stop_children(children)
                 worker.join(1.0)  # the pool's owner, its workers gone, shuts the pool down
@@ -592,7 +601,10 @@ def cmd_warmup(args) -> int:
         bar.update(done - bar.n)
 
     try:
-        seconds = warmup.warm_all(progress)
+        # In the worker thread, as a render's compile is: a signal is answered
+        # at once and the process exits without unwinding through Numba's
+        # compiler (`_in_worker`).
+        seconds = _in_worker(warmup.warm_all, progress, _detail="the kernels compiled so far are cached")
     finally:
         if bar is not None:
             bar.close()
