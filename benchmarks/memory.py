@@ -24,6 +24,7 @@ import sys
 #: (name, scene dict changes, aovs): the parts of the estimate, each grown
 #: large enough to dominate: samples, supersampling, the normal AOV, the
 #: A-buffer's layers, and triangles from primitives and inline arrays.
+TERM_AOVS = ("emission", "ambient", "diffuse", "specular", "fog", "background")
 CASES = (
     ("zbuffer phong 1600x1600", {"render": {"width": 1600, "height": 1600, "visibility": "zbuffer"}}, ()),
     ("scanline gouraud 1600x1600", {"render": {"width": 1600, "height": 1600, "visibility": "scanline",
@@ -40,6 +41,12 @@ CASES = (
     ("plane 1000 divisions at 200x200", {"render": {"width": 200, "height": 200, "shading": "gouraud"},
                                          "mesh": {"mesh": "plane", "divisions": 1000, "size": 3}}, ()),
     ("inline 600k triangles at 300x300", {"render": {"width": 300, "height": 300}, "inline": 600_000}, ()),
+    # The lighting-term AOVs (shading.terms) on a plane that fills the view, and through the A-buffer.
+    ("zbuffer phong 1200x1200 six lighting-term AOVs",
+     {"render": {"width": 1200, "height": 1200, "visibility": "zbuffer"},
+      "mesh": {"mesh": "plane", "size": 40, "transform": {"rotate": [90, 0, 0]}}}, TERM_AOVS),
+    ("abuffer 500x500 8 layers, 12 sheets, six lighting-term AOVs",
+     {"render": {"width": 500, "height": 500, "layers": 8}, "sheets": 12}, TERM_AOVS),
 )
 
 
@@ -102,7 +109,8 @@ def measure(change: dict, aovs=()) -> tuple[int, int]:
     # The A-buffer's shaded fragments are checked once counted (`memory.check_more`):
     # the bound the render held itself to is the estimate plus them.
     if result.stats["plan"]["visibility"] == "abuffer":
-        estimate += result.stats["points_lit"] * memory.FRAGMENT_BYTES
+        estimate += result.stats["points_lit"] * (memory.FRAGMENT_BYTES
+                                                  + memory.term_count(aovs) * memory.FRAGMENT_TERM_BYTES)
     return estimate, peak - before
 
 

@@ -10,7 +10,14 @@ allocates for each, from the arrays it makes:
   (one word each) and working space: `SAMPLE_BYTES` per sample; with
   supersampling the filter's temporaries and the per-pixel results
   (`FILTER_BYTES` per sample, `PIXEL_BYTES` per pixel); the normal AOV
-  `NORMAL_AOV_BYTES` per sample; the 8-bit image 3 bytes per pixel.
+  `NORMAL_AOV_BYTES` per sample; the 8-bit image 3 bytes per pixel; the
+  lighting-term AOVs (`shading.terms`) `TERMS_SAMPLE_BYTES` per sample and
+  `TERMS_CHUNK_BYTES` once for their evaluation, `TERM_AOV_BYTES` per
+  sample and term for their images (with supersampling also
+  `TERM_PIXEL_BYTES` per pixel and term), and with the A-buffer one term's
+  compositing layers, `ABUFFER_TERM_LAYER_BYTES * (K + 1)` per sample, and
+  `FRAGMENT_TERM_BYTES` per stored fragment and term (checked with the
+  fragments, `check_more`).
 - **A-buffer** (when the scene uses it): its fragment lists per sample, (K + 1)
   layers of depth, triangle id and coverage mask plus counts, and the
   compositing buffers (a colour and an opacity per layer):
@@ -52,6 +59,12 @@ SAMPLE_BYTES = 56
 FILTER_BYTES = 56
 PIXEL_BYTES = 48
 NORMAL_AOV_BYTES = 112
+TERMS_SAMPLE_BYTES = 64
+TERMS_CHUNK_BYTES = 40 << 20
+TERM_AOV_BYTES = 32
+TERM_PIXEL_BYTES = 32
+ABUFFER_TERM_LAYER_BYTES = 24
+FRAGMENT_TERM_BYTES = 24
 IMAGE_BYTES = 3
 ABUFFER_SAMPLE_BYTES = 160
 ABUFFER_LAYER_BYTES = 64
@@ -203,10 +216,22 @@ def estimate(scene: Scene, aovs=()) -> Estimate:
     }
     if "normal" in names:
         parts["normal AOV"] = samples * NORMAL_AOV_BYTES
+    terms = term_count(names)
+    if terms:
+        parts["lighting-term AOVs"] = (samples * (TERMS_SAMPLE_BYTES + terms * TERM_AOV_BYTES) + TERMS_CHUNK_BYTES
+                                       + (pixels * terms * TERM_PIXEL_BYTES if s > 1 else 0))
     if uses_abuffer(scene):
-        parts["A-buffer"] = samples * (ABUFFER_SAMPLE_BYTES + ABUFFER_LAYER_BYTES * settings.layers)
+        parts["A-buffer"] = samples * (ABUFFER_SAMPLE_BYTES + ABUFFER_LAYER_BYTES * settings.layers
+                                       + (ABUFFER_TERM_LAYER_BYTES * (settings.layers + 1) if terms else 0))
     ordered = tuple(sorted(parts.items(), key=lambda kv: -kv[1]))
     return Estimate(total=BASE_BYTES + sum(parts.values()), parts=ordered, triangles=triangles, samples=samples)
+
+
+def term_count(names) -> int:
+    """How many lighting-term AOVs (`shading.aov.TERM_NAMES`, "diffuse@0", ...) `names` asks for."""
+    from rasterizer.shading.aov import term_names
+
+    return len(term_names(names))
 
 
 def check(scene: Scene, budget: Budget | None = None, aovs=(), source: str = "") -> Estimate:
@@ -246,6 +271,7 @@ __all__ = [
     "estimate",
     "format_bytes",
     "parse_size",
+    "term_count",
     "triangle_count",
     "uses_abuffer",
 ]

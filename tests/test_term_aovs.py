@@ -276,3 +276,54 @@ def test_two_sided_back_faces_use_their_back_terms():
         # Whichever side shows, its own emission: front (0.05, 0.02, 0.01) or back (0, 0.1, 0).
         e = r.aov["emission"][covered]
         assert np.all(np.isclose(e, [0.05, 0.02, 0.01]).all(axis=1) | np.isclose(e, [0.0, 0.1, 0.0]).all(axis=1))
+
+
+def test_the_memory_estimate_counts_the_term_images():
+    from rasterizer import memory
+
+    scene = rz.scene_from_dict(scene_dict(width=200, height=100))
+    base = memory.estimate(scene)
+    one = memory.estimate(scene, aovs=("diffuse",))
+    six = memory.estimate(scene, aovs=ALL_TERMS)
+    assert "lighting-term AOVs" not in dict(base.parts)
+    assert dict(one.parts)["lighting-term AOVs"] == (200 * 100 * (memory.TERMS_SAMPLE_BYTES + memory.TERM_AOV_BYTES)
+                                                     + memory.TERMS_CHUNK_BYTES)
+    assert six.total - one.total == 5 * 200 * 100 * memory.TERM_AOV_BYTES
+    assert memory.estimate(scene, aovs="diffuse@0,depth").total == one.total
+    # With the A-buffer, one term's compositing layers besides.
+    ab = rz.scene_from_dict(scene_dict(width=200, height=100, visibility="abuffer", layers=4))
+    parts, plain = dict(memory.estimate(ab, aovs=("diffuse",)).parts), dict(memory.estimate(ab).parts)
+    assert parts["A-buffer"] - plain["A-buffer"] == 200 * 100 * 5 * memory.ABUFFER_TERM_LAYER_BYTES
+
+
+@pytest.mark.parametrize("case", ("zbuffer phong 1200x1200 six lighting-term AOVs",
+                                  "abuffer 500x500 8 layers, 12 sheets, six lighting-term AOVs"))
+def test_the_estimate_bounds_the_measured_peak_with_term_aovs(case):
+    # As tests/test_memory.py: benchmarks/memory.py measures one fresh process's peak.
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from benchmarks.memory import CASES
+
+    index = [c[0] for c in CASES].index(case)
+    out = subprocess.run([sys.executable, "-m", "benchmarks.memory", "--case", str(index)],
+                         cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=300, check=True)
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    bound, peak = row["estimate"], row["peak"]
+    assert peak > 150 << 20, row
+    assert bound >= peak, row
+    assert bound <= 2 * peak + (32 << 20), row
+
+
+@pytest.mark.parametrize("shading", SHADINGS)
+def test_lighting_in_chunks_gives_the_same_bits(shading, monkeypatch):
+    from rasterizer.shading import terms
+
+    d = scene_dict("blinn-phong", shading)
+    whole = render(d)
+    monkeypatch.setattr(terms, "CHUNK_POINTS", 37)  # many chunks, one not full
+    chunked = render(d)
+    for name in ALL_TERMS:
+        assert np.array_equal(whole.aov[name], chunked.aov[name]), name

@@ -43,7 +43,8 @@ class ABufferPass(VisibilityPass):
         # Only now is the number of fragments to shade known: check what
         # shading them will allocate before it does.
         fragments = int(lists.count.sum()) + int((lists.cut_tri >= 0).sum())
-        memory.check_more(fragments * memory.FRAGMENT_BYTES, frame.memory_estimate, frame.memory_budget,
+        per_fragment = memory.FRAGMENT_BYTES + memory.term_count(frame.aovs) * memory.FRAGMENT_TERM_BYTES
+        memory.check_more(fragments * per_fragment, frame.memory_estimate, frame.memory_budget,
                           f"the {fragments} stored A-buffer fragments to shade")
         from rasterizer.shading.aov import term_names
 

@@ -69,6 +69,8 @@ _mix3 = python_function(mix3)
 #: The terms a shaded point has (the background is not a point's: `fragment_terms`).
 POINT_TERMS = ("emission", "ambient", "diffuse", "specular", "fog")
 _SWITCHED = vr.EMISSION | vr.AMBIENT | vr.SPECULAR
+#: Points lit at once: the NumPy temporaries of one chunk are a few MiB.
+CHUNK_POINTS = 1 << 16
 
 
 def light_rows(kept_lights) -> dict[int, int]:
@@ -112,11 +114,23 @@ def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
 def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, names, rows: dict[int, int]) -> dict:
     """{name: (N, 3) float64} of the point terms `names` (not "background")
     at N view-space points with normals `n` (as `illuminate` takes them) and
-    material rows `material`, lit in `inputs.precision`."""
-    body = python_function(for_precision(illuminate, inputs.precision))
+    material rows `material`, lit in `inputs.precision`, CHUNK_POINTS at a
+    time (the NumPy temporaries of `illuminate` stay a few MiB)."""
     p = np.ascontiguousarray(p, dtype=inputs.dtype)
     n = np.ascontiguousarray(n, dtype=inputs.dtype)
     material = np.asarray(material, dtype=np.int64)
+    out = {name: np.zeros((len(p), 3), dtype=np.float64) for name in names}
+    switched = {name: _switched_off(inputs, *split_term(name), rows) for name in names}
+    for start in range(0, len(p), CHUNK_POINTS):
+        part = slice(start, start + CHUNK_POINTS)
+        values = _chunk_terms(p[part], n[part], material[part], inputs, names, rows, switched)
+        for name in names:
+            out[name][part] = values[name]
+    return out
+
+
+def _chunk_terms(p, n, material, inputs, names, rows, switched) -> dict:
+    body = python_function(for_precision(illuminate, inputs.precision))
     groups = [(int(m), material == m) for m in np.unique(material)]
     # Per light the share of it that reaches each point, where lights cast
     # shadows (`ShadingInputs.shadow_factors`, (L, N)); None: nothing is shadowed.
@@ -124,8 +138,8 @@ def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, name
     shadow = shadow_factors(p, n) if shadow_factors is not None and len(p) else None
     out = {}
     for name in names:
-        term, light = split_term(name)
-        mats, lights, ga, env, variant = _switched_off(inputs, term, light, rows)
+        light = split_term(name)[1]
+        mats, lights, ga, env, variant = switched[name]
         light_shadow = shadow
         if shadow is not None and light is not None:
             row = rows.get(light)
@@ -148,7 +162,8 @@ def fragment_terms(frags, inputs, mode: str, names, rows: dict[int, int]) -> dic
     `Fragments`, shaded as `shade.shade` shades them in `mode`: per pixel
     (Phong), per vertex and interpolated (Gouraud), per face (flat), the
     back lighting where a two-sided triangle shows its back; "background"
-    is the background colour where nothing is covered."""
+    is the background colour where nothing is covered. The covered pixels
+    are lit CHUNK_POINTS at a time."""
     s = inputs
     height, width = frags.triangle.shape
     point_names = [nm for nm in names if split_term(nm)[0] != "background"]
@@ -156,47 +171,60 @@ def fragment_terms(frags, inputs, mode: str, names, rows: dict[int, int]) -> dic
     covered = frags.covered
     if "background" in images:
         images["background"][~covered] = np.asarray(s.background, dtype=np.float64)
-    rows_px, cols_px = np.nonzero(covered)
-    if not point_names or len(rows_px) == 0:
+    pixels = np.flatnonzero(covered)
+    if not point_names or len(pixels) == 0:
         return images
-    t = frags.triangle[rows_px, cols_px]
-    front = np.asarray(frags.front, dtype=np.bool_)[rows_px, cols_px]
     tri_back = s.back_rows("triangle")
-    facing_py = python_function(for_precision(facing, s.precision))
+    two_sided = bool((tri_back >= 0).any())
+    sides = None
+    if mode == "gouraud":
+        # Gouraud's lit vertices, then interpolated (`shade._vertex_colours`).
+        sides = _both_sides(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), s, point_names, rows,
+                            two_sided)
+    elif mode == "flat":
+        if len(s.face_centroids) != len(s.face_material):
+            raise ValueError("flat shading needs ShadingInputs with face centroids and normals (built for shading='flat')")
+        sides = _both_sides(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), s, point_names,
+                            rows, two_sided)
+    elif mode != "phong":
+        raise ValueError(f"unknown shading mode {mode!r}")
+    flat_images = {nm: images[nm].reshape(-1, 3) for nm in point_names}
+    for start in range(0, len(pixels), CHUNK_POINTS):
+        chunk = pixels[start:start + CHUNK_POINTS]
+        values = _pixel_terms(frags, chunk, s, mode, point_names, rows, tri_back, sides)
+        for nm in point_names:
+            flat_images[nm][chunk] = values[nm]
+    return images
+
+
+def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> dict:
+    """{name: (n, 3)} at the covered pixels `pixels` (flat indices), as
+    `shade.shade` shades them in `mode`."""
+    t = frags.triangle.reshape(-1)[pixels]
+    front = np.asarray(frags.front, dtype=np.bool_).reshape(-1)[pixels]
+    w = frags.bary.reshape(-1, 3)[pixels]
     if mode == "phong":
-        w = frags.bary[rows_px, cols_px].astype(s.dtype)  # lighting starts here, as in `shade._phong_numpy`
+        # Phong shading's interpolation (`shade._phong_numpy`): lighting starts at the weights.
+        w = w.astype(s.dtype)
         corners = s.triangles[t]
         w0, w1, w2 = w[:, 0:1], w[:, 1:2], w[:, 2:3]
         p, nv = s.positions, s.normals
         pos = _mix3(w0, w1, w2, p[corners[:, 0]], p[corners[:, 1]], p[corners[:, 2]])
         nrm = _mix3(w0, w1, w2, nv[corners[:, 0]], nv[corners[:, 1]], nv[corners[:, 2]])
-        sign, mat = facing_py(front, s.triangle_material[t], tri_back[t])
-        values = point_terms(pos, nrm * sign[:, None], mat, s, point_names, rows)
-        for nm in point_names:
-            images[nm][rows_px, cols_px] = values[nm]
-        return images
-    two_sided = bool((tri_back >= 0).any())
+        sign, mat = python_function(for_precision(facing, s.precision))(front, s.triangle_material[t], tri_back[t])
+        return point_terms(pos, nrm * sign[:, None], mat, s, names, rows)
     sign, _ = python_function(facing)(front, 0, tri_back[t])
     back = (sign < 0)[:, None]
+    front_terms, back_terms = sides
     if mode == "gouraud":
-        front_v, back_v = _both_sides(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), s, point_names,
-                                      rows, two_sided)
         corners = s.triangles[t]
-        w = frags.bary[rows_px, cols_px]
-        for nm in point_names:
-            c = [np.where(back, back_v[nm][corners[:, k]], front_v[nm][corners[:, k]]) for k in range(3)]
-            images[nm][rows_px, cols_px] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *c)
-        return images
-    if mode == "flat":
-        if len(s.face_centroids) != len(s.face_material):
-            raise ValueError("flat shading needs ShadingInputs with face centroids and normals (built for shading='flat')")
-        front_f, back_f = _both_sides(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), s,
-                                      point_names, rows, two_sided)
-        f = s.triangle_face[t]
-        for nm in point_names:
-            images[nm][rows_px, cols_px] = np.where(back, back_f[nm][f], front_f[nm][f])
-        return images
-    raise ValueError(f"unknown shading mode {mode!r}")
+        out = {}
+        for nm in names:
+            c = [np.where(back, back_terms[nm][corners[:, k]], front_terms[nm][corners[:, k]]) for k in range(3)]
+            out[nm] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *c)
+        return out
+    f = s.triangle_face[t]
+    return {nm: np.where(back, back_terms[nm][f], front_terms[nm][f]) for nm in names}
 
 
 def _both_sides(p, n, material, back_rows, s, names, rows, two_sided: bool):
