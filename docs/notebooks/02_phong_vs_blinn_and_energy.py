@@ -81,7 +81,7 @@ def plastic(n):
 # n′ = 4n. (The same figure is `scenes/phong_vs_blinn.toml`.)
 
 # %%
-ns = [1, 5, 10, 25, 50, 100, 250, 500, 1000]
+ns = [1, 10, 100, 1000] if QUICK else [1, 5, 10, 25, 50, 100, 250, 500, 1000]  # quick mode: fewer points
 tiles = [rasterizer.render(sphere(plastic(n), "phong")) for n in ns]
 tiles += [rasterizer.render(sphere(plastic(4 * n), "blinn-phong")) for n in ns]
 show(tiles, [f"Phong {n}" for n in ns] + [f"Blinn {4 * n}" for n in ns], columns=len(ns))

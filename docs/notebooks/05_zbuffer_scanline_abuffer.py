@@ -52,27 +52,29 @@ SCENES = next(p / "scenes" for p in [Path.cwd(), *Path.cwd().parents] if (p / "s
 # %% [markdown]
 # ## The same scene three ways
 #
-# A sphere pushed through a box, both standing on a floor: the sphere and the box
-# interpenetrate, which the scanline engine decides per pixel where they cross.
+# A sphere sunk into the floor and pushed into a box: the surfaces interpenetrate, and where
+# the nearest polygon changes inside a span the scanline engine decides it per pixel
+# (`split_spans`).
 
 # %%
 opaque_scene = rasterizer.scene_from_dict({
     "render": {"width": WIDTH, "height": WIDTH * 2 // 3, "background": [0.05, 0.05, 0.08], "backend": BACKEND},
-    "camera": {"position": [2.5, 2.2, 4.5], "look_at": [0, 0.5, 0], "fov": 40},
+    "camera": {"position": [1.2, 2.0, 4.2], "look_at": [0, 0.6, 0], "fov": 40},
     "ambient": {"color": [0.15, 0.15, 0.15]},
     "lights": [{"type": "point", "position": [3, 5, 4], "color": [1, 1, 1]}],
     "materials": {
         "clay": {"model": "blinn-phong", "ambient": [0.6, 0.3, 0.1], "diffuse": [0.8, 0.4, 0.15],
                  "specular": [0.4, 0.4, 0.4], "shininess": 30},
-        "steel": {"model": "blinn-phong", "ambient": [0.3, 0.35, 0.4], "diffuse": [0.35, 0.4, 0.5],
+        "steel": {"model": "blinn-phong", "ambient": [0.45, 0.5, 0.6], "diffuse": [0.5, 0.58, 0.7],
                   "specular": [0.6, 0.6, 0.6], "shininess": 60},
         "floor": {"model": "lambert", "ambient": [0.4, 0.4, 0.4], "diffuse": [0.5, 0.5, 0.5]},
     },
     "objects": [
         {"name": "floor", "mesh": "plane", "size": 6, "material": "floor"},
-        {"name": "box", "mesh": "cube", "size": 1.2, "material": "steel", "transform": {"translate": [-0.3, 0.6, 0]}},
-        {"name": "sphere", "mesh": "sphere", "subdivisions": 4, "radius": 0.65, "material": "clay",
-         "transform": {"translate": [0.35, 0.75, 0.3]}},
+        {"name": "box", "mesh": "cube", "size": 1.2, "material": "steel",
+         "transform": {"translate": [-0.3, 0.6, -0.3], "rotate": [0, 25, 0]}},
+        {"name": "sphere", "mesh": "sphere", "subdivisions": 4, "radius": 0.6, "material": "clay",
+         "transform": {"translate": [0.35, 0.3, 0.3]}},
     ],
 })
 three = {vis: rasterizer.render(opaque_scene, visibility=vis) for vis in ("zbuffer", "scanline", "abuffer")}

@@ -117,10 +117,10 @@ display(Markdown(section.strip()))
 
 # %%
 size = (64, 48) if QUICK else (320, 240)
-levels = [0, 1, 2, 3] if QUICK else [0, 1, 2, 3, 4, 5]
-repeats = 3 if QUICK else 7
+levels = [0, 1, 3] if QUICK else [0, 1, 2, 3, 4, 5]
+repeats = 2 if QUICK else 7
 reference = rasterizer.render(rasterizer.scene_from_dict(spheres_scene(*size)), visibility="raycast",
-                              samples=4 if QUICK else 6, backend="numpy").rgb
+                              samples=3 if QUICK else 6, backend="numpy").rgb
 
 
 def measure(mode, level):

@@ -14,6 +14,9 @@ What an image may be:
     non-finite values (the depth map's inf where empty) show as black.
   - None: a dark "missing" tile, as a failed sweep job.
 
+Titles are drawn with Pillow's built-in font, which has Latin letters,
+digits and punctuation but no Greek ("alpha = 0.3", not the letter).
+
 Where it goes: in a Jupyter kernel the sheet is displayed inline; with
 `path=` it is also written there as a PNG; outside Jupyter with no
 `path`, it is written to a temporary PNG whose path is printed, so a
