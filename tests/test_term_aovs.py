@@ -13,6 +13,7 @@ against renders with that light alone.
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -327,3 +328,83 @@ def test_lighting_in_chunks_gives_the_same_bits(shading, monkeypatch):
     chunked = render(d)
     for name in ALL_TERMS:
         assert np.array_equal(whole.aov[name], chunked.aov[name]), name
+
+
+def test_term_aovs_load_no_kernel_inside_the_timed_stages():
+    # tests/test_warmup_coverage.py's fresh-process check, with the term AOVs asked for:
+    # the opaque passes then run their fragment kernels and the A-buffer its compositing
+    # once per term, all loaded by the warm-up.
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from tests.test_warmup_coverage import SCRIPT
+
+    call = "shading_precision=precision)"
+    assert SCRIPT.count(call) == 1
+    script = SCRIPT.replace(call, f"shading_precision=precision, aovs={ALL_TERMS + ('diffuse@0',)!r})")
+    cases = [["two_sided", vis, mode, precision] for precision in ("float64", "float32")
+             for vis in ("zbuffer", "scanline") for mode in SHADINGS]
+    cases += [["transparency", "abuffer", mode, "float64"] for mode in SHADINGS]
+    proc = subprocess.run([sys.executable, "-c", script, json.dumps(cases)], cwd=Path(__file__).resolve().parents[1],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == []
+
+
+# --------------------------------------------------------------------------- the command line
+
+
+def test_the_command_line_writes_float_term_files(tmp_path, capsys):
+    from rasterizer.cli import main
+    from rasterizer.image.pfm import read_pfm
+
+    root = Path(__file__).resolve().parents[1]
+    scene = str(root / "scenes" / "lights.toml")  # three lights, Gouraud shading
+    names = ALL_TERMS + ("diffuse@0", "specular@2")
+    out = tmp_path / "lights.npy"
+    assert main(["render", scene, "-o", str(out), "--size", "64x40", "--aov", ",".join(names), "--quiet"]) == 0
+    image = np.load(out)
+    terms = {n: np.load(tmp_path / f"lights.{n}.npy") for n in names}
+    assert all(t.dtype == np.float32 and t.shape == (40, 64, 3) for t in terms.values())
+    # float32 files of float64 values: the sum to float32 rounding.
+    assert np.abs(sum(terms[n].astype(np.float64) for n in ALL_TERMS) - image).max() < 1e-6
+    assert terms["diffuse"].max() > 0.3 and terms["diffuse@0"].max() > 0.1 and terms["specular@2"].max() > 0.01
+    # Beside a PNG the terms are PFM (linear, not clipped or encoded); depth stays a PNG.
+    png = tmp_path / "lights.png"
+    assert main(["render", scene, "-o", str(png), "--size", "64x40", "--aov", "depth,diffuse,specular@2",
+                 "--quiet"]) == 0
+    assert (tmp_path / "lights.depth.png").exists()
+    assert np.array_equal(read_pfm(tmp_path / "lights.diffuse.pfm"), terms["diffuse"])
+    assert np.array_equal(read_pfm(tmp_path / "lights.specular@2.pfm"), terms["specular@2"])
+    assert not (tmp_path / "lights.diffuse.png").exists()
+
+
+def test_the_command_line_names_bad_term_aovs(tmp_path, capsys):
+    from rasterizer.cli import main
+
+    scene = str(Path(__file__).resolve().parents[1] / "scenes" / "lights.toml")
+    out = tmp_path / "o.png"
+    assert main(["render", scene, "-o", str(out), "--aov", "difuse"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown AOV 'difuse' (did you mean 'diffuse'?)" in err and "ambient/diffuse/specular@N" in err
+    assert main(["render", scene, "-o", str(out), "--size", "16x10", "--aov", "diffuse@3"]) == 65
+    err = capsys.readouterr().err
+    assert "AOV 'diffuse@3': the scene has lights 0 to 2" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_the_help_lists_the_terms(capsys):
+    from rasterizer.cli import main
+
+    main(["render", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "emission,ambient,diffuse,specular,fog,background" in help_text and "ambient/diffuse/specular@N" in help_text
+
+
+def test_cli_term_choices_match_the_library():
+    from rasterizer import cli
+    from rasterizer.shading.aov import LIGHT_TERM_NAMES
+
+    assert cli.TERM_CHOICES == TERM_NAMES and cli.LIGHT_TERM_CHOICES == LIGHT_TERM_NAMES

@@ -1,6 +1,6 @@
 """The lighting-term AOVs: the linear image split into the terms of the lighting equation.
 
-`shading.illumination`'s equation (seed 004_*'s Phong reflection model with
+`shading.illumination`'s equation (seed 004_e399e93550d2857a.txt's Phong reflection model with
 its illumination matrix, seed 003_86b2427b9f1716a8.txt's attenuation, spot
 factor and depth cueing, seed 000_6513f72eb49251f1.txt's fog and depth cue):
 
