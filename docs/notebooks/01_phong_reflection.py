@@ -71,25 +71,31 @@ def grey(k):
 # %% [markdown]
 # ## Three terms that add up
 #
-# One orange plastic sphere, then the same sphere with only one of its three coefficients left
-# on (the other two set to zero): the ambient, diffuse and specular contributions. Lighting is
-# linear in the coefficients, so the three images add up to the full one, in linear RGB before
-# the display encoding (the check below compares the arrays).
+# One orange plastic sphere, rendered once with its lighting terms as extra outputs
+# (`render(scene, aovs=("ambient", "diffuse", "specular", ...))`, read back from `Result.aov`):
+# the ambient, diffuse and specular contributions, in linear RGB before the display encoding.
+# With the emission and the background (both zero on the sphere here) they add up to the
+# rendered image exactly; the check below compares the arrays.
+#
+# Lighting is linear in the coefficients, so each term is also what the sphere looks like with
+# the other two coefficients set to zero: the second check renders those three spheres.
 
 # %%
 orange = {"ambient": [0.25, 0.1, 0.03], "diffuse": [0.8, 0.35, 0.1], "specular": grey(0.6), "shininess": 30}
-off = {"ambient": grey(0), "diffuse": grey(0), "specular": grey(0)}
-full = rasterizer.render(sphere(orange, ambient=1.0))
-terms = {}
-for term in ("ambient", "diffuse", "specular"):
-    only = {**orange, **{k: v for k, v in off.items() if k != term}}
-    terms[term] = rasterizer.render(sphere(only, ambient=1.0)).rgb
-
-total = terms["ambient"] + terms["diffuse"] + terms["specular"]
-print("largest |ambient + diffuse + specular - full| =", float(np.abs(total - full.rgb).max()))
+TERMS = ("emission", "ambient", "diffuse", "specular", "background")
+full = rasterizer.render(sphere(orange, ambient=1.0), aovs=TERMS)
+total = sum(full.aov[t] for t in TERMS)
+print("largest |sum of the terms - rendered image| =", float(np.abs(total - full.rgb).max()))
 assert np.allclose(total, full.rgb, rtol=0, atol=1e-12)
-show([terms["ambient"], terms["diffuse"], terms["specular"], total, full],
-     ["ambient", "diffuse", "specular", "sum of the three", "rendered (Phong)"])
+
+off = {"ambient": grey(0), "diffuse": grey(0), "specular": grey(0)}
+for term in ("ambient", "diffuse", "specular"):
+    only = rasterizer.render(sphere({**orange, **{k: v for k, v in off.items() if k != term}}, ambient=1.0))
+    assert np.allclose(only.rgb, full.aov[term], rtol=0, atol=1e-12), term
+print("each term equals the render with the other two coefficients set to zero")
+
+show([full.aov["ambient"], full.aov["diffuse"], full.aov["specular"], total, full],
+     ["ambient", "diffuse", "specular", "sum of the terms", "rendered (Phong)"])
 
 # %% [markdown]
 # ## Diffuse: sweeping kd (seed 000)

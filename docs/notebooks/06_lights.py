@@ -62,6 +62,26 @@ def scene_file(name, **changes):
 
 
 # %% [markdown]
+# ## Each light's share
+#
+# `scenes/lights.toml` has three lights: a red point light with quadratic attenuation, a green
+# directional light and a blue spotlight. Lighting is a sum over lights (seed 003: "if we have
+# more than one point light source … we sum up over all the light sources i"), and the render can
+# return each light's terms on request (`aovs=("diffuse@0", ...)`, the light's index in the
+# scene's `[[lights]]`): here the diffuse and specular light of each, which with the ambient
+# and emission terms add up to the image.
+
+# %%
+lights_scene = scene_file("lights.toml")
+names = [f"{term}@{i}" for i in range(3) for term in ("diffuse", "specular")]
+parts = rasterizer.render(lights_scene, aovs=(*names, "ambient", "emission", "background"))
+per_light = [parts.aov[f"diffuse@{i}"] + parts.aov[f"specular@{i}"] for i in range(3)]
+rest = parts.aov["ambient"] + parts.aov["emission"] + parts.aov["background"]
+assert np.allclose(sum(per_light) + rest, parts.rgb, rtol=0, atol=1e-12)
+show(per_light + [parts], ["light 0: red point", "light 1: green directional", "light 2: blue spot",
+                           "all three (+ ambient)"], columns=2)
+
+# %% [markdown]
 # ## Distance attenuation
 #
 # Light from a point source spreads over a sphere, so physically it falls as $1/d^2$. Seed 000
