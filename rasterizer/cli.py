@@ -63,6 +63,14 @@ def _size_arg(text: str) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
+def _pixel_arg(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*,\s*(\d+)\s*", text)
+    if m is None:
+        raise argparse.ArgumentTypeError(f"expected X,Y pixel coordinates (column, row from the top-left pixel, "
+                                         f"from 0), e.g. 120,80, got {excerpt(text)}")
+    return int(m.group(1)), int(m.group(2))
+
+
 def _positive_int(text: str) -> int:
     try:
         n = int(text)
@@ -217,6 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--exposure", metavar="STOPS", type=_finite_float, help="scale radiance by 2**STOPS before the tone curve")
     r.add_argument("--tone", choices=TONE_CHOICES, help="tone curve (reinhard: x / (1 + x))")
     r.add_argument("--explain", action="store_true", help="print the render plan (what runs, what is skipped and why)")
+    r.add_argument("--explain-pixel", metavar="X,Y", type=_pixel_arg,
+                   help="also print how pixel X,Y (column, row from the top-left pixel) got its colour: its "
+                   "triangle, edge functions, depth, fragments and lighting terms (the image is written as usual)")
     r.add_argument("--no-prune", action="store_true", help="run every lighting term and light (for comparison)")
     r.add_argument("--reference", metavar="REF", type=Path,
                    help="compare with a reference image (.png, .npy, .pfm): print RMSE and PSNR")
@@ -651,6 +662,11 @@ def cmd_render(args) -> int:
     except OutputError as exc:
         _error(str(exc))
         return EX_CANTCREAT
+    explained = None
+    if args.explain_pixel is not None:
+        explained = _explain_pixel(scene, args)
+        if isinstance(explained, int):
+            return explained
 
     # Numba loads here, in the worker too, so the main thread only waits: a
     # signal that landed mid-import of Numba or LLVM in the main thread left
@@ -736,6 +752,8 @@ def cmd_render(args) -> int:
         print(msg, file=sys.stderr)
         if aov_paths:
             print("wrote " + ", ".join(str(p) for p in aov_paths), file=sys.stderr)
+    if explained is not None:
+        _print_explanation(explained, result)
     if reference is not None:
         from rasterizer.image.compare import image_errors
 
@@ -751,6 +769,46 @@ def cmd_render(args) -> int:
             f"PSNR {err['psnr']:.2f} dB, render {float(times.get('render', wall)):.3f} s"
         )
     return EX_OK
+
+
+def _explain_pixel(scene, args):
+    """`rasterizer.explain` of the --explain-pixel pixel (NumPy only, before the
+    render), or the exit code of a pixel outside the image (docs/explain.md)."""
+    x, y = args.explain_pixel
+    width, height = scene.render.width, scene.render.height
+    if x >= width or y >= height:
+        _error(f"--explain-pixel {x},{y} is outside the {width}x{height} image (X in 0..{width - 1}, "
+               f"Y in 0..{height - 1})")
+        return EX_USAGE
+    from rasterizer.explain import explain
+
+    try:
+        return _in_worker(explain, scene, x, y, prune=not args.no_prune)
+    except ValueError as exc:  # a ray-cast scene
+        _error(f"--explain-pixel: {exc}")
+        return EX_USAGE
+
+
+def _print_explanation(explained, result) -> None:
+    """The explanation, then the rendered pixel it explains (stdout)."""
+    import numpy as np
+
+    x, y = explained.x, explained.y
+    rendered = result.rgb[y, x]
+    byte = tuple(int(v) for v in result.to_uint8()[y, x])
+    face = int(result.face[y, x])
+    gap = float(np.abs(np.asarray(explained.rgb_linear) - rendered).max())
+    # The NumPy and Numba backends' exp and pow may round the last bit differently.
+    eps = float(np.finfo(np.float32 if explained.precision == "float32" else np.float64).eps)
+    if explained.face != face or gap > 4 * eps * max(1.0, float(np.abs(rendered).max())):
+        verdict = "DIFFERS from the explanation"
+    elif gap:
+        verdict = f"the same as explained to {gap:.1e} (the backends' exp and pow round differently)"
+    else:
+        verdict = "the same as explained"
+    print(explained)
+    print(f"rendered pixel ({x}, {y}): linear ({', '.join(f'{float(v):.6g}' for v in rendered)}), 8-bit {byte}, "
+          f"face {face}: {verdict}")
 
 
 def cmd_sweep(args) -> int:
