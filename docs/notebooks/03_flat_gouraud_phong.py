@@ -162,8 +162,25 @@ square_scene = scene(square, lamp, material=shiny)
 square_results = {mode: rasterizer.render(square_scene, shading=mode) for mode in ("gouraud", "phong")}
 show(list(square_results.values()), ["Gouraud: no highlight", "Phong: the highlight"])
 
-fig, ax = plt.subplots(figsize=(7, 3))
+# %% [markdown]
+# `rasterizer.explain` follows one pixel through the render: here the centre pixel, once per
+# mode. Gouraud shading lit the triangle's three vertices and interpolated their colours: at each
+# vertex N·H is about 0.86, and 0.86⁸⁰ is nothing. Phong shading lit the pixel itself, where
+# N·H is almost 1.
+
+# %%
 middle = SIZE // 2
+for mode in ("gouraud", "phong"):
+    why = rasterizer.explain(square_scene, middle, middle, shading=mode)
+    shading = why.samples[0].shading
+    print(f"{mode}: lit at {len(shading.points)} point(s)")
+    for point in shading.points:
+        light = point.lights[0]
+        print(f"  {point.where:9s} N.H = {light.n_dot_h:.4f}  specular = {light.specular[0]:.2e}")
+    print(f"  the pixel's specular term: {why.terms['specular'][0]:.2e}, colour {np.round(why.rgb_linear, 4)}")
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 3))
 for mode, result in square_results.items():
     ax.plot(result.rgb[middle, :, 1], label=mode)
 ax.set_xlabel("x (pixels) along the middle row")

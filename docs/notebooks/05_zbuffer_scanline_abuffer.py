@@ -155,6 +155,24 @@ ax.set_ylabel("y (pixels)")
 plt.show()
 
 # %% [markdown]
+# The same pixel through `rasterizer.explain`: each fragment's colour (the surface lit there)
+# and opacity, and its share of the pixel after front-to-back compositing with the over
+# operator: the nearest keeps α of the pixel, the next α(1 − α₀), and so on; what is left goes to
+# the cut (here the background). The shares times the colours add up to the rendered pixel.
+
+# %%
+why = rasterizer.explain(scene, px, py, backend=BACKEND, **size)
+sample = why.samples[0]
+composited = sample.background_weight * np.array(scene.render.background)
+for f in sample.fragments:
+    print(f"{f.role:8s} {f.triangle.object:12s} depth {f.depth:.6f}  alpha {f.alpha:.2f}  "
+          f"colour {np.round(f.shading.rgb, 3)}  share {f.weight:.3f}")
+    composited = composited + f.weight * np.array(f.shading.rgb)
+print(f"background share {sample.background_weight:.3f}")
+print("sum of shares x colours:", np.round(composited, 6), " rendered:", np.round(glass.rgb[py, px], 6))
+assert np.allclose(composited, glass.rgb[py, px], rtol=0, atol=1e-9)
+
+# %% [markdown]
 # ## The over operator
 #
 # Seed 000: $C_{out} = C_{in}(1-\alpha) + C\,\alpha$, applied back to front, or equivalently front
