@@ -339,17 +339,32 @@ def test_the_text_and_markdown_name_what_a_reader_needs():
     assert e._repr_markdown_().startswith("```text\n") and text in e._repr_markdown_()
 
 
-def test_explain_matches_the_term_aovs():
+AOV_CASES = [
+    ("options", {"shading": "phong"}), ("options", {"shading": "gouraud", "samples": 2}),
+    ("options", {"shading": "flat", "shading_precision": "float32"}),
+    ("fog", {"shading": "phong", "width": 160, "height": 60}),  # OpenGL fog: the fog term
+    ("transparency", {"shading": "phong", "width": 96, "height": 64, "samples": 2}),  # A-buffer
+    ("antialias", {"shading": "gouraud", "width": 64, "height": 48}),  # coverage masks
+]
+
+
+@pytest.mark.parametrize("name,overrides", AOV_CASES, ids=[f"{n}-{'-'.join(map(str, o.values()))}"
+                                                          for n, o in AOV_CASES])
+def test_explain_matches_the_term_aovs(name, overrides):
     """explain's terms, the pixel's and per light, equal the term AOVs of the
-    render (`render(..., aovs=TERMS)`) at the pixel, to rounding: both are
-    illuminate with the other terms switched off, summed over the lights and
-    filtered in their own orders."""
+    render (`render(..., aovs=TERMS + per-light names)`) at the pixel, to
+    rounding: both are illuminate with the other terms switched off, summed
+    over the lights, composited and filtered in their own orders."""
     pytest.importorskip("rasterizer.shading.terms", reason="the term AOVs (issue 17, item 2) are not in this tree")
-    scene = options_scene(shading="phong")
-    names = TERMS + tuple(f"{t}@{i}" for i in range(3) for t in ("ambient", "diffuse", "specular"))
-    result = rz.render(scene, aovs=names)
-    for x, y in _pixels(result, 10, seed=7):
-        e = explain(scene, x, y)
+    if name == "options":
+        scene, size = options_scene(**overrides), {}
+    else:
+        scene, size = rz.load_scene(SCENES / f"{name}.toml"), overrides
+    lights = range(len(scene.lights))
+    names = TERMS + tuple(f"{t}@{i}" for i in lights for t in ("ambient", "diffuse", "specular"))
+    result = rz.render(scene, aovs=names, **size)
+    for x, y in _pixels(result, 8, seed=7):
+        e = explain(scene, x, y, **size)
         tol = _term_tolerance(e)
         for name in names:
             np.testing.assert_allclose(e.terms.get(name, (0, 0, 0)), result.aov[name][y, x], rtol=0, atol=tol,
