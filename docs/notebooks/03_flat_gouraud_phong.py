@@ -107,7 +107,7 @@ show(tiles, titles, columns=len(levels))
 row = int(SIZE * 0.42)
 
 
-def perceived(profile, width=3.0, gain=1.5):
+def perceived(profile, width=max(2.0, SIZE / 60), gain=1.5):
     x = np.arange(-int(4 * width), int(4 * width) + 1)
     kernel = np.exp(-0.5 * (x / width) ** 2)
     kernel /= kernel.sum()

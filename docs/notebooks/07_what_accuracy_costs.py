@@ -112,28 +112,41 @@ display(Markdown(section.strip()))
 #
 # The study's spheres scene (`benchmarks/accuracy/study.py`), small, against its ray-cast truth
 # (exact spheres and plane, supersampled), sweeping the tessellation for Gouraud and Phong
-# shading. Times here are this machine's, now (medians of a few runs; in quick mode on the NumPy
-# reference path, whose times are not the Numba path's), so expect noise.
+# shading. Times here are this machine's, now (medians of a few interleaved runs on one thread;
+# in quick mode on the NumPy reference path, whose times are not the Numba path's), so expect
+# some noise.
 
 # %%
 size = (64, 48) if QUICK else (320, 240)
 levels = [0, 1, 3] if QUICK else [0, 1, 2, 3, 4, 5]
-repeats = 2 if QUICK else 7
+repeats = 2 if QUICK else 9
 reference = rasterizer.render(rasterizer.scene_from_dict(spheres_scene(*size)), visibility="raycast",
-                              samples=3 if QUICK else 6, backend="numpy").rgb
+                              samples=3 if QUICK else 4, backend="numpy").rgb
 
 
-def measure(mode, level):
-    scene = rasterizer.scene_from_dict(spheres_scene(*size, level=level))
-    rasterizer.render(scene, shading=mode, backend=BACKEND)  # a warm-up run, not timed
-    times = []
-    for _ in range(repeats):
-        result = rasterizer.render(scene, shading=mode, backend=BACKEND)
-        times.append(result.stats["time"]["render"] * 1e3)
-    return result, float(np.median(times)), image_errors(result.rgb, reference)["rmse"]
+def timed_render(scene, mode):
+    result = rasterizer.render(scene, shading=mode, backend=BACKEND)
+    return result, result.stats["time"]["render"] * 1e3
 
 
-sweep = {mode: [measure(mode, level) for level in levels] for mode in ("flat", "gouraud", "phong")}
+# As the study does: one Numba thread (the machine's other work does not stretch a parallel
+# region), a warm-up run per setting, then the settings timed in turn (interleaved), so a drift
+# of the machine falls on all of them alike; the median of each setting's runs.
+import numba  # noqa: E402
+
+threads = numba.get_num_threads()
+numba.set_num_threads(1)
+settings = [(mode, level) for mode in ("flat", "gouraud", "phong") for level in levels]
+scenes_ = {(m, lv): rasterizer.scene_from_dict(spheres_scene(*size, level=lv)) for m, lv in settings}
+results = {key: timed_render(scenes_[key], key[0])[0] for key in settings}  # warm-up, not timed
+times = {key: [] for key in settings}
+for _ in range(repeats):
+    for key in settings:
+        times[key].append(timed_render(scenes_[key], key[0])[1])
+numba.set_num_threads(threads)
+sweep = {mode: [(results[(mode, lv)], float(np.median(times[(mode, lv)])),
+                 image_errors(results[(mode, lv)].rgb, reference)["rmse"]) for lv in levels]
+         for mode in ("flat", "gouraud", "phong")}
 fig, ax = plt.subplots(figsize=(7, 4.2))
 for mode, points in sweep.items():
     ax.plot([p[1] for p in points], [p[2] for p in points], "o-", label=mode)
@@ -141,7 +154,7 @@ for mode, points in sweep.items():
         ax.annotate(f"{level}", (t, e), fontsize=8, xytext=(3, 3), textcoords="offset points")
 ax.set_xscale("log")
 ax.set_yscale("log")
-ax.set_xlabel(f"render time, ms (median of {repeats}, {BACKEND} backend)")
+ax.set_xlabel(f"render time, ms (median of {repeats}, {BACKEND} backend, 1 thread)")
 ax.set_ylabel("RMSE against the ray-cast truth")
 ax.set_title(f"Live: tessellation level (labels) x shading, {size[0]}x{size[1]}")
 ax.grid(True, which="both", alpha=0.3)
