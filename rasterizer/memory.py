@@ -70,6 +70,11 @@ ABUFFER_SAMPLE_BYTES = 160
 ABUFFER_LAYER_BYTES = 64
 FRAGMENT_BYTES = 320
 TRIANGLE_BYTES = 800
+#: Shadow maps (`passes.light_depth_pass`): per texel of every view, its float64
+#: light depth and the shading inputs' copy; per texel of the one view being
+#: filled, the z-buffer's depth and ids and the window-to-light-depth temporaries.
+SHADOW_TEXEL_BYTES = 16
+SHADOW_FILL_TEXEL_BYTES = 48
 #: What any render holds besides (kernel scratch, small arrays).
 BASE_BYTES = 16 << 20
 
@@ -201,6 +206,18 @@ def uses_abuffer(scene: Scene) -> bool:
     return False
 
 
+def shadow_map_views(scene: Scene) -> int:
+    """The shadow-map views a render of `scene` may fill: 1 or 6 per light
+    that casts shadows (`plan.shadow_projection`), counted before the plan
+    drops lights that reach nothing, so a bound."""
+    if not scene.objects:
+        return 0
+    from rasterizer.plan import shadow_projection
+
+    return sum(shadow_projection(light)[1] for light in scene.lights
+               if (scene.render.shadows if light.shadows is None else light.shadows))
+
+
 def estimate(scene: Scene, aovs=()) -> Estimate:
     """A bound on the bytes `render(scene, aovs=aovs)` allocates (module docstring)."""
     settings = scene.render
@@ -223,6 +240,10 @@ def estimate(scene: Scene, aovs=()) -> Estimate:
     if uses_abuffer(scene):
         parts["A-buffer"] = samples * (ABUFFER_SAMPLE_BYTES + ABUFFER_LAYER_BYTES * settings.layers
                                        + (ABUFFER_TERM_LAYER_BYTES * (settings.layers + 1) if terms else 0))
+    shadow_views = shadow_map_views(scene)
+    if shadow_views:
+        texels = settings.shadow_map_size ** 2
+        parts["shadow maps"] = shadow_views * texels * SHADOW_TEXEL_BYTES + texels * SHADOW_FILL_TEXEL_BYTES
     ordered = tuple(sorted(parts.items(), key=lambda kv: -kv[1]))
     return Estimate(total=BASE_BYTES + sum(parts.values()), parts=ordered, triangles=triangles, samples=samples)
 

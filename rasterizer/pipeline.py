@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 from rasterizer.frontend.screen import scene_screen_triangles
-from rasterizer.passes import prepare
+from rasterizer.passes import light_depth_pass, prepare
 from rasterizer.passes.frame import STAGES, Frame, Progress, StageClock
 from rasterizer.plan import fit_clip_planes
 from rasterizer.result import Result
@@ -24,7 +24,8 @@ from rasterizer.scene.schema import Scene
 from rasterizer.shading.aov import aov_names, check_light_terms
 
 _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "backend", "background", "layers", "coverage",
-                     "two_sided", "viewer", "shading_precision"}
+                     "two_sided", "viewer", "shading_precision", "shadows", "shadow_map_size", "shadow_bias",
+                     "shadow_slope_bias", "shadow_pcf"}
 
 
 def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, max_memory=None,
@@ -59,6 +60,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     prepare.load_kernels(frame)
     visibility = frame.visibility_pass
     with frame.stage("visibility"):
+        light_depth_pass.run(frame)  # depth from each light that casts shadows, when the plan lists any
         visibility.find_visible(frame)
     with frame.stage("shade"):
         visibility.shade(frame)
@@ -125,6 +127,7 @@ def planned_kernels(scene: Scene, render_plan, aovs=()) -> tuple[str, ...]:
     chosen = VISIBILITY_PASSES[render_plan.visibility]
     fused = chosen.fuses(settings.backend, aov_names(aovs))
     kernels = chosen.kernels(settings.shading, render_plan.variant, fused, settings.shading_precision)
+    kernels = light_depth_pass.kernels(render_plan, settings.backend) + kernels
     if settings.backend != "numba" or not kernels:
         return ()
     return ("front end (transform, setup, view space)",) + tuple(k.name for k in kernels)

@@ -73,6 +73,37 @@ class LightPlan:
     spot: bool
 
 
+#: A spot whose cone is wider than this (half-angle, degrees) gets a cube map:
+#: one perspective map would spend most of its texels near its edges.
+SPOT_SINGLE_VIEW_MAX_CUTOFF = 60.0
+
+
+@dataclass(frozen=True)
+class ShadowPlan:
+    """One light's shadow pass (`passes.light_depth_pass`): depth from the light."""
+
+    light: int  # index in scene.lights
+    type: str  # the light's type
+    projection: str  # "perspective" (a spot), "orthographic" (directional) or "cube" (six views)
+    views: int  # depth maps rendered: 1, or 6 for a cube map
+    size: int  # texels per side of each map
+    pcf: int  # percentage-closer filter radius in texels (0: hard)
+
+    @property
+    def texels(self) -> int:
+        return self.views * self.size * self.size
+
+    def describe(self) -> str:
+        """`rasterizer plan`'s line: the maps and their estimated cost (the
+        texels filled, and every triangle set up once per view: about one
+        camera-sized visibility pass per Mtexel of a 1080p frame's 2 Mpixels)."""
+        maps = f"{self.views} x {self.size}x{self.size}" if self.views > 1 else f"{self.size}x{self.size}"
+        cost = f"{self.texels / 1e6:.2f} Mtexels, every triangle set up {self.views}x"
+        taps = (2 * self.pcf + 1) ** 2
+        lookup = f"{taps} taps per lit point (PCF radius {self.pcf})" if self.pcf else "1 tap per lit point"
+        return f"shadow pass, light {self.light} ({self.type}): {self.projection} depth map {maps} ({cost}); {lookup}"
+
+
 @dataclass(frozen=True)
 class RenderPlan:
     visibility: str
@@ -87,6 +118,7 @@ class RenderPlan:
     variant: int = ALL_TERMS  # shading kernel variant bits (`shading.variants`)
     options: tuple[str, ...] = ()  # scene-wide lighting options that run (fog, two-sided, viewer)
     shading_precision: str = "float64"  # the float type of the lighting kernels (`shading.float32`)
+    shadows: tuple[ShadowPlan, ...] = ()  # the lights that cast shadows, kept ones only
 
     @property
     def kept_lights(self) -> tuple[int, ...]:
@@ -129,6 +161,11 @@ class RenderPlan:
                 lines.append(f"light {lp.index} ({lp.type}): kept" + (f", with {' and '.join(extras)}" if extras else ""))
             else:
                 lines.append(f"light {lp.index} ({lp.type}): dropped, {lp.why}")
+        for sp in self.shadows:
+            if self.visibility == "raycast":
+                lines.append(f"shadow rays, light {sp.light} ({sp.type}): one per shaded sample (ray cast, no map)")
+            else:
+                lines.append(sp.describe())
         if not self.pruned:
             lines.append("pruning off (--no-prune): every term and light runs")
         for w in self.warnings:
@@ -347,6 +384,7 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         options.append("two-sided lighting")
     if settings.viewer != "local":
         options.append(f"{settings.viewer} viewer")
+    shadows = shadow_plans(scene, light_plans)
     return RenderPlan(
         visibility=visibility,
         visibility_reason=reason,
@@ -357,10 +395,40 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         lights=tuple(light_plans),
         warnings=tuple(warnings),
         pruned=prune,
-        variant=_variant(mat_plans, materials, light_plans, scene) if prune else ALL_TERMS,
+        variant=(_variant(mat_plans, materials, light_plans, scene) | (vr.SHADOWS if shadows else 0)
+                 if prune else ALL_TERMS),
         options=tuple(options),
         shading_precision=settings.shading_precision,
+        shadows=shadows,
     )
+
+
+def shadow_projection(light: Light) -> tuple[str, int]:
+    """(projection, views) of a light's shadow map (`shadow_plans`)."""
+    if light.type == "directional":
+        return "orthographic", 1
+    if light.type == "spot" and light.cutoff <= SPOT_SINGLE_VIEW_MAX_CUTOFF:
+        return "perspective", 1
+    return "cube", 6
+
+
+def shadow_plans(scene: Scene, light_plans) -> tuple[ShadowPlan, ...]:
+    """The kept lights that cast shadows (a light's `shadows` key, else
+    `[render] shadows`), each with its map: a spot with a cone of at most
+    SPOT_SINGLE_VIEW_MAX_CUTOFF degrees one perspective view, a directional
+    light one orthographic view, a point light (or a wider spot) a cube
+    map of six 90-degree views. A light that lights nothing (the plan
+    dropped it) renders no map: only what the scene asks for runs."""
+    settings = scene.render
+    out = []
+    for lp in light_plans:
+        light = scene.lights[lp.index]
+        casts = settings.shadows if light.shadows is None else light.shadows
+        if not (casts and lp.kept) or not scene.objects:
+            continue
+        projection, views = shadow_projection(light)
+        out.append(ShadowPlan(lp.index, light.type, projection, views, settings.shadow_map_size, settings.shadow_pcf))
+    return tuple(out)
 
 
 def _variant(mat_plans, materials, light_plans, scene: Scene) -> int:

@@ -112,6 +112,23 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     return time.perf_counter() - start
 
 
+def warm_shadow_maps() -> float:
+    """Seconds to compile or load the shadow passes' kernels
+    (`passes.light_depth_pass.KERNELS`: the z-buffer fill, which a scanline
+    or A-buffer render does not load otherwise); 0 once loaded."""
+    if "shadow maps" in _done:
+        return 0.0
+    from rasterizer.passes.light_depth_pass import KERNELS
+
+    start = time.perf_counter()
+    warm_front_end()
+    with _loading():
+        for kernel in KERNELS:
+            kernel.load()
+    _done.add("shadow maps")
+    return time.perf_counter() - start
+
+
 def warm_encode() -> float:
     """Seconds to compile or load the 8-bit encode kernel (`image.uint8_table`); 0 once loaded."""
     if "encode" in _done:

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rasterizer.shading.float32 import float32_twin
-from rasterizer.shading.bundles import Lighting
+from rasterizer.shading.bundles import Lighting, no_shadows
 from rasterizer.shading.lighting_kernels import B_B, B_G, B_NX, B_PX, B_R, BATCH_ROWS, CHUNK, N_SCRATCH, light_points
 from rasterizer.scene.schema import Fog, Light, Material, RenderSettings
 from rasterizer.shading import variants as vr
@@ -90,7 +90,7 @@ def test_batch_lighting_is_illuminate_point_by_point(mats, lts, env, variant, n,
         for row, values in enumerate(args):
             points[B_PX + row, :n] = values
         want = [np.full(n, np.nan, dtype) for _ in range(3)]
-        batch(n, points, m, Lighting(table, light_rows, ga, e), variant, np.zeros((N_SCRATCH, CHUNK), dtype))
+        batch(n, points, m, Lighting(table, light_rows, ga, e, *no_shadows(dtype)), variant, np.zeros((N_SCRATCH, CHUNK), dtype))
         scalar(n, *args, table, m, light_rows, ga, e, variant, *want)
         np.testing.assert_array_equal(points[B_PX:B_NX + 3, :n], np.array(args))  # positions and normals are read only
         got = [points[B_R, :n], points[B_G, :n], points[B_B, :n]]

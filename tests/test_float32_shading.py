@@ -105,8 +105,11 @@ lights = np.zeros((1, LIGHT_COLUMNS), f)
 env = np.zeros(ENV_COLUMNS, f)
 # A run-time variant (every kernel takes it so): every term's code is compiled.
 f32.float32_twin(illuminate)(f(0), f(0), f(-1), f(0), f(0), f(1), mats, 0, lights, f(0.1), f(0.1), f(0.1), env, 1023)
-from rasterizer.shading.bundles import Lighting
-lighting = Lighting(mats, lights, np.zeros(3, f), env)
+# With per-light shadow factors (`shadow`), as the ray cast's shadow rays pass them.
+f32.float32_twin(illuminate)(f(0), f(0), f(-1), f(0), f(0), f(1), mats, 0, lights, f(0.1), f(0.1), f(0.1), env, 2047,
+                             np.ones(1, f))
+from rasterizer.shading.bundles import Lighting, no_shadows
+lighting = Lighting(mats, lights, np.zeros(3, f), env, *no_shadows(f))
 # The batched drivers (Gouraud's per-vertex lighting, the Phong passes' batches).
 buffers = f32.float32_twin(k.batch_buffers)()
 # A pixel's surface point, from float64 barycentrics (the resolve's).

@@ -51,6 +51,7 @@ def wrap(fn, label):
 
 warmup.warm_front_end = wrap(warmup.warm_front_end, "warm_front_end")
 warmup.warm_up = wrap(warmup.warm_up, "warm_up")
+warmup.warm_shadow_maps = wrap(warmup.warm_shadow_maps, "warm_shadow_maps")
 for case in json.loads(sys.argv[1]):
     name, visibility, shading, precision = case
     scene = rz.load_scene(f"scenes/{name}.toml")
@@ -63,6 +64,8 @@ print(json.dumps(leaks))
 CASES = [[name, vis, mode, precision] for precision in ("float64", "float32") for name in ("teapot", "two_sided")
          for vis in ("zbuffer", "scanline") for mode in ("phong", "gouraud", "flat")]
 CASES += [["transparency", "abuffer", "phong", precision] for precision in ("float64", "float32")]
+# Shadow maps (the z-buffer fill from each light, which the scanline path does not load otherwise).
+CASES += [["shadows", vis, mode, "float64"] for vis in ("zbuffer", "scanline") for mode in ("phong", "gouraud")]
 
 
 def test_no_kernel_is_loaded_or_compiled_inside_the_timed_stages():

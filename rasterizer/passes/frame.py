@@ -67,6 +67,8 @@ class Frame:
     # plan
     plan: Any = None  # rasterizer.plan.RenderPlan
     visibility_pass: Any = None  # the pass the plan chose (`passes.VISIBILITY_PASSES`)
+    # shadow passes (`passes.light_depth_pass`): one LightMaps per light that casts shadows
+    shadow_maps: Any = None
     # visibility and shading
     visible: Any = None  # what the visibility pass hands its shading step (pass-specific)
     inputs: Any = None  # shading.shade.ShadingInputs

@@ -64,8 +64,11 @@ def planned_materials(materials, render_plan):
 
 
 def frame_shading_inputs(frame) -> ShadingInputs:
-    """`shading_inputs` of a frame whose pack, camera and plan are done."""
-    return shading_inputs(frame.scene, frame.packed, frame.matrices.view_from_world, frame.plan)
+    """`shading_inputs` of a frame whose pack, camera and plan are done
+    (with its shadow maps, when the shadow passes made any)."""
+    from rasterizer.passes.light_depth_pass import with_shadows
+
+    return with_shadows(shading_inputs(frame.scene, frame.packed, frame.matrices.view_from_world, frame.plan), frame)
 
 
 def frame_terms(frame, frags) -> None:

@@ -69,6 +69,10 @@ def choose(frame) -> None:
 def load_kernels(frame) -> None:
     """Compile (or load) just the Numba kernels the chosen pass will run, timed
     apart from every stage (`stats["time"]["compile"]`)."""
+    from rasterizer.passes import light_depth_pass
+
+    if light_depth_pass.kernels(frame.plan, frame.backend):  # the shadow passes' fill, when the plan lists any
+        frame.stats["time"]["compile"] = frame.stats["time"].get("compile", 0.0) + warmup.warm_shadow_maps()
     chosen, settings = frame.visibility_pass, frame.settings
     fused = chosen.fuses(frame.backend, frame.aovs)
     if frame.backend != "numba" or not chosen.kernels(settings.shading, frame.plan.variant, fused,

@@ -39,7 +39,7 @@ class RaycastPass(VisibilityPass):
         if hit.any():
             rgb[hit] = shade_points(
                 np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(hits.n_view[hit]),
-                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy",
+                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy", shadow=_shadow_rays(frame, hits.p_view[hit]),
             )
         frame.rgb = rgb
         from rasterizer.shading.aov import term_names
@@ -80,3 +80,19 @@ class RaycastPass(VisibilityPass):
         settings, hits = frame.settings, frame.visible
         return {"visibility": "raycast", "rays": int(len(hits.obj)), "points_lit": int((hits.obj >= 0).sum()),
                 "pixels": settings.width * settings.height, "samples_per_pixel": settings.samples ** 2}
+
+
+def _shadow_rays(frame, p_view):
+    """(kept lights, N) shares of each light reaching each hit point: a
+    shadow ray per point for every light the plan says casts shadows
+    (`visibility.raycast.light_reaches`), 1 for the others; None when none does."""
+    if not frame.plan.shadows:
+        return None
+    from rasterizer.visibility.raycast import light_reaches
+
+    kept = list(frame.plan.kept_lights)
+    shadow = np.ones((len(kept), len(p_view)))
+    for sp in frame.plan.shadows:
+        shadow[kept.index(sp.light)] = light_reaches(frame.scene, frame.matrices.view_from_world, p_view,
+                                                     frame.scene.lights[sp.light])
+    return shadow

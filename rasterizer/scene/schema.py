@@ -45,6 +45,9 @@ FOG_MODES = ("linear", "exp", "exp2")  # OpenGL's GL_FOG_MODE
 FOG_APPLY = ("blend", "cue")  # OpenGL fog / seed 000 and 003 depth cueing
 DISTRIBUTIONS = ("ggx", "beckmann")  # Cook-Torrance microfacet distribution D
 SPECULAR_WEIGHTS = ("constant", "fresnel")  # seed 003's W(theta): ks, or Schlick with F0 = ks
+#: Shadow-map sides a scene may ask for, and the largest percentage-closer filter radius.
+SHADOW_MAP_MIN, SHADOW_MAP_MAX = 16, 8192
+SHADOW_PCF_MAX = 4
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,15 @@ class RenderSettings:
     two_sided: bool = False  # OpenGL's GL_LIGHT_MODEL_TWO_SIDE: back faces lit with -N
     viewer: str = "local"  # one of VIEWERS; infinite: V = (0, 0, 1) in view space
     shading_precision: str = "float64"  # one of SHADING_PRECISIONS (`shading.float32`)
+    # Shadows (docs/scene-format.md, "Shadows"; rasterizer/passes/light_depth_pass.py): whether every
+    # light casts them (a light's own `shadows` key overrides), the depth map's side in texels, the
+    # depth bias in texels (constant and times tan of the light's incidence angle), and the
+    # percentage-closer filter's radius in texels (0: one tap, hard; r: (2r + 1)^2 taps).
+    shadows: bool = False
+    shadow_map_size: int = 1024  # SHADOW_MAP_MIN .. SHADOW_MAP_MAX
+    shadow_bias: float = 1.0  # >= 0, texels
+    shadow_slope_bias: float = 1.0  # >= 0, texels per unit of tan(incidence)
+    shadow_pcf: int = 0  # 0 .. SHADOW_PCF_MAX
 
 
 @dataclass(frozen=True)
@@ -119,6 +131,8 @@ class Light:
     # Spot: an optional smooth edge; full strength inside inner_cutoff,
     # smoothstep to 0 at cutoff (degrees, inner_cutoff < cutoff <= 90).
     inner_cutoff: float | None = None
+    # Whether it casts shadows; None: as `[render] shadows` says.
+    shadows: bool | None = None
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,10 @@ carry everything a shading kernel reads:
   Vertices        per vertex, view space, in the shading precision: position
                   and normal;
   Lighting        what the lighting equation reads: the material table, the
-                  light table (view space), the global ambient colour and the
-                  scene-wide environment row (viewer, fog), in the shading
-                  precision (`shading.tables`);
+                  light table (view space), the global ambient colour, the
+                  scene-wide environment row (viewer, fog) and the shadow
+                  maps with their views (`shading.shadow_lookup`), in the
+                  shading precision (`shading.tables`);
   Options         per render: the background colour and whether the depth
                   buffer already holds the fill's depths.
 
@@ -59,11 +60,22 @@ class Lighting(NamedTuple):
     lights: np.ndarray  # (L, LIGHT_COLUMNS), view space
     ambient: np.ndarray  # (3,) global ambient colour
     environment: np.ndarray  # (ENV_COLUMNS,)
+    # Shadows (`shading.shadow_lookup`): one row per light view, and its
+    # depth map; (0, SHADOW_COLUMNS) and (0, 1, 1) when no light casts any.
+    shadow_views: np.ndarray  # (S, SHADOW_COLUMNS), camera view space
+    shadow_maps: np.ndarray  # (S, N, N) light depth per texel, inf where empty
 
 
 class Options(NamedTuple):
     background: np.ndarray  # (3,) float64
     depth_known: bool  # the depth buffer already holds the fill's depths
+
+
+def no_shadows(dtype) -> tuple[np.ndarray, np.ndarray]:
+    """`Lighting`'s (shadow_views, shadow_maps) when no light casts shadows, in the lighting's float type."""
+    from rasterizer.shading.shadow_lookup import SHADOW_COLUMNS
+
+    return np.zeros((0, SHADOW_COLUMNS), dtype=dtype), np.zeros((0, 1, 1), dtype=dtype)
 
 
 def screen_geometry(screen) -> ScreenGeometry:

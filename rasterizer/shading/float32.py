@@ -44,7 +44,7 @@ import types
 import numpy as np
 
 LIGHTING_MODULES = ("rasterizer.shading.illumination", "rasterizer.shading.models", "rasterizer.shading.fog",
-                    "rasterizer.shading.lighting_kernels")
+                    "rasterizer.shading.lighting_kernels", "rasterizer.shading.shadow_lookup")
 DRIVER_MODULES = ("rasterizer.shading.shade_kernels",)
 PRECISIONS = ("float64", "float32")
 SUFFIX = "_float32"

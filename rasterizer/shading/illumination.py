@@ -5,7 +5,7 @@ model with its 3x3 illumination matrix (separate ambient, diffuse and
 specular colours per light) and seed 003's attenuation and spot factor:
 
   I = emission + ka Ia_global
-      + sum_i att_i spot_i (ka Ia_i + cue (kd Id_i max(N.L, 0) + W Is_i spec_i))
+      + sum_i att_i spot_i (ka Ia_i + cue sh_i (kd Id_i max(N.L, 0) + W Is_i spec_i))
 
   att_i  = 1 / (a0 + a1 d + a2 d^2)  for point and spot lights, 1 for
            directional ones (seed 003 "f_radatten"); the denominator is
@@ -20,6 +20,11 @@ specular colours per light) and seed 003's attenuation and spot factor:
            by Schlick with F0 = ks (`"fresnel"`, theta the angle of N and L).
   cue    = the fog factor f(d) with `[fog] apply = "cue"` (seed 000's depth
            cueing: diffuse and specular only), else 1.
+  sh_i   = the share of light i that reaches the point (seed 001, "Shadows":
+           `shading.shadow_lookup`'s depth-map test, or a shadow ray), 1
+           for a light that casts no shadows; it multiplies kd Id_i max(N.L, 0)
+           and the specular term, not ka Ia_i: the light's ambient part is
+           not shadowed (OpenGL's ambient is light scattered everywhere).
 
 With `[fog] apply = "blend"`, OpenGL's fog then blends the whole colour:
 I' = f I + (1 - f) fog_color (`shading.fog`; d = |p_view|).
@@ -84,12 +89,17 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
 
 
 @jit
-def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, variant=vr.ALL):
+def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, variant=vr.ALL, shadow=None):
     """Linear RGB radiance leaving view-space point p with normal n toward the
     eye, with the scene-wide options of `env` (`tables.environment_table`).
 
     `variant` (`shading.variants`) names the terms evaluated; the others are
-    skipped (a branch on a value fixed for the whole render)."""
+    skipped (a branch on a value fixed for the whole render). `shadow`: None
+    (nothing is shadowed), or per light the share of it that reaches p,
+    `shadow[i]` (a number, or an array beside the points; `shading.shadow_lookup`
+    or a shadow ray): it multiplies light i's diffuse and specular terms,
+    not its ambient term (OpenGL's ambient is not shadowed), with the
+    SHADOWS variant bit (1 for a light that casts none: the same bits)."""
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
@@ -185,6 +195,13 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
 
         n_dot_l = nx * lx + ny * ly + nz * lz
         diff = md.lambert(n_dot_l)
+        # Shadows scale the light's diffuse and specular terms (seed 001, "Shadows").
+        shadowed = False
+        sh = px * 0.0 + 1.0
+        if shadow is not None:
+            if variant & vr.SHADOWS:
+                shadowed = True
+                sh = shadow[i]
         if variant & vr.SPECULAR:
             if model == md.PHONG or model == md.PHONG_NORMALIZED:
                 spec = md.phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
@@ -197,6 +214,8 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
                     spec = spec * md.phong_normalization(shininess) * diff
                 elif model == md.BLINN_PHONG_NORMALIZED:
                     spec = spec * md.blinn_phong_normalization(shininess) * diff
+            if shadowed:
+                spec = spec * sh
 
             if variant & vr.COOK_TORRANCE and model == md.COOK_TORRANCE:
                 hx, hy, hz = lx + vx, ly + vy, lz + vz
@@ -207,6 +226,8 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
                     lobe = md.beckmann_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
                 else:
                     lobe = md.ggx_smith_lobe(n_dot_l, n_dot_v, n_dot_h, alpha)
+                if shadowed:
+                    lobe = lobe * sh
                 w = md.schlick_weight(v_dot_h)
                 sr = (f0_r + (1.0 - f0_r) * w) * lobe
                 sg = (f0_g + (1.0 - f0_g) * w) * lobe
@@ -222,6 +243,8 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
             sg = px * 0.0
             sb = px * 0.0
 
+        if shadowed:
+            diff = diff * sh  # after the normalized lobes took the unshadowed diff
         # Each pruned term is an exact zero in the full sum, so dropping it
         # from the sum leaves the same bits: (A + B) + 0 == A + B.
         lit_r = cue * (kd_r * diff * lights[i, tb.L_DIFFUSE])

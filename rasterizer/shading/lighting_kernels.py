@@ -35,6 +35,7 @@ import numpy as np
 from rasterizer.jit import jit
 from rasterizer.shading import fog as fg
 from rasterizer.shading import models as md
+from rasterizer.shading import shadow_lookup as sl
 from rasterizer.shading import tables as tb
 from rasterizer.shading import variants as vr
 from rasterizer.shading.illumination import ATTENUATION_FLOOR
@@ -53,7 +54,8 @@ BATCH_ROWS = 9
 NX, NY, NZ, VX, VY, VZ, NDV, FOG, CUE = range(9)
 LX, LY, LZ, DL, ATT, NDL, DIFF, BASE, SPEC, HX, HY, HZ, OUT = range(9, 22)
 SUM_R, SUM_G, SUM_B = range(22, 25)
-N_SCRATCH = 25
+SHADOW = 25  # the current light's shadow factor (`shading.shadow_lookup`)
+N_SCRATCH = 26
 
 
 @jit
@@ -194,6 +196,15 @@ def light_points(n, batch, m, lighting, variant, scratch):
             _phong_family_pass(n, model, shininess, variant, s)
         if specular and cook_torrance:
             _cook_torrance_pass(n, alpha, beckmann, s)
+        if variant & vr.SHADOWS and lights[i, tb.L_SHADOW_VIEWS] > 0.0:
+            # The light's diffuse and specular terms times its shadow
+            # factor, after the normalized lobes took the unshadowed DIFF.
+            _shadow_pass(n, px, py, pz, lighting, i, s)
+            for k in range(n):
+                s[DIFF, k] = s[DIFF, k] * s[SHADOW, k]
+            if specular:
+                for k in range(n):
+                    s[SPEC, k] = s[SPEC, k] * s[SHADOW, k]
 
         # The light's sum, in illuminate's order: diffuse, ambient, specular,
         # one pass per term through the SUM rows (the same operations on the
@@ -274,6 +285,14 @@ def _light_pass(n, px, py, pz, lights, i, variant, s):
                 ramp = md.clamp01((cos_s - cos_cut) / (cos_inner - cos_cut))
                 att = att * (ramp * ramp * (3.0 - 2.0 * ramp))
             s[ATT, k] = att
+
+
+@jit
+def _shadow_pass(n, px, py, pz, lighting, i, s):
+    """SHADOW = `shadow_lookup.shadow_factor` of light i at every point (N.L from NDL)."""
+    lights, views, maps = lighting.lights, lighting.shadow_views, lighting.shadow_maps
+    for k in range(n):
+        s[SHADOW, k] = sl.shadow_factor(px[k], py[k], pz[k], s[NDL, k], lights, i, views, maps)
 
 
 @jit

@@ -34,11 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from rasterizer.jit import python_function
-from rasterizer.shading.bundles import Lighting, Options, Triangles, Vertices, screen_geometry
+from rasterizer.shading.bundles import Lighting, Options, Triangles, Vertices, no_shadows, screen_geometry
 from rasterizer.shading.float32 import for_precision, shading_dtype
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
+from rasterizer.shading.variants import SHADOWS as SHADOWS_BIT
 from rasterizer.visibility.edges import mix3
 from rasterizer.visibility.fragments import Fragments
 
@@ -84,6 +85,10 @@ class ShadingInputs:
     # The float type of the lighting (`shading.float32`); the view-space
     # geometry and the tables above are in it (`in_precision`).
     precision: str = "float64"
+    # Shadow maps and their views (`shading.shadow_lookup`), for the lights
+    # whose light-table row names them; None: no light casts shadows.
+    shadow_views: np.ndarray | None = None  # (S, SHADOW_COLUMNS)
+    shadow_maps: np.ndarray | None = None  # (S, N, N)
 
     @property
     def dtype(self):
@@ -110,7 +115,7 @@ class ShadingInputs:
             self, precision=precision, positions=cast(self.positions), normals=cast(self.normals),
             face_centroids=cast(self.face_centroids), face_normals=cast(self.face_normals),
             materials=cast(self.materials), lights=cast(self.lights), global_ambient=cast(self.global_ambient),
-            environment=cast(self.env()),
+            environment=cast(self.env()), shadow_views=cast(self.shadow_views), shadow_maps=cast(self.shadow_maps),
         )
 
     def kernel_bundles(self) -> tuple[Triangles, Vertices, Lighting]:
@@ -121,7 +126,25 @@ class ShadingInputs:
 
     def lighting_bundle(self) -> Lighting:
         """What the lighting equation reads, in the lighting precision."""
-        return Lighting(self.materials, self.lights, self.ambient(), self.env())
+        views, maps = self.shadows()
+        return Lighting(self.materials, self.lights, self.ambient(), self.env(), views, maps)
+
+    def shadows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(shadow views, shadow maps) in the lighting precision; empty when there are none."""
+        if self.shadow_views is None:
+            return no_shadows(self.dtype)
+        return (np.ascontiguousarray(self.shadow_views, dtype=self.dtype),
+                np.ascontiguousarray(self.shadow_maps, dtype=self.dtype))
+
+    def shadow_factors(self, p: np.ndarray, n: np.ndarray):
+        """The NumPy path's per-light shadow factors at view-space points p
+        with normals n (`shadow_lookup.light_shadow_factors`), or None."""
+        if self.shadow_views is None or not self.variant & SHADOWS_BIT:
+            return None
+        from rasterizer.shading.shadow_lookup import light_shadow_factors
+
+        views, maps = self.shadows()
+        return light_shadow_factors(p[:, 0], p[:, 1], p[:, 2], n[:, 0], n[:, 1], n[:, 2], self.lights, views, maps)
 
     def back_rows(self, which: str) -> np.ndarray:
         """Back material rows of 'triangle', 'face' or 'vertex'; -1 (one-sided) when not given."""
@@ -251,8 +274,12 @@ def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backen
     return shade_points(p, np.ascontiguousarray(-n), back_material, s, backend)
 
 
-def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingInputs, backend: str) -> np.ndarray:
-    """Radiance (N, 3) float64 at N view-space points, lit in `s.precision`."""
+def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingInputs, backend: str,
+                 shadow: np.ndarray | None = None) -> np.ndarray:
+    """Radiance (N, 3) float64 at N view-space points, lit in `s.precision`.
+    `shadow`: (L, N) shares of each light reaching each point, given by the
+    caller (the ray cast's shadow rays); else from the inputs' shadow maps
+    when there are any."""
     out = np.empty((len(p), 3), dtype=np.float64)
     ga = s.ambient()
     env = s.env()
@@ -264,10 +291,15 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
         for_precision(k.light_points_in_parallel, s.precision)(p, n, material, s.lighting_bundle(), out, s.variant)
         return out
     _illuminate = _numpy_body(illuminate, s.precision)
+    if shadow is None:
+        shadow = s.shadow_factors(p, n)
+    else:
+        shadow = np.ascontiguousarray(shadow, dtype=s.dtype)
     for m in np.unique(material):
         sel = material == m
         q, v = p[sel], n[sel]
-        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant)
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant,
+                          None if shadow is None else shadow[:, sel])
         out[sel] = np.stack(rgb, axis=1)
     return out
 
@@ -286,10 +318,12 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     sign, mat = _numpy_body(facing, s.precision)(front[rows, cols], s.triangle_material[t], tri_back[t])
     nrm = nrm * sign[:, None]
     _illuminate = _numpy_body(illuminate, s.precision)
+    shadow = s.shadow_factors(pos, nrm)
     for m in np.unique(mat):
         sel = mat == m
         q, v = pos[sel], nrm[sel]
-        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant)
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant,
+                          None if shadow is None else shadow[:, sel])
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)
 
 

@@ -32,7 +32,10 @@ MATERIAL_COLUMNS = 21
 # Light table columns.
 L_TYPE, L_POSITION, L_DIRECTION, L_AMBIENT, L_DIFFUSE, L_SPECULAR = 0, 1, 4, 7, 10, 13
 L_ATTENUATION, L_COS_CUTOFF, L_EXPONENT, L_COS_INNER = 16, 19, 20, 21
-LIGHT_COLUMNS = 22
+# Shadows (`shading.shadow_lookup`): the light's first row in the shadow-view
+# table and how many views it has (1, or 6 for a cube map; 0: it casts none).
+L_SHADOW, L_SHADOW_VIEWS = 22, 23
+LIGHT_COLUMNS = 24
 POINT, DIRECTIONAL, SPOT = 0, 1, 2
 LIGHT_TAGS = {"point": POINT, "directional": DIRECTIONAL, "spot": SPOT}
 
@@ -66,9 +69,15 @@ def material_table(materials: list[Material]) -> np.ndarray:
     return table
 
 
-def light_table(lights: tuple[Light, ...], view_from_world: np.ndarray) -> np.ndarray:
+def light_table(lights: tuple[Light, ...], view_from_world: np.ndarray, shadow_views=None) -> np.ndarray:
+    """One row per light, view space. `shadow_views[i]`: (first row, count)
+    of light i's views in the shadow-view table, or None where it casts no
+    shadows (`shading.shadow_lookup`); None for all: no light does."""
     table = np.zeros((len(lights), LIGHT_COLUMNS))
+    table[:, L_SHADOW] = -1.0
     for i, light in enumerate(lights):
+        if shadow_views is not None and shadow_views[i] is not None:
+            table[i, L_SHADOW], table[i, L_SHADOW_VIEWS] = shadow_views[i]
         table[i, L_TYPE] = LIGHT_TAGS[light.type]
         if light.position is not None:
             table[i, L_POSITION : L_POSITION + 3] = apply_points(view_from_world, np.array([light.position]))[0]

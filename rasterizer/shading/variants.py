@@ -27,7 +27,8 @@ FOG = 1 << 6  # fog or depth cueing
 COOK_TORRANCE = 1 << 7  # a Cook-Torrance material
 NORMALIZED = 1 << 8  # a normalized Phong / Blinn-Phong material
 FRESNEL_WEIGHT = 1 << 9  # seed 003's W(theta) specular weight
-ALL = (1 << 10) - 1
+SHADOWS = 1 << 10  # some light casts shadows (`shading.shadow_lookup`)
+ALL = (1 << 11) - 1
 
 NAMES = {
     EMISSION: "emission",
@@ -40,6 +41,7 @@ NAMES = {
     COOK_TORRANCE: "cook-torrance",
     NORMALIZED: "normalized",
     FRESNEL_WEIGHT: "fresnel-weight",
+    SHADOWS: "shadows",
 }
 
 

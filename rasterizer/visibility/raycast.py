@@ -208,3 +208,52 @@ def window_depth(z_view: np.ndarray, scene: Scene) -> np.ndarray:
     else:
         z_ndc = (-2.0 * z_view - (f + n)) / (f - n)
     return (z_ndc + 1.0) * 0.5
+
+
+#: A shadow ray starts this far along its segment (point light: of the
+#: distance to the light; directional: of the points' distance from the eye), so it does not
+#: meet the surface it leaves; float64 rounding of a hit point is ~1e-16 of it.
+SHADOW_RAY_OFFSET = 1e-7
+
+
+def light_reaches(scene: Scene, view_from_world: np.ndarray, p_view: np.ndarray, light) -> np.ndarray:
+    """Shadow rays (seed 001, "Shadows"; seed 003's ray casting): 1.0 where
+    nothing lies between each view-space point and `light`, else 0.0.
+
+    The ray leaves p toward the light's position (point and spot lights:
+    only hits before the light count) or against a directional light's
+    direction (every hit counts), and meets the same exact shapes as the
+    camera rays, both sides of every surface (a shadow map draws back faces
+    too). It starts SHADOW_RAY_OFFSET along its segment, so the surface it
+    leaves does not shadow itself; a point whose ray first goes into its own
+    object (it faces away from the light) is shadowed, which its N.L <= 0
+    makes dark anyway. The ground truth the shadow maps are checked against."""
+    from rasterizer.geometry.build import mesh_from_spec
+
+    p = np.ascontiguousarray(p_view, dtype=np.float64)
+    if light.type == "directional":
+        d_world = -np.asarray(light.direction, dtype=np.float64)
+        d = np.tile(view_from_world[:3, :3] @ d_world, (len(p), 1))
+        d = d * (1.0 + float(np.abs(p).max(initial=0.0)))  # t in units of the points' distance from the eye
+        t_max = np.inf
+    else:
+        q = view_from_world[:3, :3] @ np.asarray(light.position, dtype=np.float64) + view_from_world[:3, 3]
+        d = q - p  # t = 1 at the light
+        t_max = 1.0
+    o = p + SHADOW_RAY_OFFSET * d
+    blocked = np.zeros(len(p), dtype=bool)
+    for obj in scene.objects:
+        m = view_from_world @ world_from_object(obj.transform)
+        oo, dd = _to_object(m, o, d)
+        spec = obj.mesh
+        kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
+        if kind in ("sphere", "uv-sphere"):
+            t, _ = _sphere(oo, dd, float(spec.params.get("radius", 1.0)))
+        elif kind == "cube":
+            t, _ = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
+        elif kind == "plane":
+            t, _ = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
+        else:
+            t, _ = _mesh(oo, dd, mesh_from_spec(spec))
+        blocked |= np.isfinite(t) & (t < t_max * (1.0 - SHADOW_RAY_OFFSET))
+    return 1.0 - blocked

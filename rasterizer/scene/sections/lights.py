@@ -24,6 +24,7 @@ LIGHT_KEYS = (
     "cutoff",
     "exponent",
     "inner_cutoff",
+    "shadows",
 )
 
 #: Light types of other renderers that this one cannot simulate, with why:
@@ -111,6 +112,8 @@ def _light(v: Validator, value: object, path: tuple) -> Any:
             inner = v.fail(path + ("inner_cutoff",), "an angle below the cutoff (which must be <= 90)",
                            t["inner_cutoff"])
         kw["inner_cutoff"] = inner
+    if "shadows" in t:
+        kw["shadows"] = v.boolean(t["shadows"], path + ("shadows",))
 
     if kind is not INVALID:
         needs = {"point": ("position",), "directional": ("direction",), "spot": ("position", "direction")}[kind]

@@ -19,6 +19,9 @@ from rasterizer.scene.schema import (
     RANGES,
     SHADING_MODES,
     SHADING_PRECISIONS,
+    SHADOW_MAP_MAX,
+    SHADOW_MAP_MIN,
+    SHADOW_PCF_MAX,
     TONES,
     VIEWERS,
     VISIBILITY_METHODS,
@@ -27,7 +30,8 @@ from rasterizer.scene.schema import (
 )
 
 RENDER_KEYS = ("width", "height", "background", "visibility", "shading", "samples", "backend", "output", "layers", "coverage",
-               "two_sided", "viewer", "shading_precision")
+               "two_sided", "viewer", "shading_precision", "shadows", "shadow_map_size", "shadow_bias",
+               "shadow_slope_bias", "shadow_pcf")
 OUTPUT_KEYS = ("encoding", "gamma", "dither", "range", "exposure", "tone", "bits", "dither_seed")
 
 
@@ -75,6 +79,7 @@ def check_render(v: Validator, value: object) -> RenderSettings:
             n = v.fail(path + ("coverage",), "1, 2, 4 or 8 samples per axis", n)
         kw["coverage"] = n
     _lighting(v, t, path, kw)
+    _shadows(v, t, path, kw)
     return RenderSettings(**{k: x for k, x in kw.items() if x is not INVALID})
 
 
@@ -84,6 +89,20 @@ def _lighting(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> None
         kw["two_sided"] = v.boolean(t["two_sided"], path + ("two_sided",))
     if "viewer" in t:
         kw["viewer"] = v.enum(t["viewer"], path + ("viewer",), VIEWERS)
+
+
+def _shadows(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
+    """`shadows` and the shadow maps' size, bias and filter (docs/scene-format.md, "Shadows")."""
+    if "shadows" in t:
+        kw["shadows"] = v.boolean(t["shadows"], path + ("shadows",))
+    if "shadow_map_size" in t:
+        kw["shadow_map_size"] = v.number(t["shadow_map_size"], path + ("shadow_map_size",), integer=True,
+                                         lo=SHADOW_MAP_MIN, hi=SHADOW_MAP_MAX)
+    for key in ("shadow_bias", "shadow_slope_bias"):
+        if key in t:
+            kw[key] = v.number(t[key], path + (key,), lo=0, hi=1e6)
+    if "shadow_pcf" in t:
+        kw["shadow_pcf"] = v.number(t["shadow_pcf"], path + ("shadow_pcf",), integer=True, lo=0, hi=SHADOW_PCF_MAX)
 
 
 def _output(v: Validator, value: object, path: tuple) -> Any:

@@ -1,0 +1,226 @@
+"""The shadow passes: the scene's depth seen from each light that casts shadows.
+
+Seed 001_6545eaca3e1f0f5a.txt ("Shadows"): shadow algorithms determine which
+surfaces can be seen from the light source. Here that visibility is the
+renderer's own: for each light the plan marks (`plan.shadow_plans`), a
+`scene.schema.Camera` at the light, the front end from that viewpoint
+(`frontend.screen.screen_triangles`, no culling: back faces cast shadows
+too) onto an N x N viewport, and the z-buffer fill
+(`visibility.zbuffer.zbuffer_visible`) for the nearest surface per texel.
+The window depths become light depths (the distance along the light's view
+axis, `light_depth`), which is what the lookup compares
+(`shading.shadow_lookup`).
+
+Which view, per light:
+  spot         one perspective view along its axis whose square field of
+               view holds the cone (2 cutoff plus a degree), when the cutoff
+               is at most `plan.SPOT_SINGLE_VIEW_MAX_CUTOFF`; else a cube map;
+  point        a cube map: six 90-degree views along +-x, +-y, +-z;
+  directional  one orthographic view along the light, fitted to the scene's
+               bounds seen from the light (every packed vertex: the square
+               that holds their projection, and their depth range), so
+               every surface the camera can see is inside the map.
+The perspective views' clip planes hold every vertex (far: the farthest
+vertex from the light; near: far / NEAR_RATIO, so nothing but what touches
+the light is clipped; float64 depth keeps 1e-12 of relative precision there).
+
+It runs only when the plan lists shadows and the visibility pass rasterizes
+(the ray cast traces shadow rays instead, `passes.raycast_pass`), inside
+the "visibility" stage (its share in `stats["time"]["shadow_maps"]`); a
+scene without shadows never reaches this module's work.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from rasterizer.frontend.screen import Viewport, camera_matrices, screen_triangles
+from rasterizer.passes.base import Kernel
+from rasterizer.scene.schema import Camera, Light
+from rasterizer.visibility import zbuffer
+
+#: A perspective light view's near plane is its far plane over this.
+NEAR_RATIO = 1e4
+#: Degrees added to a spot's cone (2 cutoff) for its map's field of view.
+SPOT_FOV_MARGIN = 1.0
+#: The six cube-map views: (direction, up) in world space.
+CUBE_FACES = (
+    ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+    ((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+    ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+    ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),
+    ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0)),
+    ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0)),
+)
+
+
+@dataclass(frozen=True)
+class LightMaps:
+    """The shadow maps of one light: its views' cameras and their light-depth maps."""
+
+    light: int  # index in scene.lights
+    cameras: tuple[Camera, ...]
+    maps: np.ndarray  # (views, N, N) float64 light depth, inf where no surface
+
+
+KERNELS = (Kernel("z-buffer fill (shadow maps)", zbuffer.load_fill_kernel),)
+
+
+def kernels(render_plan, backend: str) -> tuple[Kernel, ...]:
+    """The Numba kernels the shadow passes run (beside the front end, which
+    every rasterizing render loads): listed so the warm-up loads them first."""
+    if backend != "numba" or not render_plan.shadows or render_plan.visibility == "raycast":
+        return ()
+    return KERNELS
+
+
+def run(frame) -> None:
+    """Depth from every light the plan marks, into `frame.shadow_maps` (a
+    tuple of `LightMaps`; empty when none runs)."""
+    render_plan = frame.plan
+    if not render_plan.shadows or not frame.visibility_pass.needs_screen:
+        frame.shadow_maps = ()
+        return
+    start = time.perf_counter()
+    packed = frame.packed
+    out, stats = [], []
+    for sp in render_plan.shadows:
+        light = frame.scene.lights[sp.light]
+        cameras = light_cameras(light, sp.projection, sp.size, packed.positions)
+        maps = np.empty((len(cameras), sp.size, sp.size))
+        rasterized = 0
+        for k, camera in enumerate(cameras):
+            maps[k], n = depth_from(camera, packed.positions, packed.triangles, sp.size, frame.backend)
+            rasterized += n
+        out.append(LightMaps(sp.light, tuple(cameras), maps))
+        stats.append({"light": sp.light, "projection": sp.projection, "views": len(cameras), "size": sp.size,
+                      "triangles_rasterized": rasterized})
+    frame.shadow_maps = tuple(out)
+    frame.allocated["shadow maps"] = int(sum(m.maps.nbytes for m in out))
+    frame.stats["shadows"] = stats
+    frame.stats["time"]["shadow_maps"] = time.perf_counter() - start
+
+
+def depth_from(camera: Camera, positions: np.ndarray, triangles: np.ndarray, size: int, backend: str):
+    """(light depth per texel (size, size), triangles rasterized) of the scene seen by `camera`."""
+    matrices = camera_matrices(camera, 1.0)
+    screen = screen_triangles(positions, triangles, None, matrices.clip_from_world, Viewport(size, size), backend)
+    _, window, _ = zbuffer.zbuffer_visible(screen, backend)
+    return light_depth(window, camera), len(screen)
+
+
+def light_depth(window: np.ndarray, camera: Camera) -> np.ndarray:
+    """Window depth in [0, 1] (the z-buffer's) -> distance along the view axis
+    (-z in the camera's view space), inverting `geometry.transforms.clip_from_view`;
+    inf where no surface was drawn."""
+    n, f = float(camera.near), float(camera.far)
+    ndc = 2.0 * window - 1.0
+    if camera.projection == "perspective":
+        # ndc = -m22 - m23 / z with m22 = (f + n) / (n - f), m23 = 2 f n / (n - f).
+        depth = (2.0 * f * n / (n - f)) / (ndc + (f + n) / (n - f))
+    else:
+        # ndc = m22 z + m23 with m22 = -2 / (f - n), m23 = -(f + n) / (f - n).
+        depth = -(ndc + (f + n) / (f - n)) / (-2.0 / (f - n))
+    return np.where(np.isinf(window), np.inf, depth)
+
+
+def _up_for(direction: np.ndarray) -> tuple[float, float, float]:
+    """A world axis far from parallel to `direction` (the view's up)."""
+    axis = np.zeros(3)
+    axis[int(np.argmin(np.abs(direction)))] = 1.0
+    return tuple(axis)
+
+
+def _perspective(position, direction, up, fov: float, positions: np.ndarray) -> Camera:
+    p = np.asarray(position, dtype=np.float64)
+    far = float(np.sqrt(((positions - p) ** 2).sum(axis=1)).max(initial=0.0))
+    far = max(far * (1.0 + 1e-3), 1e-12 * (1.0 + float(np.abs(p).max())))
+    return Camera(projection="perspective", position=tuple(p), look_at=tuple(p + np.asarray(direction)), up=up,
+                  fov=fov, near=far / NEAR_RATIO, far=far)
+
+
+def light_cameras(light: Light, projection: str, size: int, positions: np.ndarray) -> list[Camera]:
+    """The cameras of a light's shadow views (see the module doc)."""
+    if projection == "cube":
+        return [_perspective(light.position, d, up, 90.0, positions) for d, up in CUBE_FACES]
+    direction = np.asarray(light.direction, dtype=np.float64)
+    up = _up_for(direction)
+    if projection == "perspective":
+        return [_perspective(light.position, direction, up, 2.0 * light.cutoff + SPOT_FOV_MARGIN, positions)]
+    return [_orthographic(direction, up, size, positions)]
+
+
+def _orthographic(direction: np.ndarray, up, size: int, positions: np.ndarray) -> Camera:
+    """A directional light's view: looking along `direction`, the square
+    that holds every vertex's projection (one texel spare at each side) and
+    their depth range (with a margin), so nothing is clipped."""
+    from rasterizer.geometry.transforms import view_from_world
+
+    basis = view_from_world(Camera(position=(0.0, 0.0, 0.0), look_at=tuple(direction), up=up))[:3, :3]
+    q = positions @ basis.T  # right, up, -forward coordinates
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    extent = float(max((hi - lo).max(), 1e-12 * (1.0 + float(np.abs(q).max()))))
+    half = 0.5 * float(max(hi[0] - lo[0], hi[1] - lo[1], extent * 1e-6)) * (1.0 + 2.0 / size)
+    margin = 1e-3 * extent
+    centre = 0.5 * (lo + hi)
+    # The eye in front of the nearest vertex (largest view z), at the centre of the square.
+    eye_q = np.array([centre[0], centre[1], hi[2] + margin])
+    eye = basis.T @ eye_q
+    depth = float(hi[2] - lo[2])
+    return Camera(projection="orthographic", position=tuple(eye), look_at=tuple(eye + direction), up=up,
+                  height=2.0 * half, near=0.5 * margin, far=depth + 2.0 * margin)
+
+
+def view_rows(cameras, size: int, view_from_world: np.ndarray, bias: float, slope: float, pcf: int) -> np.ndarray:
+    """The shadow-view table rows (`shading.shadow_lookup.S_*`) of one light's
+    cameras, for shading in the camera view space of `view_from_world`."""
+    from rasterizer.geometry.transforms import view_from_world as light_view
+    from rasterizer.shading import shadow_lookup as sl
+
+    world_from_view = np.linalg.inv(view_from_world)
+    rows = np.zeros((len(cameras), sl.SHADOW_COLUMNS))
+    for k, camera in enumerate(cameras):
+        m = light_view(camera) @ world_from_view
+        rows[k, sl.S_MATRIX:sl.S_MATRIX + 12] = m[:3, :4].ravel()
+        if camera.projection == "perspective":
+            tan_half = math.tan(math.radians(camera.fov) / 2.0)
+            rows[k, sl.S_ORTHO], rows[k, sl.S_SCALE] = 0.0, 1.0 / tan_half
+            rows[k, sl.S_TEXEL_A], rows[k, sl.S_TEXEL_B] = 2.0 * tan_half / size, 0.0
+        else:
+            half = float(camera.height) / 2.0
+            rows[k, sl.S_ORTHO], rows[k, sl.S_SCALE] = 1.0, 1.0 / half
+            rows[k, sl.S_TEXEL_A], rows[k, sl.S_TEXEL_B] = 0.0, 2.0 * half / size
+        rows[k, sl.S_SIZE] = size
+        rows[k, sl.S_BIAS], rows[k, sl.S_SLOPE], rows[k, sl.S_PCF] = bias, slope, pcf
+    return rows
+
+
+def with_shadows(inputs, frame):
+    """The shading inputs with the frame's shadow maps: their view rows in
+    the camera's view space, and each casting light's row of the light table
+    naming its views (`tables.L_SHADOW`)."""
+    light_maps = frame.shadow_maps
+    if not light_maps:
+        return inputs
+    from rasterizer.shading import tables as tb
+
+    settings = frame.settings
+    kept = list(frame.plan.kept_lights)
+    lights = np.array(inputs.lights, copy=True)
+    rows, maps = [], []
+    for lm in light_maps:
+        size = lm.maps.shape[1]
+        i = kept.index(lm.light)
+        lights[i, tb.L_SHADOW], lights[i, tb.L_SHADOW_VIEWS] = sum(len(r) for r in rows), len(lm.cameras)
+        rows.append(view_rows(lm.cameras, size, frame.matrices.view_from_world, settings.shadow_bias,
+                              settings.shadow_slope_bias, settings.shadow_pcf))
+        maps.append(lm.maps)
+    dtype = inputs.dtype
+    return dataclasses.replace(inputs, lights=lights,
+                               shadow_views=np.ascontiguousarray(np.concatenate(rows), dtype=dtype),
+                               shadow_maps=np.ascontiguousarray(np.concatenate(maps), dtype=dtype))
