@@ -1,8 +1,10 @@
 """The teaching notebooks (docs/notebooks/*.py, jupytext percent format) run top to bottom.
 
 Each is converted with jupytext and executed by nbclient, from an empty
-namespace (one kernel per test process, reset before each notebook), in quick mode (RASTERIZER_NOTEBOOK_QUICK=1: small images, few sweep points)
-and with matplotlib's Agg backend. A cell that raises fails the test
+namespace (one kernel per test process, reset before each notebook), in
+quick mode (RASTERIZER_NOTEBOOK_QUICK=1: small images, few sweep points, the
+NumPy path) and with matplotlib's Agg backend (MPLBACKEND=Agg; the notebooks'
+`%matplotlib inline` renders with Agg too). A cell that raises fails the test
 (nbclient's CellExecutionError, with the cell and its traceback). Each
 notebook must also name the seed it follows by file name and show at least
 one figure.

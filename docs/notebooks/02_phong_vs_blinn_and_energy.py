@@ -165,9 +165,10 @@ plt.show()
 # The directional albedo $R(\omega_i) = \int_{\Omega^+} f(\omega_i, \omega_o)\cos\theta_o\,d\omega_o$ is
 # the fraction of the light arriving from $\omega_i$ that is reflected at all; energy is
 # conserved when it is at most 1. OpenGL's Phong term $k_s (R\cdot V)^n$ has no $\cos\theta_i$,
-# so as a BRDF it is $f = k_s (R\cdot V)^n / \cos\theta_i$ and "for grazing angles … the
-# reflectance approaches infinity! The surface would be too bright or glow". The normalized
-# (modified) Phong BRDF $f = k_s \frac{n+2}{2\pi}(R\cdot V)^n$ peaks at exactly $k_s$ at normal
+# so as a BRDF it is $f = k_s (R\cdot V)^n / \cos\theta_i$ (over π in the package's convention,
+# where radiance is $\pi f L \cos\theta_i$ so that a white Lambertian keeps OpenGL's scale), and
+# "for grazing angles … the reflectance approaches infinity! The surface would be too bright or
+# glow". The normalized (modified) Phong BRDF $f = k_s \frac{n+2}{2\pi}(R\cdot V)^n$ peaks at exactly $k_s$ at normal
 # incidence and falls off towards grazing; Blinn-Phong's $\frac{n+8}{8\pi}$ is an
 # approximation (a few percent over at some angles).
 #
@@ -231,7 +232,8 @@ plt.show()
 row = [2, 10, 50, 200]
 tiles = [rasterizer.render(sphere({**plastic(n), "specular": [0.3] * 3}, "phong")) for n in row]
 tiles += [rasterizer.render(sphere({**plastic(n), "specular": [0.3] * 3}, "phong-normalized")) for n in row]
-show(tiles, [f"raw, n = {n}" for n in row] + [f"normalized, n = {n}" for n in row], columns=len(row), scale=2 if QUICK else 1)
+show(tiles, [f"raw, n = {n}" for n in row] + [f"normalized, n = {n}" for n in row], columns=len(row),
+     scale=2 if QUICK else 1)
 
 # %% [markdown]
 # ## Cook-Torrance: D, F and G (seed 002)

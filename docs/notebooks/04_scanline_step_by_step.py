@@ -190,7 +190,7 @@ for layers in layer_counts:
     s = rasterizer.render(stack, visibility="scanline").stats
     rows.append((layers, z["depth_tests"], s["depth_evaluations"], s["spans"], s["reused_orders"]))
 
-fig, ax = plt.subplots(figsize=(7, 3.8))
+fig, ax = plt.subplots(figsize=(9.5, 3.8))
 x = np.arange(len(rows))
 for k, (label, colour) in enumerate([("z-buffer depth tests", "C3"), ("scanline depth evaluations", "C0"),
                                      ("scanline spans", "C2"), ("rows reusing the previous order", "C1")]):
@@ -198,10 +198,10 @@ for k, (label, colour) in enumerate([("z-buffer depth tests", "C3"), ("scanline 
     ax.bar_label(bars, labels=[str(r[k + 1]) for r in rows], fontsize=7)
 ax.set_yscale("log")
 ax.set_xticks(x, [f"{r[0]} layer{'s' if r[0] > 1 else ''}" for r in rows])
-ax.set_ylim(0.5, None)
+ax.set_ylim(0.5, 20 * max(max(r[1:]) for r in rows))
 ax.set_ylabel("count (log scale)")
-ax.set_title(f"Depth work at {size[0]}x{size[1]}: per fragment (z-buffer) vs per span change (scanline)")
-ax.legend(fontsize=8)
+ax.set_title(f"Depth work, {size[0]}x{size[1]}: per fragment (z-buffer) or per span change (scanline)")
+ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))
 ax.grid(axis="y", alpha=0.3, which="both")
 fig.tight_layout()
 plt.show()
