@@ -41,6 +41,9 @@ CASES = (
     ("plane 1000 divisions at 200x200", {"render": {"width": 200, "height": 200, "shading": "gouraud"},
                                          "mesh": {"mesh": "plane", "divisions": 1000, "size": 3}}, ()),
     ("inline 600k triangles at 300x300", {"render": {"width": 300, "height": 300}, "inline": 600_000}, ()),
+    # crease_angle 0: every corner its own vertex (geometry.creases), 3 vertices per triangle.
+    ("inline 600k triangles, crease_angle 0, at 300x300", {"render": {"width": 300, "height": 300},
+                                                           "inline": 600_000, "crease_angle": 0}, ()),
     # The lighting-term AOVs (shading.terms) on a plane that fills the view, and through the A-buffer.
     ("zbuffer phong 1200x1200 six lighting-term AOVs",
      {"render": {"width": 1200, "height": 1200, "visibility": "zbuffer"},
@@ -71,7 +74,8 @@ def scene_dict(change: dict, width: int | None = None, height: int | None = None
         ids = np.arange((side + 1) * (side + 1)).reshape(side + 1, side + 1)
         a, b, c, e = ids[:-1, :-1].ravel(), ids[:-1, 1:].ravel(), ids[1:, 1:].ravel(), ids[1:, :-1].ravel()
         faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, e], 1)])
-        d["objects"].append({"mesh": {"positions": positions, "faces": faces}, "material": "m"})
+        d["objects"].append({"mesh": {"positions": positions, "faces": faces}, "material": "m",
+                             **({"crease_angle": change["crease_angle"]} if "crease_angle" in change else {})})
     else:
         mesh = change.get("mesh", {"mesh": "sphere", "subdivisions": 4})
         d["objects"].append({**(mesh if width is None else {"mesh": "cube"}), "material": "m"})

@@ -28,7 +28,10 @@ allocates for each, from the arrays it makes:
 - **geometry**: per triangle, the packed world-space arrays, the front end's
   clip and screen records and the setup's per-triangle data:
   `TRIANGLE_BYTES` per triangle; a primitive's triangle count follows from
-  its parameters, an inline mesh's and an OBJ file's from its faces.
+  its parameters, an inline mesh's and an OBJ file's from its faces. A mesh
+  whose normals are computed may split vertices at creases
+  (`geometry.creases`), up to one vertex per face corner: `VERTEX_BYTES`
+  for each vertex it may add (`split_vertex_bound`).
 
 The constants are bounds measured on peak resident memory
 (`benchmarks/memory.py` prints estimate against measured peak for a set of
@@ -70,6 +73,11 @@ ABUFFER_SAMPLE_BYTES = 160
 ABUFFER_LAYER_BYTES = 64
 FRAGMENT_BYTES = 320
 TRIANGLE_BYTES = 800
+#: Per vertex added by a crease split: the mesh's and the packed scene's copies of its
+#: position, normal and material row that stay for the render (measured about 100 bytes
+#: retained per split vertex on a 600k-triangle mesh at crease_angle 0; its peak was no
+#: higher than the unsplit mesh's, `benchmarks/memory.py`).
+VERTEX_BYTES = 128
 #: Shadow maps (`passes.light_depth_pass`): per texel of every view, its float64
 #: light depth and the shading inputs' copy; per texel of the one view being
 #: filled, the z-buffer's depth and ids and the window-to-light-depth temporaries.
@@ -180,6 +188,41 @@ def triangle_count(mesh) -> int:
     return 0
 
 
+def split_vertex_bound(mesh) -> int:
+    """How many vertices splitting at creases may add to a mesh spec: its face
+    corners less its vertices in use (every corner its own vertex, as with
+    crease_angle = 0); 0 where normals are not computed (primitives, given
+    per-vertex normals) or nothing creases (crease_angle = 180 on an inline mesh)."""
+    import numpy as np
+
+    if mesh.kind == "inline":
+        if mesh.normals is not None or mesh.crease_angle == 180.0:
+            return 0
+        faces, n = mesh.faces, len(mesh.positions)
+    elif mesh.kind == "file" and mesh.path is not None:
+        from rasterizer.scene.obj_scene import read_obj_cached
+
+        try:
+            data = read_obj_cached(mesh.path)
+        except (SceneError, OSError):
+            return 0  # reported by validation and the render itself
+        if data.normals is not None:
+            return 0
+        faces, n = data.faces, len(data.positions)
+    else:
+        return 0
+    if isinstance(faces, np.ndarray):
+        corners = faces.reshape(-1)
+    else:
+        from itertools import chain
+
+        corners = np.fromiter(chain.from_iterable(faces), dtype=np.int64, count=sum(map(len, faces)))
+    if len(corners) == 0:
+        return 0
+    in_use = int(np.count_nonzero(np.bincount(corners, minlength=n)))
+    return len(corners) - in_use
+
+
 def _faces_triangles(faces) -> int:
     import numpy as np
 
@@ -226,10 +269,11 @@ def estimate(scene: Scene, aovs=()) -> Estimate:
     samples = pixels * s * s
     names = {a.strip() for a in aovs.split(",")} if isinstance(aovs, str) else set(aovs or ())
     triangles = sum(triangle_count(o.mesh) for o in scene.objects)
+    split_vertices = sum(split_vertex_bound(o.mesh) for o in scene.objects)
     parts = {
         "image and sample buffers": samples * SAMPLE_BYTES + pixels * IMAGE_BYTES
         + (samples * FILTER_BYTES + pixels * PIXEL_BYTES if s > 1 else 0),
-        "geometry": triangles * TRIANGLE_BYTES,
+        "geometry": triangles * TRIANGLE_BYTES + split_vertices * VERTEX_BYTES,
     }
     if "normal" in names:
         parts["normal AOV"] = samples * NORMAL_AOV_BYTES
@@ -293,6 +337,7 @@ __all__ = [
     "format_bytes",
     "parse_size",
     "term_count",
+    "split_vertex_bound",
     "triangle_count",
     "uses_abuffer",
 ]

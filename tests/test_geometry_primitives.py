@@ -233,6 +233,9 @@ def test_mesh_from_spec_file_uses_read_obj(monkeypatch, tmp_path):
             positions=np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float64),
             faces=((0, 1, 2, 3),),
             normals=None,
+            face_smoothing=None,
+            corner_normals=None,
+            normal_table=None,
         )
 
     monkeypatch.setattr(obj_module, "read_obj", fake_read_obj)

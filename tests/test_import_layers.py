@@ -33,6 +33,7 @@ LAYERS = {
     "rasterizer.geometry.mesh": 0,
     "rasterizer.geometry.assemble": 0,
     "rasterizer.geometry.normals": 0,
+    "rasterizer.geometry.creases": 0,  # which corners share a vertex normal (smoothing groups, crease angle)
     "rasterizer.geometry.triangulate": 0,
     "rasterizer.geometry.polygon_crossings": 0,  # the scene validation rejects self-crossing faces
     "rasterizer.scene": 1,

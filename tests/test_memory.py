@@ -24,7 +24,7 @@ def _scene(**render):
                                "lights": [{"type": "point", "position": [2, 2, 2]}]})
 
 
-@pytest.mark.parametrize("index", [0, 2, 3, 4, 8])
+@pytest.mark.parametrize("index", [0, 2, 3, 4, 8, 9])
 def test_the_estimate_bounds_the_measured_peak_without_being_far_above_it(index):
     # benchmarks/memory.py: one fresh process per case, the peak resident set
     # of render() + to_uint8() against the bound the render held itself to.

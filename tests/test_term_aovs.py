@@ -233,10 +233,23 @@ def test_every_visibility_path_and_supersampling(visibility, samples):
         assert ((share > 0.05) & (share < 0.95)).sum() > 10
 
 
-def test_float32_shading_sums_to_float32_rounding():
-    r = render(scene_dict("blinn-phong-normalized", "phong", shading_precision="float32"))
+@pytest.mark.parametrize("shading", SHADINGS)
+def test_float32_shading_sums_to_float32_rounding(shading):
+    r = render(scene_dict("blinn-phong-normalized", shading, shading_precision="float32"))
     assert_sums_to_colour(r, tolerance=2e-6)
     assert np.abs(term_sum(r) - r.rgb).max() > 0  # float32 terms: not the float64 bits
+
+
+def test_no_lights_and_no_objects():
+    d = scene_dict("phong")
+    d["lights"] = []
+    r = render(d, aovs=ALL_TERMS)
+    assert_sums_to_colour(r)
+    assert not r.aov["diffuse"].any() and not r.aov["specular"].any() and r.aov["ambient"].max() > 0.02
+    d["objects"] = []
+    r = render(d, aovs=ALL_TERMS)
+    assert_sums_to_colour(r)
+    assert np.all(r.aov["background"] == [0.1, 0.12, 0.15])
 
 
 @pytest.mark.parametrize("shading", SHADINGS)

@@ -9,6 +9,7 @@ import functools
 from typing import TYPE_CHECKING
 
 from rasterizer.geometry.assemble import mesh_from_packed, mesh_from_polygons, pack_faces
+from rasterizer.geometry.creases import DEFAULT_CREASE_ANGLE
 from rasterizer.geometry.mesh import Mesh
 
 if TYPE_CHECKING:
@@ -44,10 +45,14 @@ def mesh_from_spec(spec: "MeshSpec") -> Mesh:
             ) from None
         return _primitive(spec.primitive, tuple(sorted(dict(spec.params).items())))
     if spec.kind == "inline":
-        return mesh_from_polygons(spec.positions, spec.faces, spec.normals)
+        if spec.normals is not None:
+            return mesh_from_polygons(spec.positions, spec.faces, spec.normals)
+        # Computed normals, split at edges sharper than the crease angle (geometry.creases).
+        crease = DEFAULT_CREASE_ANGLE if spec.crease_angle is None else spec.crease_angle
+        return mesh_from_polygons(spec.positions, spec.faces, crease_angle=crease)
     if spec.kind == "file":
         from rasterizer.scene.obj import read_obj
+        from rasterizer.scene.obj_mesh import obj_mesh
 
-        obj = read_obj(spec.path)
-        return mesh_from_polygons(obj.positions, obj.faces, obj.normals)
+        return obj_mesh(read_obj(spec.path), spec.crease_angle)
     raise ValueError(f"unknown mesh kind {spec.kind!r}; expected 'primitive', 'inline' or 'file'")

@@ -24,6 +24,10 @@ surface shape around the vertex, so a polygon and any triangulation of it give
 the same vertex normals. "area" (normal times polygon area) is offered for
 meshes whose large faces should dominate.
 
+Where faces must not share a normal (smoothing groups, the crease angle),
+`face_and_vertex_normals` takes a split of the vertices (`creases`) and
+sums each corner into its new vertex.
+
 Nothing here ever returns NaN: degenerate faces get a zero normal, and a
 vertex whose weighted sum vanishes falls back to the normal of an incident
 non-degenerate face, or to +z when it has none.
@@ -230,32 +234,62 @@ def vertex_normals(
     return _vertex_normals(_Corners(positions, face_indices, face_offsets), n_vertices, face_normals, weighting)
 
 
-def face_and_vertex_normals(positions, face_indices, face_offsets, weighting: str = "angle"):
-    """`polygon_normals` and `vertex_normals` together, sharing one gather of the corners."""
+def face_and_vertex_normals(positions, face_indices, face_offsets, weighting: str = "angle", split=None):
+    """`polygon_normals` and `vertex_normals` together, sharing one gather of the corners.
+
+    split: None, or a function of the face normals giving the
+    `creases.CornerSplit` the vertex normals are averaged over: each
+    corner's weighted face normal is added to its new vertex
+    (`split.corner_vertex`), and a new vertex with a vanishing sum gets the
+    normal of a face of its fan, else of any face at its original vertex;
+    then (face normals, (split.n_vertices, 3) vertex normals, the split). It
+    runs after the gathered corner positions are dropped, so its arrays and
+    theirs are not held at once."""
     if weighting not in WEIGHTINGS:
         raise ValueError(f"unknown vertex-normal weighting {weighting!r}; expected one of {WEIGHTINGS}")
     n_vertices = len(positions)
     if len(face_offsets) <= 1:
-        return np.zeros((0, 3)), np.tile(_FALLBACK_NORMAL, (n_vertices, 1))
+        face_normals = np.zeros((0, 3))
+        if split is None:
+            return face_normals, np.tile(_FALLBACK_NORMAL, (n_vertices, 1))
+        corner_split = split(face_normals)
+        return face_normals, np.tile(_FALLBACK_NORMAL, (corner_split.n_vertices, 1)), corner_split
     corners = _Corners(positions, face_indices, face_offsets)
     vec, extent = _newell(corners)
     face_normals = np.ascontiguousarray(_unit_or_zero(vec, extent)[0].T)
-    return face_normals, _vertex_normals(corners, n_vertices, face_normals, weighting)
+    if split is None:
+        return face_normals, _vertex_normals(corners, n_vertices, face_normals, weighting)
+    del vec, extent
+    corner_normal, weight = _corner_weights(corners, face_normals, weighting)
+    corner_source = corners.face_indices
+    del corners  # the gathered corner positions, before the split's own arrays
+    corner_split = split(face_normals)
+    normals = _summed_normals(corner_source, corner_split.n_vertices, corner_normal, weight, corner_split)
+    return face_normals, normals, corner_split
 
 
 def _vertex_normals(corners: _Corners, n_vertices: int, face_normals, weighting: str) -> np.ndarray:
-    face_indices = corners.face_indices
-    corner_normal = corners.to_corners(np.asarray(face_normals, dtype=np.float64).T)  # (3, C)
+    corner_normal, weight = _corner_weights(corners, face_normals, weighting)
+    return _summed_normals(corners.face_indices, n_vertices, corner_normal, weight)
 
+
+def _corner_weights(corners: _Corners, face_normals, weighting: str) -> tuple[np.ndarray, np.ndarray]:
+    """Every corner's face normal (3, C) and the weight it is added with (C,)."""
+    corner_normal = corners.to_corners(np.asarray(face_normals, dtype=np.float64).T)  # (3, C)
     if weighting == "angle":
         weight = _corner_angles(corners)
     elif weighting == "area":
         vec, _ = _newell(corners)
         weight = corners.to_corners(0.5 * np.sqrt((vec * vec).sum(axis=0, keepdims=True)))[0]
     else:
-        weight = np.ones(len(face_indices))
-    weight = np.where(np.isfinite(weight), weight, 0.0)
+        weight = np.ones(len(corners.face_indices))
+    return corner_normal, np.where(np.isfinite(weight), weight, 0.0)
 
+
+def _summed_normals(corner_source, n_vertices: int, corner_normal, weight, split=None) -> np.ndarray:
+    """The weighted face normals summed at each vertex, normalized; `corner_source`: every corner's original vertex."""
+    # The vertex each corner adds its face normal to: its own, or its fan's after a split.
+    face_indices = corner_source if split is None else split.corner_vertex
     total = np.stack(
         [np.bincount(face_indices, weights=weight * row, minlength=n_vertices) for row in corner_normal]
     )
@@ -270,6 +304,13 @@ def _vertex_normals(corners: _Corners, n_vertices: int, face_normals, weighting:
         fallback = np.tile(_FALLBACK_NORMAL, (n_vertices, 1))
         good_corner = (corner_normal * corner_normal).sum(axis=0) > 0.0
         fallback[face_indices[good_corner]] = corner_normal[:, good_corner].T
+        if split is not None:
+            # A fan of only degenerate faces: a face at the same original vertex.
+            in_fan = np.zeros(n_vertices, dtype=bool)
+            in_fan[face_indices[good_corner]] = True
+            at_source = np.tile(_FALLBACK_NORMAL, (n_vertices, 1))
+            at_source[corner_source[good_corner]] = corner_normal[:, good_corner].T
+            fallback[~in_fan] = at_source[split.source[~in_fan]]
         # ... or +z when no such face touches the vertex.
         normals[~ok] = fallback[~ok]
     return normals

@@ -12,8 +12,12 @@ than 3 vertices (first at line 40)"). A vertex, normal or texture
 coordinate with bad numbers keeps its place, so the indices after it still
 mean what the file meant, and the faces using a skipped vertex are skipped
 too. `l`, `p`, free-form curves and surfaces and `call` are skipped with a
-warning in both modes; `s`, `mg`, `lod` and the other display attributes
-silently.
+warning in both modes; `mg`, `lod` and the other display attributes
+silently. Smoothing groups (`s N`, `s off`, `s 0`) are kept per face
+(`ObjData.face_smoothing`), and the normals of faces that give them per
+corner (`ObjData.corner_normals`) even where a vertex has several:
+`scene.obj_mesh` builds the mesh from them (docs/scene-format.md,
+"Smoothing").
 
 `strict=True` reads as the reader always did: every such line is an error
 `path:LINE: message`, up to MAX_ERRORS bad lines collected before one
@@ -45,7 +49,7 @@ MAX_ERRORS = 20
 # Statements of the OBJ spec (and common extensions) that carry nothing this
 # renderer draws: display and render attributes, skipped without complaint...
 _QUIET = frozenset(
-    {"s", "mg", "maplib", "usemap", "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj"}
+    {"mg", "maplib", "usemap", "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj"}
 )
 # ... and geometry it does not draw, skipped with a warning (in both modes:
 # they are standard OBJ, never errors).
@@ -54,6 +58,11 @@ _FREE_FORM = frozenset(
      "con", "ctech", "stech"}
 )  # fmt: skip
 _IGNORED = _QUIET | _FREE_FORM | {"l", "p", "call", "csh"}
+#: `ObjData.face_smoothing` of a face under `s off` or `s 0`, and of one before any `s`
+#: (the values of `geometry.creases.FLAT` and `UNGROUPED`).
+SMOOTHING_OFF, NO_SMOOTHING_GROUP = -1, 0
+#: The largest smoothing group number (an int64).
+MAX_SMOOTHING_GROUP = (1 << 63) - 1
 
 #: What a lenient read skips (or uses in part), by kind; `error`: strict mode
 #: rejects the line (today's messages), else it is a warning in both modes.
@@ -79,6 +88,8 @@ PROBLEMS: dict[str, Problem] = {
                             "their normals are computed instead", verb="ignored the normals of"),
     "texcoord index": Problem("face with a bad texture coordinate index", "faces with a bad texture coordinate index",
                               "texture coordinates are not used", verb="ignored the texture coordinates of"),
+    "smoothing": Problem("smoothing group statement with a bad group", "smoothing group statements with a bad group",
+                         "expected s off or s N with an integer N >= 0; their faces stay in the group before"),
     "unknown": Problem("unknown statement", "unknown statements"),
     "overlong": Problem(f"line over {MAX_LINE_BYTES >> 20} MiB", f"lines over {MAX_LINE_BYTES >> 20} MiB",
                         "the limit for a line or statement"),
@@ -102,6 +113,14 @@ class ObjData:
     face_group: tuple[str | None, ...]  # `g` names (space-joined) in force for each face
     face_object: tuple[str | None, ...]  # `o` name in force for each face
     mtllibs: tuple[str, ...] = ()  # material libraries named by `mtllib`, unread
+    # Smoothing group per face, (F,) int64: the `s N` in force, SMOOTHING_OFF
+    # for `s off` / `s 0`, NO_SMOOTHING_GROUP before any `s`; None: no `s` at all.
+    face_smoothing: np.ndarray | None = None
+    # When `normals` is None but some faces give normals: per corner (the
+    # faces' indices in order, (C,) int64) the row of `normal_table` (N, 3),
+    # -1 for the corners of faces without normals.
+    corner_normals: np.ndarray | None = None
+    normal_table: np.ndarray | None = None
     skipped: tuple[Skip, ...] = ()  # what the read skipped or used in part, by kind (`PROBLEMS`)
     source: str = "<obj>"  # the file, as messages name it
 
@@ -204,6 +223,9 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
     face_object: list[str | None] = []
     mtllibs: list[str] = []
     material = group = obj = None
+    smoothing = NO_SMOOTHING_GROUP
+    face_smoothing: list[int] = []
+    seen_smoothing = False
 
     for start, keyword, args in statements(text):
         try:
@@ -257,9 +279,13 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
                     else:
                         nidx = None
                 faces.append((start, vidx, nidx, tidx, flags))
+                face_smoothing.append(smoothing)
                 face_material.append(material)
                 face_group.append(group)
                 face_object.append(obj)
+            elif keyword == "s":
+                smoothing = _smoothing_group(args)
+                seen_smoothing = True
             elif keyword == "usemtl":
                 material = " ".join(args) or None
             elif keyword == "g":
@@ -332,6 +358,7 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
     else:
         kept, keep = _usable_faces(faces, pos, n_vertices, n_normals, n_texcoords, bad_vertices, bad_normals, tally)
         if keep is not None:
+            face_smoothing = [face_smoothing[i] for i in keep]
             face_material = [face_material[i] for i in keep]
             face_group = [face_group[i] for i in keep]
             face_object = [face_object[i] for i in keep]
@@ -350,10 +377,25 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             out_faces = tuple(tuple(face[1]) for face in kept)
 
     pos.flags.writeable = False
+    per_vertex = _vertex_normals(out_faces, [face[2] for face in kept], normal_array, n_vertices)
+    corner_normals = None
+    if per_vertex is None and any(face[2] is not None for face in kept):
+        corner_normals = np.fromiter(
+            chain.from_iterable(face[2] if face[2] is not None else (-1,) * len(face[1]) for face in kept),
+            dtype=np.int64, count=sum(len(face[1]) for face in kept))
+        corner_normals.flags.writeable = False
+        normal_array.flags.writeable = False
+    smoothing_array = None
+    if seen_smoothing:
+        smoothing_array = np.array(face_smoothing, dtype=np.int64).reshape(len(face_smoothing))
+        smoothing_array.flags.writeable = False
     return ObjData(
         positions=pos,
         faces=out_faces,
-        normals=_vertex_normals(out_faces, [face[2] for face in kept], normal_array, n_vertices),
+        normals=per_vertex,
+        face_smoothing=smoothing_array,
+        corner_normals=corner_normals,
+        normal_table=normal_array if corner_normals is not None else None,
         face_material=tuple(face_material),
         face_group=tuple(face_group),
         face_object=tuple(face_object),
@@ -361,6 +403,23 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
         skipped=tally.skips(PROBLEMS),
         source=source,
     )
+
+
+def _smoothing_group(args: list[str]) -> int:
+    """The group of `s ARGS`: SMOOTHING_OFF for `off` or 0, else the number."""
+    if len(args) != 1:
+        raise _ObjError(f"smoothing group: expected off or one integer >= 0, got {len(args)} values", "smoothing")
+    token = args[0]
+    if token.lower() == "off":
+        return SMOOTHING_OFF
+    try:
+        group = int(token)
+    except ValueError:
+        group = -1
+    if not 0 <= group <= MAX_SMOOTHING_GROUP:
+        raise _ObjError(f"smoothing group: expected off or an integer in [0, 2**63), got {excerpt(token)}",
+                        "smoothing")
+    return group or SMOOTHING_OFF
 
 
 def _usable_faces(faces, pos, n_vertices, n_normals, n_texcoords, bad_vertices, bad_normals, tally):

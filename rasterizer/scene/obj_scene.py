@@ -11,7 +11,8 @@ they are, and a name clash with them is an error. With `material = "..."`
 the object stays one mesh with that material on every face.
 
 Vertex normals are computed (or taken from the file) once for the whole OBJ
-before it is split, so material boundaries do not become creases: the
+before it is split (`scene.obj_mesh`: smoothing groups and the object's
+`crease_angle`), so material boundaries do not become creases: the
 expanded objects shade exactly as the single mesh would.
 
 Nothing here renders. Missing material libraries and unknown `usemtl` names
@@ -267,37 +268,42 @@ class ObjImport:
         return (library if ok else None), origin
 
     def _split(self, obj: SceneObject, data: ObjData, library: dict[str, Material]) -> tuple[SceneObject, ...]:
-        from rasterizer.geometry.assemble import mesh_from_polygons
+        from rasterizer.scene.obj_mesh import obj_mesh
 
-        # Normals of the whole mesh, so the parts shade as the whole would.
-        normals = mesh_from_polygons(data.positions, data.faces, data.normals).normals
+        # The whole file's mesh, its vertices split at creases and its normals
+        # computed once, so the parts shade as the whole would.
+        mesh = obj_mesh(data, obj.mesh.crease_angle)
         parts: dict[tuple[str, str | None], list[int]] = {}
         for i, (group, o, mat) in enumerate(zip(data.face_group, data.face_object, data.face_material)):
             parts.setdefault((group or o or DEFAULT_GROUP, mat), []).append(i)
 
         file_name = obj.mesh.path.name
         out = []
-        remap = np.full(len(data.positions), -1, dtype=np.int64)
+        sizes = np.diff(mesh.face_offsets)
+        remap = np.full(mesh.n_vertices, -1, dtype=np.int64)
         for (group, mat), face_ids in parts.items():
-            faces = [data.faces[i] for i in face_ids]
-            flat = np.fromiter(chain.from_iterable(faces), dtype=np.int64)
+            ids = np.asarray(face_ids, dtype=np.int64)
+            counts = sizes[ids]
+            # The corners of these faces, in order: each face's run of mesh.face_indices.
+            run_starts = np.cumsum(counts) - counts
+            flat = mesh.face_indices[np.repeat(mesh.face_offsets[ids] - run_starts, counts)
+                                     + np.arange(int(counts.sum()), dtype=np.int64)]
             used = np.unique(flat)
             remap[used] = np.arange(len(used))
             local = remap[flat].tolist()
-            sizes = [len(f) for f in faces]
-            offsets = np.cumsum([0] + sizes).tolist()
+            offsets = np.append(run_starts, int(counts.sum())).tolist()
             local_faces = tuple(tuple(local[a:b]) for a, b in zip(offsets[:-1], offsets[1:]))
             remap[used] = -1
-            positions = np.ascontiguousarray(data.positions[used])
-            part_normals = np.ascontiguousarray(normals[used])
+            positions = np.ascontiguousarray(mesh.positions[used])
+            part_normals = np.ascontiguousarray(mesh.normals[used])
             positions.flags.writeable = False
             part_normals.flags.writeable = False
-            mesh = MeshSpec(kind="inline", positions=positions, faces=local_faces, normals=part_normals)
+            spec = MeshSpec(kind="inline", positions=positions, faces=local_faces, normals=part_normals)
             in_library = mat is not None and mat in library
             out.append(
                 dataclasses.replace(
                     obj,
-                    mesh=mesh,
+                    mesh=spec,
                     material=material_name(file_name, mat) if in_library else "default",
                     name=object_name(file_name, group, mat if mat is not None else "default"),
                 )

@@ -196,6 +196,11 @@ class MeshSpec:
     (V, 3) float64 read-only array.
     kind == "file": `path` an existing file (resolved against the scene's
     directory).
+    `crease_angle` (inline meshes without normals and files; scene key
+    `crease_angle`): degrees in [0, 180]; faces whose normals are further
+    apart do not share vertex normals (`geometry.creases`); None: unset
+    (`creases.DEFAULT_CREASE_ANGLE`, and an OBJ's smoothing groups alone
+    decide within themselves).
     """
 
     kind: str
@@ -205,6 +210,7 @@ class MeshSpec:
     faces: np.ndarray | tuple[tuple[int, ...], ...] | None = None
     normals: np.ndarray | None = None
     path: Path | None = None
+    crease_angle: float | None = None
 
 
 @dataclass(frozen=True)

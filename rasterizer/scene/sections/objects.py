@@ -3,6 +3,7 @@ its material and back material, and its transform."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping
@@ -33,7 +34,7 @@ from rasterizer.scene.schema import PRIMITIVES, MeshSpec, SceneObject, Transform
 from rasterizer.scene.sections.inline_mesh import check_inline_mesh
 from rasterizer.scene.sections.materials import check_material_name
 
-OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_material", "strict")
+OBJECT_KEYS = ("mesh", "file", "material", "transform", "cull", "name", "back_material", "strict", "crease_angle")
 TRANSFORM_KEYS = ("translate", "rotate", "scale", "matrix")
 
 
@@ -134,8 +135,11 @@ def _object(v: Validator, value: object, path: tuple, material_names: set[str]) 
     else:
         kw["name"] = f"objects[{path[-1]}]"
     strict = _strict(v, t, path)
-    if mesh is INVALID or strict is INVALID or any(x is INVALID for x in kw.values()):
+    crease = _crease_angle(v, t, path, mesh)
+    if mesh is INVALID or strict is INVALID or crease is INVALID or any(x is INVALID for x in kw.values()):
         return INVALID
+    if crease is not None:
+        mesh = dataclasses.replace(mesh, crease_angle=crease)
     try:
         half_extent = mesh_half_extent(mesh)
     except (SceneError, OSError):
@@ -166,6 +170,28 @@ def _strict(v: Validator, t: Mapping, path: tuple) -> Any:
                                       "expected no strict on a mesh object")
         return INVALID
     return strict
+
+
+def _crease_angle(v: Validator, t: Mapping, path: tuple, mesh: Any) -> Any:
+    """`crease_angle` (a file or an inline mesh without normals): degrees in
+    [0, 180]; edges between faces whose normals are further apart are sharp
+    (geometry.creases). None when absent."""
+    if "crease_angle" not in t:
+        return None
+    key = path + ("crease_angle",)
+    angle = v.number(t["crease_angle"], key, lo=0, hi=180, what="an angle in degrees in [0, 180]")
+    if angle is INVALID or mesh is INVALID:
+        return angle
+    # Like strict: a key that silently does nothing is worse than an error.
+    if mesh.kind == "primitive":
+        v.err.add(key, f"only used with file or an inline mesh (it sets where computed normals crease); the "
+                       f"primitive {mesh.primitive!r} has its own normals: expected no crease_angle")
+        return INVALID
+    if mesh.kind == "inline" and mesh.normals is not None:
+        v.err.add(key, "only used where normals are computed; this inline mesh gives its normals: expected "
+                       "no crease_angle, or no normals")
+        return INVALID
+    return float(angle)
 
 
 def _mesh(v: Validator, value: object, path: tuple, obj: Mapping, params: Mapping[str, _Param]) -> Any:
