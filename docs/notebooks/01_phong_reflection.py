@@ -168,6 +168,55 @@ for ks in (1.0, 0.5):
 show(tiles, titles, columns=len(grid_ns))
 
 # %% [markdown]
+# ## kd and ka together (seed 001)
+#
+# Seed 001's "Visual effects of different values of Kd and Ka": rows $k_a = 0, 0.2, 0.4$ under a
+# white ambient light, columns $k_d = 0.2, 0.4, 0.6, 0.8$.
+
+# %%
+grid_kas, grid_kds = [0.0, 0.2, 0.4], [0.2, 0.4, 0.6, 0.8]
+show([rasterizer.render(sphere({"ambient": grey(ka), "diffuse": grey(kd)}, model="lambert", ambient=1.0))
+      for ka in grid_kas for kd in grid_kds],
+     [f"ka {ka}, kd {kd}" for ka in grid_kas for kd in grid_kds], columns=len(grid_kds))
+
+# %% [markdown]
+# ## Different angles of incident light (seed 000)
+#
+# The same sphere lit from directions 0°, 30°, 60°, 90° and 120° away from the viewer (seed 000,
+# "Phong Illumination Model cont.: different angles of incident light"): the terminator moves
+# across the sphere and the highlight with it, toward the rim.
+
+# %%
+angles = [0, 30, 60, 90, 120]
+shiny = {"ambient": [0.1, 0.05, 0.02], "diffuse": [0.7, 0.4, 0.2], "specular": grey(0.5), "shininess": 40}
+show([rasterizer.render(sphere(shiny, light_direction=(-np.sin(np.radians(a)), 0, -np.cos(np.radians(a))),
+                               ambient=1.0)) for a in angles],
+     [f"light at {a} deg" for a in angles])
+
+# %% [markdown]
+# ## Material properties (seed 004)
+#
+# Seed 004's "Material Properties" figure (after OpenGL's classic material demo): a blue sphere,
+# rows with no, grey and blue ambient reflection; columns with the blue diffuse term alone, a white
+# specular term of low shininess (n = 5), one of high shininess (n = 100), and an emissive term
+# (light the surface gives off itself, lit or not).
+
+# %%
+# The values of OpenGL's demo: global ambient light 0.4, grey ambient reflection 0.7, diffuse
+# (0.1, 0.5, 0.8), emission (0.3, 0.2, 0.2).
+ambients = {"no ambient": grey(0), "grey ambient": grey(0.7), "blue ambient": [0.2, 0.3, 0.9]}
+columns = {"diffuse": {}, "spec. n=5": {"specular": grey(1.0), "shininess": 5},
+           "spec. n=100": {"specular": grey(1.0), "shininess": 100},
+           "emission": {"emission": [0.3, 0.2, 0.2]}}
+tiles, titles = [], []
+for ambient_name, ambient_colour in ambients.items():
+    for column_name, extra in columns.items():
+        material = {"ambient": ambient_colour, "diffuse": [0.1, 0.5, 0.8], "specular": grey(0), **extra}
+        tiles.append(rasterizer.render(sphere(material, ambient=0.4)))
+        titles.append(f"{ambient_name}, {column_name}")
+show(tiles, titles, columns=len(columns))
+
+# %% [markdown]
 # ## Try it: sliders for ka, kd, ks, n and the light position
 #
 # A point light at (x, y, z) (the sphere is the unit sphere at the origin; the camera looks down

@@ -73,12 +73,12 @@ results = {mode: rasterizer.render(low, shading=mode) for mode in MODES}
 show(list(results.values()), [f"{mode} (64 triangles)" for mode in MODES])
 
 # %% [markdown]
-# More polygons hide the difference: the same three modes on subdivision levels 1 to 4
-# (16 to 1024 triangles). Gouraud converges to Phong as the triangles shrink below the
-# highlight's size.
+# Seed 004's recursive subdivision, "start with a tetrahedron": subdivision levels 0 to 4 (4 to
+# 1024 triangles), each mode in a row. More polygons hide the difference: Gouraud converges to
+# Phong as the triangles shrink below the highlight's size.
 
 # %%
-levels = [1, 2, 3, 4]
+levels = [0, 1, 2, 3, 4]
 tiles, titles = [], []
 for mode in MODES:
     for level in levels:
