@@ -224,6 +224,26 @@ fig.tight_layout()
 plt.show()
 
 # %% [markdown]
+# Seed 002's plot of the normalized Phong BRDF $\frac{n+2}{2\pi} k_s \cos^n\alpha$ for n = 1, 5,
+# 10, 50: the peak grows with n as the lobe narrows, so the area under it (the reflected energy)
+# stays the same.
+
+# %%
+alpha = np.linspace(-np.pi / 2, np.pi / 2, 721)
+fig, ax = plt.subplots(figsize=(6, 3.2))
+for n in (1, 5, 10, 50):
+    # N = L = (0, 0, 1): R = N, and V at angle alpha from R.
+    f = phong_normalized_brdf(0.0, 0.0, 1.0, 0.0, 0.0, 1.0, np.sin(alpha), 0 * alpha, np.cos(alpha), 1.0, float(n))
+    ax.plot(alpha, f, label=f"n = {n}")
+ax.set_xticks([-np.pi / 2, -np.pi / 4, 0, np.pi / 4, np.pi / 2], ["−π/2", "−π/4", "0", "π/4", "π/2"])
+ax.set_xlabel("angle α between R and V")
+ax.set_ylabel("f = (n+2)/2π · ks · cosⁿα  (ks = 1)")
+ax.grid(alpha=0.3)
+ax.legend()
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
 # Rendered, the normalization shows as a brighter, tighter highlight for large n (the factor
 # (n+2)/2 grows with n) and a darker one for small n, where the raw lobe reflected more than
 # arrived. Top: raw Phong; bottom: normalized Phong, with the same ks and n.

@@ -31,6 +31,8 @@
 # %%
 # %matplotlib inline
 import os
+import tomllib
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -86,6 +88,18 @@ for mode in MODES:
                                        shading=mode))
         titles.append(f"{mode}, {4 ** (level + 1)} tris")
 show(tiles, titles, columns=len(levels))
+
+# %% [markdown]
+# Seed 004's teapots: Newell's Utah teapot (`scenes/teapot.toml`) at a coarse tessellation
+# (4 quads per Bézier patch side), three ways.
+
+# %%
+SCENES = next(p / "scenes" for p in [Path.cwd(), *Path.cwd().parents] if (p / "scenes" / "teapot.toml").exists())
+teapot = tomllib.loads((SCENES / "teapot.toml").read_text())
+teapot["objects"][0]["level"] = 4  # the scene's teapot is level 10
+coarse = rasterizer.scene_from_dict(teapot, base_dir=SCENES)
+show([rasterizer.render(coarse, shading=mode, width=SIZE * 4 // 3, height=SIZE, backend=BACKEND) for mode in MODES],
+     [f"{mode}, teapot level 4" for mode in MODES])
 
 # %% [markdown]
 # ## Mach bands: an intensity profile across polygon edges
