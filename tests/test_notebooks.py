@@ -13,7 +13,7 @@ Set RASTERIZER_NOTEBOOK_OUT=DIR to keep the executed .ipynb files there (to
 look at their figures).
 
 Needs the `notebooks-run` extra (nbclient, ipykernel, jupytext, matplotlib,
-ipywidgets); skipped without it. CI installs it (.ci/run).
+ipywidgets); skipped without it, except under CI (CI=true), which installs it (.ci/run) and fails without it.
 """
 
 from __future__ import annotations
@@ -46,11 +46,13 @@ def kernel():
     its namespace reset (`%reset -f`), so a name it does not define or import itself is an
     error, as in a fresh kernel; only the imported modules stay loaded, which saves each
     notebook the kernel start and the imports (NumPy, matplotlib, Numba, the package)."""
-    pytest.importorskip("jupytext")
-    pytest.importorskip("nbclient")
-    pytest.importorskip("ipykernel")
-    pytest.importorskip("matplotlib")
-    pytest.importorskip("ipywidgets")
+    import importlib
+
+    for name in ("jupytext", "nbclient", "ipykernel", "matplotlib", "ipywidgets"):
+        if os.environ.get("CI"):
+            importlib.import_module(name)  # CI installs the extra: a missing package is a failure there
+        else:
+            pytest.importorskip(name)
     from jupyter_client.manager import start_new_kernel
 
     # The kernel inherits this process's environment: quick mode, a non-GUI matplotlib
