@@ -158,7 +158,9 @@ def test_batched_lighting_equals_illuminate_with_shadows():
     from rasterizer.pipeline import _begin
     from rasterizer.shading.shade import shade_points
 
-    scene = scene_from_dict(_floor_scene(POINT, [SPHERE, CUBE], size=48, shadow_map_size=128, shadow_pcf=1))
+    table = _floor_scene(POINT, [SPHERE, CUBE], size=48, shadow_map_size=128, shadow_pcf=1)
+    table["objects"][0]["divisions"] = 32  # floor vertices under the shadows
+    scene = scene_from_dict(table)
     frame = _begin(scene, (), True, None)
     prepare.pack(frame), prepare.front_end(frame), prepare.choose(frame), light_depth_pass.run(frame)
     inputs = frame_shading_inputs(frame)
@@ -167,7 +169,7 @@ def test_batched_lighting_equals_illuminate_with_shadows():
     reference = shade_points(p, n, m, inputs, "numpy")
     np.testing.assert_array_equal(batched, reference)
     unshadowed = shade_points(p, n, m, dataclasses.replace(inputs, shadow_views=None, shadow_maps=None), "numba")
-    assert (np.abs(unshadowed - batched).max(axis=1) > 1e-3).sum() > 10
+    assert (np.abs(unshadowed - batched).max(axis=1) > 1e-3).sum() > 50
 
 
 # --- the analytic oracle -----------------------------------------------------
@@ -285,3 +287,14 @@ def test_contact_shadow_meets_the_object():
     near_contact = on_floor & (r < 0.9)
     assert near_contact.sum() > 50
     assert np.all(result.rgb[near_contact] == 0.0)
+
+
+def test_abuffer_shadows_agree_across_backends():
+    """Translucent scenes (the A-buffer's layers, lit in batches) read the same maps."""
+    scene = rz.load_scene(ROOT / "scenes" / "transparency.toml")
+    kw = dict(width=48, height=36, shadows=True, shadow_map_size=256)
+    numpy_rgb = rz.render(scene, backend="numpy", **kw).rgb
+    numba = rz.render(scene, backend="numba", **kw)
+    assert numba.stats["visibility"] == "abuffer"
+    np.testing.assert_array_equal(numba.rgb, numpy_rgb)
+    assert np.abs(rz.render(scene, backend="numba", width=48, height=36).rgb - numba.rgb).max() > 0.05

@@ -196,7 +196,7 @@ def light_points(n, batch, m, lighting, variant, scratch):
             _phong_family_pass(n, model, shininess, variant, s)
         if specular and cook_torrance:
             _cook_torrance_pass(n, alpha, beckmann, s)
-        if variant & vr.SHADOWS and lights[i, tb.L_SHADOW_VIEWS] > 0.0:
+        if variant & vr.SHADOWS and sl.has_views(lights, i, lighting.shadow_views, lighting.shadow_maps):
             # The light's diffuse and specular terms times its shadow
             # factor, after the normalized lobes took the unshadowed DIFF.
             _shadow_pass(n, px, py, pz, lighting, i, s)

@@ -64,6 +64,16 @@ W_FLOOR = 1e-30
 
 
 @jit
+def has_views(lights, i, views, maps):
+    """Whether light i names shadow views, and the tables hold them (a light
+    table and maps that do not match are no shadows, never a read out of
+    bounds in a kernel)."""
+    first = int(lights[i, tb.L_SHADOW])
+    count = int(lights[i, tb.L_SHADOW_VIEWS])
+    return count > 0 and first >= 0 and first + count <= views.shape[0] and views.shape[0] == maps.shape[0]
+
+
+@jit
 def shadow_factor(px, py, pz, ndl, lights, i, views, maps):
     """How much of light i reaches view-space point p (1 lit, 0 shadowed,
     between with PCF), `ndl` the unit normal's N.L (see the module doc)."""
@@ -136,7 +146,7 @@ def light_shadow_factors(px, py, pz, nx, ny, nz, lights, views, maps):
     direction = python_function(for_precision(light_direction, precision))
     out = np.ones((lights.shape[0], len(px)), dtype=px.dtype)
     for i in range(lights.shape[0]):
-        if lights[i, tb.L_SHADOW_VIEWS] <= 0:
+        if not has_views(lights, i, views, maps):
             continue
         out[i] = factor(px, py, pz, direction(px, py, pz, nx, ny, nz, lights, i), lights, i, views, maps)
     return out
