@@ -253,8 +253,12 @@ def test_no_lights_and_no_objects():
 
 
 @pytest.mark.parametrize("shading", SHADINGS)
-def test_the_numpy_backend_agrees(shading):
-    d = scene_dict("phong-normalized", shading, fog={"mode": "linear", "front": 3, "back": 8, "color": [0.5] * 3})
+@pytest.mark.parametrize("visibility", ("zbuffer", "abuffer"))
+def test_the_numpy_backend_agrees(shading, visibility):
+    d = scene_dict("phong-normalized", shading, fog={"mode": "linear", "front": 3, "back": 8, "color": [0.5] * 3},
+                   visibility=visibility)
+    d["materials"]["glass"] = {"diffuse": [0.2, 0.4, 0.8], "opacity": 0.5}
+    d["objects"][1]["material"] = "glass"
     names = ALL_TERMS + ("diffuse@1", "specular@0")
     a = render(d, aovs=names)
     b = render(d, aovs=names, backend="numpy")
