@@ -693,7 +693,16 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "passes LLVM vectorizes (`shading/lighting_kernels.py`, the same bits as lighting one pixel at a time); the "
         "view-space positions and normals are one parallel pass." + _resolve_vs_lighting(runs) + "\n")
     _precision_section(L, runs)
-    path.write_text("\n".join(L) + "\n")
+    text = "\n".join(L) + "\n"
+    # The "Shadows" section is written by `python -m benchmarks.shadows`; keep it.
+    from benchmarks.shadows import SECTION as SHADOWS_SECTION, write_section
+
+    old = path.read_text() if path.exists() else ""
+    start = old.find("\n" + SHADOWS_SECTION + "\n")
+    path.write_text(text)
+    if start >= 0:
+        end = old.find("\n## ", start + 1)
+        write_section(path, old[start + 1:end if end >= 0 else len(old)])
 
 
 def _resolve_vs_lighting(runs) -> str:

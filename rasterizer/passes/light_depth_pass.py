@@ -95,8 +95,7 @@ def run(frame) -> None:
         maps = np.empty((len(cameras), sp.size, sp.size))
         rasterized = 0
         for k, camera in enumerate(cameras):
-            maps[k], n = depth_from(camera, packed.positions, packed.triangles, sp.size, frame.backend)
-            rasterized += n
+            rasterized += depth_from(camera, packed.positions, packed.triangles, sp.size, frame.backend, maps[k])[1]
         out.append(LightMaps(sp.light, tuple(cameras), maps))
         stats.append({"light": sp.light, "projection": sp.projection, "views": len(cameras), "size": sp.size,
                       "triangles_rasterized": rasterized})
@@ -106,27 +105,40 @@ def run(frame) -> None:
     frame.stats["time"]["shadow_maps"] = time.perf_counter() - start
 
 
-def depth_from(camera: Camera, positions: np.ndarray, triangles: np.ndarray, size: int, backend: str):
-    """(light depth per texel (size, size), triangles rasterized) of the scene seen by `camera`."""
+def depth_from(camera: Camera, positions: np.ndarray, triangles: np.ndarray, size: int, backend: str,
+               out: np.ndarray | None = None):
+    """(light depth per texel (size, size), triangles rasterized) of the scene
+    seen by `camera`; the depths are written into `out` when given."""
     matrices = camera_matrices(camera, 1.0)
     screen = screen_triangles(positions, triangles, None, matrices.clip_from_world, Viewport(size, size), backend)
     _, window, _ = zbuffer.zbuffer_visible(screen, backend)
-    return light_depth(window, camera), len(screen)
+    return light_depth(window, camera, out), len(screen)
 
 
-def light_depth(window: np.ndarray, camera: Camera) -> np.ndarray:
+def light_depth(window: np.ndarray, camera: Camera, out: np.ndarray | None = None) -> np.ndarray:
     """Window depth in [0, 1] (the z-buffer's) -> distance along the view axis
     (-z in the camera's view space), inverting `geometry.transforms.clip_from_view`;
-    inf where no surface was drawn."""
+    inf where no surface was drawn. Into `out` (a new array when None).
+
+    The same IEEE operations, in the same order, as the whole-array formula
+    (ndc = 2 w - 1, then the inverse), but each one in place in `out`: a 2048^2
+    map is 32 MiB, and every temporary array of that size cost more than the
+    arithmetic (the conversion took a third of the shadow stage)."""
     n, f = float(camera.near), float(camera.far)
-    ndc = 2.0 * window - 1.0
+    depth = np.multiply(window, 2.0, out=out)
+    depth -= 1.0  # ndc
     if camera.projection == "perspective":
         # ndc = -m22 - m23 / z with m22 = (f + n) / (n - f), m23 = 2 f n / (n - f).
-        depth = (2.0 * f * n / (n - f)) / (ndc + (f + n) / (n - f))
+        depth += (f + n) / (n - f)
+        np.divide(2.0 * f * n / (n - f), depth, out=depth)
     else:
         # ndc = m22 z + m23 with m22 = -2 / (f - n), m23 = -(f + n) / (f - n).
-        depth = -(ndc + (f + n) / (f - n)) / (-2.0 / (f - n))
-    return np.where(np.isinf(window), np.inf, depth)
+        depth += (f + n) / (f - n)
+        np.negative(depth, out=depth)
+        depth /= -2.0 / (f - n)
+    # Empty texels: the window's inf became 0 (perspective) or -inf (orthographic) above.
+    np.copyto(depth, np.inf, where=np.isinf(window))
+    return depth
 
 
 def _up_for(direction: np.ndarray) -> tuple[float, float, float]:
@@ -223,4 +235,5 @@ def with_shadows(inputs, frame):
     dtype = inputs.dtype
     return dataclasses.replace(inputs, lights=lights,
                                shadow_views=np.ascontiguousarray(np.concatenate(rows), dtype=dtype),
-                               shadow_maps=np.ascontiguousarray(np.concatenate(maps), dtype=dtype))
+                               shadow_maps=np.ascontiguousarray(maps[0] if len(maps) == 1 else np.concatenate(maps),
+                                                                dtype=dtype))
