@@ -188,6 +188,9 @@ class ShadingPoint:
 
     _unlit_colour: Vec3 = (0.0, 0.0, 0.0)  # kd, the colour of an "unlit" material
     _fog_colour: Vec3 = (0.0, 0.0, 0.0)
+    # The vertex colour that replaced the material's kd here (interpolated for
+    # a pixel, the face's mean for a centroid); None where there is none.
+    vertex_color: Vec3 | None = None
 
 
 @dataclass(frozen=True)
@@ -601,7 +604,13 @@ class _Context:
             pos = mix(w0, w1, w2, p[corners[0]][None], p[corners[1]][None], p[corners[2]][None])
             nrm = mix(w0, w1, w2, n[corners[0]][None], n[corners[1]][None], n[corners[2]][None])
             sign, mat = _plain(facing, s.precision)(front, s.triangle_material[src:src + 1], back_row)
-            point = self.light_point("pixel", pos[0], (nrm * sign[:, None])[0], int(mat[0]), bool(sign[0] < 0))
+            color = None
+            if s.colored:
+                # Interpolated as `shade_kernels.surface_color` does.
+                c = s.colors_of("vertex")
+                color = mix(w0, w1, w2, c[corners[0]][None], c[corners[1]][None], c[corners[2]][None])[0]
+            point = self.light_point("pixel", pos[0], (nrm * sign[:, None])[0], int(mat[0]), bool(sign[0] < 0),
+                                     color)
             return SurfaceShading(mode, (point,), weights, point.terms, point.rgb)
         sign, _ = _plain(facing, "float64")(front, 0, back_row)
         back = bool(sign[0] < 0)
@@ -625,25 +634,28 @@ class _Context:
         when something is two-sided (else back faces take the front colours)."""
         s = self.inputs
         m = int(s.vertex_material[v])
+        color = s.colors_of("vertex")[v] if s.colored else None
         if back and self.two_sided:
             rows = s.back_rows("vertex")
             m = int(rows[v]) if rows[v] >= 0 else m
-            return self.light_point(f"vertex {v}", s.positions[v], -s.normals[v], m, True)
-        return self.light_point(f"vertex {v}", s.positions[v], s.normals[v], m, False)
+            return self.light_point(f"vertex {v}", s.positions[v], -s.normals[v], m, True, color)
+        return self.light_point(f"vertex {v}", s.positions[v], s.normals[v], m, False, color)
 
     def _face_point(self, f: int, back: bool) -> ShadingPoint:
         """Flat shading's lit face centroid (`shade._face_colours`)."""
         s = self.inputs
         m = int(s.face_material[f])
+        color = s.colors_of("face")[f] if s.colored else None
         if back and self.two_sided:
             rows = s.back_rows("face")
             m = int(rows[f]) if rows[f] >= 0 else m
-            return self.light_point(f"face {f} centroid", s.face_centroids[f], -s.face_normals[f], m, True)
-        return self.light_point(f"face {f} centroid", s.face_centroids[f], s.face_normals[f], m, False)
+            return self.light_point(f"face {f} centroid", s.face_centroids[f], -s.face_normals[f], m, True, color)
+        return self.light_point(f"face {f} centroid", s.face_centroids[f], s.face_normals[f], m, False, color)
 
-    def light_point(self, where: str, p, n, m: int, back: bool) -> ShadingPoint:
+    def light_point(self, where: str, p, n, m: int, back: bool, color=None) -> ShadingPoint:
         """`illuminate` at view-space point p with normal n and material row m,
-        and each of its terms alone (the others switched off)."""
+        and each of its terms alone (the others switched off); `color`: the
+        point's kd factor (vertex colours, `pack`), or None."""
         from rasterizer.shading import fog as fg
         from rasterizer.shading import models as md
         from rasterizer.shading import tables as tb
@@ -657,9 +669,13 @@ class _Context:
         pa = [np.array([v], dtype=dtype) for v in np.asarray(p, dtype=dtype)]
         na = [np.array([v], dtype=dtype) for v in np.asarray(n, dtype=dtype)]
         zero3 = np.zeros(3, dtype=dtype)
+        ca = None if color is None else tuple(np.array([v], dtype=dtype) for v in np.asarray(color, dtype=dtype))
+        # Every evaluation reads the vertex colour as the render did (the bit is no term's).
+        colour_bit = variant & vr.VERTEX_COLOR if ca is not None else 0
 
         def lit(mat_table, light_table, ambient, bits) -> Vec3:
-            r, g, b = illum(*pa, *na, mat_table, m, light_table, ambient[0], ambient[1], ambient[2], env, bits)
+            r, g, b = illum(*pa, *na, mat_table, m, light_table, ambient[0], ambient[1], ambient[2], env,
+                            bits | colour_bit, None, ca)
             return _vec([np.asarray(r).reshape(-1)[0], np.asarray(g).reshape(-1)[0], np.asarray(b).reshape(-1)[0]])
 
         def without(columns, table=mats, row=m, value=0.0):
@@ -735,7 +751,8 @@ class _Context:
             material_row=m, material=self.materials[m].name, model=model, back=back, emission=emission,
             global_ambient=global_ambient, lights=tuple(light_terms), eye_distance=dist, fog_factor=f,
             fog_apply=apply, rgb=total, _unlit_colour=unlit_colour,
-            _fog_colour=_vec(env[tb.E_FOG_COLOR:tb.E_FOG_COLOR + 3]))
+            _fog_colour=_vec(env[tb.E_FOG_COLOR:tb.E_FOG_COLOR + 3]),
+            vertex_color=None if color is None else _vec(np.asarray(color, dtype=np.float64)))
 
 
 def _term(terms: dict, name: str) -> Vec3:
@@ -786,6 +803,8 @@ def _shading_lines(sh: SurfaceShading, indent: str) -> list[str]:
     for pt in sh.points:
         side = ", back face: negated normal, back material" if pt.back else ""
         lines.append(f"{indent}  {pt.where}: p = {_v(pt.position)}, material {pt.material!r} ({pt.model}){side}")
+        if pt.vertex_color is not None:
+            lines.append(f"{indent}    vertex colour (linear) {_v(pt.vertex_color)} in place of the material's kd")
         lines.append(f"{indent}    N = {_v(pt.N)}, V = {_v(pt.V)}, N.V = {_f(pt.n_dot_v)}")
         lines.append(f"{indent}    emission {_v(pt.emission)}, ka Ia_global {_v(pt.global_ambient)}")
         for li in pt.lights:

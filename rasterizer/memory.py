@@ -31,7 +31,10 @@ allocates for each, from the arrays it makes:
   its parameters, an inline mesh's and an OBJ file's from its faces. A mesh
   whose normals are computed may split vertices at creases
   (`geometry.creases`), up to one vertex per face corner: `VERTEX_BYTES`
-  for each vertex it may add (`split_vertex_bound`).
+  for each vertex it may add (`split_vertex_bound`). A scene with vertex
+  colours (docs/scene-format.md, "Vertex colours") holds a colour per vertex
+  of every object (1 where an object has none) and per face:
+  `COLOR_VERTEX_BYTES` and `COLOR_FACE_BYTES` (`vertex_color_bytes`).
 
 The constants are bounds measured on peak resident memory
 (`benchmarks/memory.py` prints estimate against measured peak for a set of
@@ -78,6 +81,11 @@ TRIANGLE_BYTES = 800
 #: retained per split vertex on a 600k-triangle mesh at crease_angle 0; its peak was no
 #: higher than the unsplit mesh's, `benchmarks/memory.py`).
 VERTEX_BYTES = 128
+#: Vertex colours: per vertex, the file's (or inline) array, the Mesh's, the packed
+#: scene's and the shading inputs' float64 rows; per face, the packed mean and the
+#: shading inputs' copy (counted from the arrays, 24 bytes a row).
+COLOR_VERTEX_BYTES = 96
+COLOR_FACE_BYTES = 48
 #: Shadow maps (`passes.light_depth_pass`): per texel of every view, its float64
 #: light depth and the shading inputs' copy; per texel of the one view being
 #: filled, the z-buffer's depth and ids and the window-to-light-depth temporaries.
@@ -223,6 +231,44 @@ def split_vertex_bound(mesh) -> int:
     return len(corners) - in_use
 
 
+def vertex_color_bytes(scene: Scene) -> int:
+    """The vertex colour arrays' bytes: 0 when no object has colours, else
+    COLOR_VERTEX_BYTES per vertex of every object (the mesh's own and the
+    crease split's; 3 per triangle for a primitive, a bound) and
+    COLOR_FACE_BYTES per face (at most one per triangle)."""
+    from rasterizer.scene.obj_scene import read_obj_cached
+
+    def obj_data(mesh):
+        try:
+            return read_obj_cached(mesh.path)
+        except (SceneError, OSError):
+            return None  # reported by validation and the render itself
+
+    def colored(mesh) -> bool:
+        if mesh.kind == "inline":
+            return getattr(mesh, "colors", None) is not None
+        if mesh.kind == "file" and mesh.path is not None:
+            data = obj_data(mesh)
+            return data is not None and data.colors is not None
+        return False
+
+    if not any(colored(o.mesh) for o in scene.objects):
+        return 0
+    total = 0
+    for o in scene.objects:
+        mesh = o.mesh
+        triangles = triangle_count(mesh)
+        if mesh.kind == "inline":
+            vertices = len(mesh.positions)
+        elif mesh.kind == "file" and mesh.path is not None:
+            data = obj_data(mesh)
+            vertices = 0 if data is None else len(data.positions)
+        else:
+            vertices = 3 * triangles
+        total += (vertices + split_vertex_bound(mesh)) * COLOR_VERTEX_BYTES + triangles * COLOR_FACE_BYTES
+    return total
+
+
 def _faces_triangles(faces) -> int:
     import numpy as np
 
@@ -275,6 +321,9 @@ def estimate(scene: Scene, aovs=()) -> Estimate:
         + (samples * FILTER_BYTES + pixels * PIXEL_BYTES if s > 1 else 0),
         "geometry": triangles * TRIANGLE_BYTES + split_vertices * VERTEX_BYTES,
     }
+    colors = vertex_color_bytes(scene)
+    if colors:
+        parts["vertex colours"] = colors
     if "normal" in names:
         parts["normal AOV"] = samples * NORMAL_AOV_BYTES
     terms = term_count(names)

@@ -5,10 +5,20 @@ with per-triangle and per-face ids (object, face, material) as int64 arrays,
 so no later stage touches a Python object per triangle. Triangle order is
 submission order: objects in file order, each object's triangles in mesh
 order, which is what depth ties are resolved by.
+
+Vertex colours (docs/scene-format.md, "Vertex colours") replace the
+material's diffuse colour kd. They are packed as a per-vertex factor of
+the material table's kd: an object with colours gets a copy of its
+material with kd = 1 (same name, a row of its own) and its colours as the
+factor; every other vertex the factor 1 (kd * 1.0 is kd, bit for bit). So
+each lighting term that zeroes the table's kd (the term AOVs, `explain`)
+zeroes the coloured diffuse too. A scene without colours packs none
+(`vertex_colors` None) and shades as it always did.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +43,11 @@ class PackedScene:
     vertex_material: np.ndarray  # (V,) int64 (an object's vertices share its material)
     materials: tuple[Material, ...]  # row i of the material table
     object_names: tuple[str, ...]
+    # Vertex colours as a factor of the material table's kd (module docstring):
+    # (V, 3) linear RGB, 1 on objects without colours, and its mean per
+    # polygon (F, 3) for flat shading; None when no object has colours.
+    vertex_colors: np.ndarray | None = None
+    face_colors: np.ndarray | None = None
 
     @property
     def n_triangles(self) -> int:
@@ -134,10 +149,19 @@ def pack_scene(scene: Scene) -> PackedScene:
 
     parts = {k: [] for k in ("p", "n", "tri", "tface", "tmat", "tcull", "fn", "fc", "fmat", "fobj", "vmat")}
     v_base = f_base = 0
+    colored: list[tuple[int, int, np.ndarray, np.ndarray]] = []  # (first vertex, first face, colours, face means)
+    colored_row: dict[int, int] = {}  # material row -> its copy with kd = 1
     for obj_id, obj in enumerate(scene.objects):
         mesh = mesh_from_spec(obj.mesh)
         m = world_from_object(obj.transform)
         mat = material_row.get(obj.material, 0)
+        if mesh.colors is not None:
+            if mat not in colored_row:
+                colored_row[mat] = len(materials)
+                materials.append(dataclasses.replace(materials[mat], diffuse=(1.0, 1.0, 1.0)))
+            mat = colored_row[mat]
+            colored.append((v_base, f_base, mesh.colors,
+                            face_centroids(mesh.colors, mesh.face_indices, mesh.face_offsets)))
         nm = normal_matrix(m)
         # Every part below is a new array (never a view of the mesh, which
         # may be a cached, shared primitive), so the packed arrays can be
@@ -177,6 +201,13 @@ def pack_scene(scene: Scene) -> PackedScene:
                 return a
         return np.ascontiguousarray(np.concatenate(arrays).astype(dtype, copy=False))
 
+    vertex_colors = face_colors = None
+    if colored:
+        vertex_colors = np.ones((v_base, 3), dtype=np.float64)
+        face_colors = np.ones((f_base, 3), dtype=np.float64)
+        for v0, f0, c, fc in colored:
+            vertex_colors[v0:v0 + len(c)] = c
+            face_colors[f0:f0 + len(fc)] = fc
     return PackedScene(
         positions=cat("p", (0, 3), np.float64),
         normals=cat("n", (0, 3), np.float64),
@@ -191,6 +222,8 @@ def pack_scene(scene: Scene) -> PackedScene:
         vertex_material=cat("vmat", (0,), np.int64),
         materials=tuple(materials),
         object_names=tuple(o.name for o in scene.objects),
+        vertex_colors=vertex_colors,
+        face_colors=face_colors,
     )
 
 

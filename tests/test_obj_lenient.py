@@ -25,8 +25,6 @@ from rasterizer.scene.wavefront import MAX_LINE_BYTES, as_utf8, sniff_encoding, 
 
 DATA = Path(__file__).parent / "data" / "obj"
 QUAD = ((0, 1, 2, 3),)
-COLOURS = ("ignored the colours (v x y z r g b) of 4 vertices (first at line 2); vertex colours are not used yet; "
-           "the material's diffuse colour is")
 
 # file: (faces, groups, lenient warnings without the "path: " prefix, strict errors without "path:")
 CASES = {
@@ -59,7 +57,7 @@ CASES = {
         ["7: vertex index 7 out of range (4 vertices defined)",
          "8: vertex index 0: OBJ indices start at 1 (or count back from -1)"],
     ),
-    "vertex_colours.obj": (QUAD, (None,), [COLOURS], None),
+    "vertex_colours.obj": (QUAD, (None,), [], None),  # used as the diffuse colour: tests/test_vertex_colours.py
     "bom_crlf.obj": (QUAD, (None,), [], None),
     "crlf.obj": (((0, 1, 2), (0, 2, 3)), ("Box001", "Box001"), [], None),
     "utf16_le.obj": (QUAD, ("pi\u00e8ce",), [], None),

@@ -62,6 +62,7 @@ def mesh_from_packed(
     group_crease_angle: float = 180.0,
     corner_normal_index=None,
     normal_table=None,
+    colors=None,
 ) -> Mesh:
     """A Mesh from packed faces (see `rasterizer.geometry.mesh`); vertex normals computed when not given.
 
@@ -77,6 +78,8 @@ def mesh_from_packed(
     face with a zero or non-finite given normal is computed). The split
     mesh's vertices are the original ones followed by the copies
     (`creases.CornerSplit`); `face_indices` and `triangles` use them.
+    `colors` (V, 3): linear RGB per vertex, finite, travelling with the
+    vertices (a split copy has its original's colour).
     """
     split_asked = crease_angle is not None or face_group is not None or corner_normal_index is not None
     if split_asked and normals is not None:
@@ -96,11 +99,18 @@ def mesh_from_packed(
     if len(face_indices) and (face_indices.min() < 0 or face_indices.max() >= len(positions)):
         raise ValueError(f"face indices must lie in [0, {len(positions)})")
 
+    if colors is not None:
+        colors = np.ascontiguousarray(colors, dtype=np.float64)
+        if colors.shape != positions.shape:
+            raise ValueError(f"colors must be (V, 3) like positions, got shape {colors.shape}")
+        if not np.all(np.isfinite(colors)):
+            raise ValueError("colors must be finite")
+
     triangles, triangle_face = triangulate(positions, face_indices, face_offsets)
     if split_asked:
         return _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face, weighting,
                            DEFAULT_CREASE_ANGLE if crease_angle is None else crease_angle, face_group,
-                           group_crease_angle, corner_normal_index, normal_table)
+                           group_crease_angle, corner_normal_index, normal_table, colors)
     if normals is None:
         face_normals, vnormals = face_and_vertex_normals(positions, face_indices, face_offsets, weighting)
     else:
@@ -128,6 +138,7 @@ def mesh_from_packed(
         triangle_face=triangle_face,
         normals=vnormals,
         face_normals=face_normals,
+        colors=colors,
     )
 
 
@@ -143,7 +154,7 @@ def _unit_rows(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face, weighting, crease_angle,
-                face_group, group_crease_angle, corner_normal_index, normal_table) -> Mesh:
+                face_group, group_crease_angle, corner_normal_index, normal_table, colors=None) -> Mesh:
     """A Mesh whose vertices are split where faces do not share a normal (`mesh_from_packed`)."""
     n_vertices = len(positions)
     n_faces = len(face_offsets) - 1
@@ -183,6 +194,8 @@ def _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face,
         new_positions, new_triangles, corner_vertex = positions, triangles, face_indices
     else:
         new_positions = positions[split.source]
+        # A split copy keeps its original vertex's colour.
+        colors = None if colors is None else colors[split.source]
         new_triangles = _triangles_after_split(face_indices, face_offsets, corner_vertex, triangles, triangle_face,
                                                n_vertices)
     return Mesh(
@@ -193,6 +206,7 @@ def _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face,
         triangle_face=triangle_face,
         normals=vnormals,
         face_normals=face_normals,
+        colors=colors,
     )
 
 

@@ -25,6 +25,9 @@ class Mesh:
     triangle_face: np.ndarray  # (T,) int64: the polygon each triangle came from
     normals: np.ndarray  # (V, 3) float64 unit vertex normals, object space
     face_normals: np.ndarray  # (F, 3) float64 unit plane normals (zero for degenerate faces)
+    # (V, 3) float64 linear RGB per vertex (OBJ `v x y z r g b`, inline `colors`): the
+    # diffuse colour there (docs/scene-format.md, "Vertex colours"); None: the material's.
+    colors: np.ndarray | None = None
 
     @property
     def n_faces(self) -> int:

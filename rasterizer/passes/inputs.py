@@ -12,6 +12,7 @@ from rasterizer.frontend.view_space import view_space
 from rasterizer.scene.schema import Scene
 from rasterizer.shading.shade import ShadingInputs
 from rasterizer.shading.tables import back_material_rows, environment_table, light_table, material_table
+from rasterizer.shading.variants import VERTEX_COLOR
 
 
 def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> ShadingInputs:
@@ -24,6 +25,10 @@ def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shadi
     positions, normals = view_space(view, packed.positions, packed.normals, dtype, settings.backend)
     centroids, face_normals = view_space(view, packed.face_centroids[face_rows], packed.face_normals[face_rows], dtype,
                                          settings.backend)
+    # Vertex colours (kd factors, `pack`): read by the lighting only with the VERTEX_COLOR bit.
+    colored = packed.vertex_colors is not None
+    vertex_colors = np.ascontiguousarray(packed.vertex_colors, dtype=dtype) if colored else None
+    face_colors = np.ascontiguousarray(packed.face_colors[face_rows], dtype=dtype) if colored else None
     inputs = ShadingInputs(
         triangles=packed.triangles,
         triangle_face=packed.triangle_face,
@@ -42,7 +47,9 @@ def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shadi
         triangle_back_material=triangle_back,
         face_back_material=face_back,
         vertex_back_material=vertex_back,
-        variant=render_plan.variant,
+        variant=render_plan.variant | (VERTEX_COLOR if colored else 0),
+        vertex_colors=vertex_colors,
+        face_colors=face_colors,
     )
     if settings.shading_precision != "float64":
         inputs = inputs.in_precision(settings.shading_precision)

@@ -3,7 +3,12 @@
 Only geometry is read; texture coordinates are counted (so face references to
 them can be checked) but not kept, and materials are recorded by name per
 face (`usemtl`) without reading the .mtl file. Vertex colours (`v x y z r g
-b`) are read past with a warning: the shading has no per-vertex colour yet.
+b`, MeshLab's, CloudCompare's and Blender's exporters) are kept
+(`ObjData.colors`), linear RGB in 0..1 (`scene.vertex_colors`: a 0..255
+file is scaled, with one warning, and the display colours decoded from
+sRGB); they replace the material's diffuse colour (docs/scene-format.md,
+"Vertex colours"). A file where only some `v` lines have colours is a
+warning (strict: an error) and its colours are not used.
 
 Lenient by default (docs/scene-format.md, "Reading OBJ and MTL files"): a
 line that cannot be used is skipped and counted by kind (`PROBLEMS`), one
@@ -99,8 +104,15 @@ PROBLEMS: dict[str, Problem] = {
                          "only polygons are drawn", error=False),
     "call": Problem("call or csh statement", "call or csh statements",
                     "other files are not read and commands are not run", error=False),
-    "colour": Problem("vertex", "vertices", "vertex colours are not used yet; the material's diffuse colour is",
-                      error=False, verb="ignored the colours (v x y z r g b) of"),
+    "partial colour": Problem("vertex without a colour (v x y z) among vertices with one (v x y z r g b)",
+                              "vertices without a colour (v x y z) among vertices with one (v x y z r g b)",
+                              "the file's vertex colours are not used; the material's diffuse colour is",
+                              verb="found"),
+    "colour scale": Problem("vertex colour component above 1", "vertex colour components above 1",
+                            "the file's colours are read as 0..255 (each component divided by 255)", error=False,
+                            verb="found"),
+    "colour range": Problem("vertex colour component out of range", "vertex colour components out of range",
+                            "components are clamped into 0..1 (or 0..255)", error=False, verb="clamped"),
 }
 
 
@@ -121,6 +133,9 @@ class ObjData:
     # -1 for the corners of faces without normals.
     corner_normals: np.ndarray | None = None
     normal_table: np.ndarray | None = None
+    # Per vertex, linear RGB in 0..1 (`scene.vertex_colors`), when every `v`
+    # line gives r g b; None otherwise.
+    colors: np.ndarray | None = None
     skipped: tuple[Skip, ...] = ()  # what the read skipped or used in part, by kind (`PROBLEMS`)
     source: str = "<obj>"  # the file, as messages name it
 
@@ -210,6 +225,10 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             dropped += 1
 
     positions: list[list[float]] = []
+    # Per vertex its r g b, or None; first line of a vertex with and without one.
+    raw_colors: list[list[float] | None] = []
+    first_colored = first_plain = 0
+    color_lines: list[int] = []  # the line of each vertex with a colour
     normals: list[list[float]] = []
     n_texcoords = 0
     # Lenient: the places of vertices and normals that were skipped.
@@ -232,13 +251,20 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             if keyword == OVERLONG:
                 raise _ObjError(args[0], "overlong", args[1] if len(args) > 1 else "")
             if keyword == "v":
-                # x y z, optionally w (rational weight) or r g b (vertex colour): keep xyz.
+                # x y z, optionally w (rational weight) or r g b (vertex
+                # colour; a seventh number, alpha, is not used).
                 if len(args) not in (3, 4, 6, 7):
                     raise _ObjError(f"vertex: expected 3 coordinates (optionally w or r g b), got {len(args)}",
                                     "vertex")
-                positions.append(_floats(args, len(args), len(args), "vertex")[:3])
+                numbers = _floats(args, len(args), len(args), "vertex")
+                positions.append(numbers[:3])
                 if len(args) >= 6:
-                    tally.add("colour", start)
+                    raw_colors.append(numbers[3:6])
+                    color_lines.append(start)
+                    first_colored = first_colored or start
+                else:
+                    raw_colors.append(None)
+                    first_plain = first_plain or start
             elif keyword == "vn":
                 normals.append(_floats(args, 3, 3, "normal"))
             elif keyword == "vt":
@@ -317,6 +343,7 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             if slot == "v" or e.kind == "vertex":
                 bad_vertices.append(len(positions))
                 positions.append(_ORIGIN)
+                raw_colors.append(None)
             elif slot == "vn" or e.kind == "normal":
                 bad_normals.append(len(normals))
                 normals.append(_ORIGIN)
@@ -326,6 +353,10 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
     n_vertices = len(positions)
     n_normals = len(normals)
     pos = np.array(positions, dtype=np.float64).reshape(n_vertices, 3)
+    colors = _file_colors(raw_colors, color_lines, bad_vertices, first_colored, first_plain, tally)
+    if strict and colors is None and first_colored and first_plain:
+        bad(max(first_colored, first_plain), "vertex colours on some vertices only (v x y z r g b and v x y z): "
+            "give every vertex a colour or none", errors)
     normal_array = np.array(normals, dtype=np.float64).reshape(n_normals, 3)
     if strict:
         # Positive indices may point forward (some exporters write faces first),
@@ -369,6 +400,7 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             good[bad_vertices] = False
             new_index = np.cumsum(good) - 1
             pos = pos[good]
+            colors = None if colors is None else colors[good]
             n_vertices = len(pos)
             flat = new_index[np.fromiter(chain.from_iterable(face[1] for face in kept), dtype=np.int64)].tolist()
             sizes = [len(face[1]) for face in kept]
@@ -377,6 +409,8 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             out_faces = tuple(tuple(face[1]) for face in kept)
 
     pos.flags.writeable = False
+    if colors is not None:
+        colors.flags.writeable = False
     per_vertex = _vertex_normals(out_faces, [face[2] for face in kept], normal_array, n_vertices)
     corner_normals = None
     if per_vertex is None and any(face[2] is not None for face in kept):
@@ -396,6 +430,7 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
         face_smoothing=smoothing_array,
         corner_normals=corner_normals,
         normal_table=normal_array if corner_normals is not None else None,
+        colors=colors,
         face_material=tuple(face_material),
         face_group=tuple(face_group),
         face_object=tuple(face_object),
@@ -403,6 +438,39 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
         skipped=tally.skips(PROBLEMS),
         source=source,
     )
+
+
+def _file_colors(raw_colors, color_lines, bad_vertices, first_colored: int, first_plain: int,
+                 tally) -> np.ndarray | None:
+    """Per vertex linear RGB (`scene.vertex_colors.file_colors`) when every
+    vertex the file gives has a colour (a skipped vertex's place gets black,
+    dropped with it), else None: no colours, or some only (the vertices
+    without one counted as "partial colour")."""
+    if not first_colored:
+        return None
+    skipped = set(bad_vertices)
+    plain = [i for i, c in enumerate(raw_colors) if c is None and i not in skipped]
+    if plain:
+        tally.add("partial colour", first_plain)
+        tally.counts["partial colour"][0] = len(plain)
+        return None
+    from rasterizer.scene.vertex_colors import file_colors
+
+    raw = np.array([c if c is not None else (0.0, 0.0, 0.0) for c in raw_colors], dtype=np.float64)
+    if skipped:
+        raw[sorted(skipped)] = 0.0
+    linear, scaled_255, clamped = file_colors(raw)
+    # The first line of each finding: the rows with a colour, in file order.
+    given = raw[[i for i, c in enumerate(raw_colors) if c is not None]]
+    if scaled_255:
+        over = given > 1.0
+        tally.add("colour scale", color_lines[int(np.argmax(over.any(axis=1)))])
+        tally.counts["colour scale"][0] = int(np.count_nonzero(over))
+    if clamped:
+        out = (given < 0.0) | (given > (255.0 if scaled_255 else 1.0))
+        tally.add("colour range", color_lines[int(np.argmax(out.any(axis=1)))])
+        tally.counts["colour range"][0] = clamped
+    return linear
 
 
 def _smoothing_group(args: list[str]) -> int:

@@ -298,7 +298,12 @@ class ObjImport:
             part_normals = np.ascontiguousarray(mesh.normals[used])
             positions.flags.writeable = False
             part_normals.flags.writeable = False
-            spec = MeshSpec(kind="inline", positions=positions, faces=local_faces, normals=part_normals)
+            part_colors = None
+            if mesh.colors is not None:
+                part_colors = np.ascontiguousarray(mesh.colors[used])
+                part_colors.flags.writeable = False
+            spec = MeshSpec(kind="inline", positions=positions, faces=local_faces, normals=part_normals,
+                            colors=part_colors)
             in_library = mat is not None and mat in library
             out.append(
                 dataclasses.replace(

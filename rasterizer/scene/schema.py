@@ -193,7 +193,9 @@ class MeshSpec:
     kind == "inline": `positions` (V, 3) float64 read-only array, `faces`
     (each >= 3 indices, all in range) a read-only (F, k) int64 array when all
     faces have k corners, else a tuple of index tuples, optional `normals`
-    (V, 3) float64 read-only array.
+    (V, 3) float64 read-only array, optional `colors` (V, 3) float64
+    read-only array of linear RGB per vertex, each in [0, 1] (the diffuse
+    colour there: docs/scene-format.md, "Vertex colours").
     kind == "file": `path` an existing file (resolved against the scene's
     directory).
     `crease_angle` (inline meshes without normals and files; scene key
@@ -211,6 +213,7 @@ class MeshSpec:
     normals: np.ndarray | None = None
     path: Path | None = None
     crease_angle: float | None = None
+    colors: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

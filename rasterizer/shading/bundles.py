@@ -8,8 +8,9 @@ carry everything a shading kernel reads:
                   (from `frontend.setup.ScreenTriangles`);
   Triangles       per packed triangle: corner vertex ids, polygon (face) id,
                   material row and back-material row (-1 where one-sided);
-  Vertices        per vertex, view space, in the shading precision: position
-                  and normal;
+  Vertices        per vertex, view space, in the shading precision: position,
+                  normal and colour factor of kd (`pack`; (0, 3) without
+                  vertex colours, read only with the VERTEX_COLOR bit);
   Lighting        what the lighting equation reads: the material table, the
                   light table (view space), the global ambient colour, the
                   scene-wide environment row (viewer, fog) and the shadow
@@ -53,6 +54,7 @@ class Triangles(NamedTuple):
 class Vertices(NamedTuple):
     position: np.ndarray  # (V, 3) view space, shading precision
     normal: np.ndarray  # (V, 3) view space, unit, shading precision
+    color: np.ndarray  # (V, 3) kd factor per vertex (vertex colours), or (0, 3); shading precision
 
 
 class Lighting(NamedTuple):

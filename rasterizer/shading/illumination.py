@@ -89,7 +89,8 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
 
 
 @jit
-def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, variant=vr.ALL, shadow=None):
+def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, variant=vr.ALL, shadow=None,
+               color=None):
     """Linear RGB radiance leaving view-space point p with normal n toward the
     eye, with the scene-wide options of `env` (`tables.environment_table`).
 
@@ -99,12 +100,19 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
     `shadow[i]` (a number, or an array beside the points; `shading.shadow_lookup`
     or a shadow ray): it multiplies light i's diffuse and specular terms,
     not its ambient term (OpenGL's ambient is not shadowed), with the
-    SHADOWS variant bit (1 for a light that casts none: the same bits)."""
+    SHADOWS variant bit (1 for a light that casts none: the same bits).
+    `color`: None, or with the VERTEX_COLOR bit the point's (r, g, b)
+    factors of the material's kd (numbers or arrays beside the points): a
+    vertex colour, which replaces kd (`pack` gives its material kd = 1;
+    docs/scene-format.md, "Vertex colours")."""
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
     ks_r, ks_g, ks_b = mats[m, tb.M_SPECULAR], mats[m, tb.M_SPECULAR + 1], mats[m, tb.M_SPECULAR + 2]
     shininess = mats[m, tb.M_SHININESS]
+    if color is not None:
+        if variant & vr.VERTEX_COLOR:
+            kd_r, kd_g, kd_b = kd_r * color[0], kd_g * color[1], kd_b * color[2]
     if variant & vr.EMISSION:
         r = mats[m, tb.M_EMISSION] + px * 0.0
         g = mats[m, tb.M_EMISSION + 1] + px * 0.0

@@ -43,9 +43,12 @@ from rasterizer.shading.illumination import ATTENUATION_FLOOR
 #: Points per batch: the scratch table (N_SCRATCH x CHUNK) fits in L1.
 CHUNK = 128
 # The batch `light_points` reads and writes, one column per point: view-space
-# position and signed (not yet unit) normal in, radiance out.
+# position and signed (not yet unit) normal in, radiance out; with the
+# VERTEX_COLOR variant bit, the point's colour factor of kd in (`pack`:
+# the interpolated vertex colour, 1 off coloured objects), unread without.
 B_PX, B_PY, B_PZ, B_NX, B_NY, B_NZ, B_R, B_G, B_B = range(9)
-BATCH_ROWS = 9
+B_CR, B_CG, B_CB = range(9, 12)
+BATCH_ROWS = 12
 # Scratch rows: unit normal, unit V, N.V, fog factor and depth cue; the
 # current light's unit L, its distance, attenuation, N.L and Lambert term;
 # the specular lobe (its base, then the lobe itself), the halfway vector,
@@ -114,11 +117,14 @@ def light_points(n, batch, m, lighting, variant, scratch):
     material row m, view space (`lighting`: a `shading.bundles.Lighting`):
     positions and normals from rows B_PX .. B_NZ (the normals as
     `illuminate` receives them, not yet unit; read, not changed), radiance
-    into rows B_R, B_G, B_B. `scratch`: (N_SCRATCH, >= n) of the lighting's
-    float type."""
+    into rows B_R, B_G, B_B; with the VERTEX_COLOR bit, kd times rows
+    B_CR, B_CG, B_CB per point (`illuminate`'s `color`). `scratch`:
+    (N_SCRATCH, >= n) of the lighting's float type."""
     mats, lights, ga, env = lighting.materials, lighting.lights, lighting.ambient, lighting.environment
     px, py, pz, nx, ny, nz = batch[B_PX], batch[B_PY], batch[B_PZ], batch[B_NX], batch[B_NY], batch[B_NZ]
     out_r, out_g, out_b = batch[B_R], batch[B_G], batch[B_B]
+    colored = variant & vr.VERTEX_COLOR
+    c_r, c_g, c_b = batch[B_CR], batch[B_CG], batch[B_CB]
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
@@ -151,9 +157,13 @@ def light_points(n, batch, m, lighting, variant, scratch):
         for k in range(n):
             s[CUE, k] = px[k] * 0.0 + 1.0
 
-    if model == md.UNLIT:
+    if model == md.UNLIT and colored:
+        for k in range(n):
+            out_r[k], out_g[k], out_b[k] = out_r[k] + kd_r * c_r[k], out_g[k] + kd_g * c_g[k], out_b[k] + kd_b * c_b[k]
+    elif model == md.UNLIT:
         for k in range(n):
             out_r[k], out_g[k], out_b[k] = out_r[k] + kd_r, out_g[k] + kd_g, out_b[k] + kd_b
+    if model == md.UNLIT:
         if blend:
             _blend_pass(n, out_r, out_g, out_b, s[FOG], fog_r, fog_g, fog_b)
         return
@@ -213,11 +223,19 @@ def light_points(n, batch, m, lighting, variant, scratch):
         a_r, a_g, a_b = lights[i, tb.L_AMBIENT], lights[i, tb.L_AMBIENT + 1], lights[i, tb.L_AMBIENT + 2]
         s_r, s_g, s_b = lights[i, tb.L_SPECULAR], lights[i, tb.L_SPECULAR + 1], lights[i, tb.L_SPECULAR + 2]
         fresnel = variant & vr.FRESNEL_WEIGHT and fresnel_weight and not cook_torrance
-        for k in range(n):
-            cue, diff = s[CUE, k], s[DIFF, k]
-            s[SUM_R, k] = cue * (kd_r * diff * d_r)
-            s[SUM_G, k] = cue * (kd_g * diff * d_g)
-            s[SUM_B, k] = cue * (kd_b * diff * d_b)
+        if colored:
+            # kd times the point's colour factor, in `illuminate`'s order.
+            for k in range(n):
+                cue, diff = s[CUE, k], s[DIFF, k]
+                s[SUM_R, k] = cue * ((kd_r * c_r[k]) * diff * d_r)
+                s[SUM_G, k] = cue * ((kd_g * c_g[k]) * diff * d_g)
+                s[SUM_B, k] = cue * ((kd_b * c_b[k]) * diff * d_b)
+        else:
+            for k in range(n):
+                cue, diff = s[CUE, k], s[DIFF, k]
+                s[SUM_R, k] = cue * (kd_r * diff * d_r)
+                s[SUM_G, k] = cue * (kd_g * diff * d_g)
+                s[SUM_B, k] = cue * (kd_b * diff * d_b)
         if variant & vr.AMBIENT:
             for k in range(n):
                 s[SUM_R, k] = ka_r * a_r + s[SUM_R, k]

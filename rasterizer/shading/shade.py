@@ -40,6 +40,7 @@ from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.shading.variants import SHADOWS as SHADOWS_BIT
+from rasterizer.shading.variants import VERTEX_COLOR
 from rasterizer.visibility.edges import mix3
 from rasterizer.visibility.fragments import Fragments
 
@@ -89,6 +90,21 @@ class ShadingInputs:
     # whose light-table row names them; None: no light casts shadows.
     shadow_views: np.ndarray | None = None  # (S, SHADOW_COLUMNS)
     shadow_maps: np.ndarray | None = None  # (S, N, N)
+    # Vertex colours as factors of kd (`pack`), in the lighting precision:
+    # per vertex (V, 3), and per face (F, 3, flat shading only, as
+    # face_centroids); None: no vertex colours (the VERTEX_COLOR bit is
+    # then cleared, so no kernel reads them).
+    vertex_colors: np.ndarray | None = None
+    face_colors: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.vertex_colors is None and self.variant & VERTEX_COLOR:
+            object.__setattr__(self, "variant", self.variant & ~VERTEX_COLOR)
+
+    @property
+    def colored(self) -> bool:
+        """Whether the lighting reads vertex colours (the VERTEX_COLOR bit)."""
+        return bool(self.variant & VERTEX_COLOR)
 
     @property
     def dtype(self):
@@ -116,13 +132,22 @@ class ShadingInputs:
             face_centroids=cast(self.face_centroids), face_normals=cast(self.face_normals),
             materials=cast(self.materials), lights=cast(self.lights), global_ambient=cast(self.global_ambient),
             environment=cast(self.env()), shadow_views=cast(self.shadow_views), shadow_maps=cast(self.shadow_maps),
+            vertex_colors=cast(self.vertex_colors), face_colors=cast(self.face_colors),
         )
 
     def kernel_bundles(self) -> tuple[Triangles, Vertices, Lighting]:
         """The shading kernels' bundles (`shading.bundles`) of these inputs:
         built here only, for renders and the warm-up alike."""
         triangles = Triangles(self.triangles, self.triangle_face, self.triangle_material, self.back_rows("triangle"))
-        return triangles, Vertices(self.positions, self.normals), self.lighting_bundle()
+        return triangles, Vertices(self.positions, self.normals, self.colors_of("vertex")), self.lighting_bundle()
+
+    def colors_of(self, which: str) -> np.ndarray:
+        """The kd factors of 'vertex' or 'face' in the lighting precision;
+        (0, 3) without vertex colours (the kernels' argument types stay one)."""
+        colors = self.vertex_colors if which == "vertex" else self.face_colors
+        if colors is None or not self.colored:
+            return np.zeros((0, 3), dtype=self.dtype)
+        return np.ascontiguousarray(colors, dtype=self.dtype)
 
     def lighting_bundle(self) -> Lighting:
         """What the lighting equation reads, in the lighting precision."""
@@ -250,9 +275,10 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
 
 def _vertex_colours(s: ShadingInputs, backend: str, two_sided: bool):
     """Gouraud's lit vertices: front colours, back colours, points lit."""
-    vertex_rgb = shade_points(s.positions, s.normals, s.vertex_material, s, backend)
+    colors = s.colors_of("vertex") if s.colored else None
+    vertex_rgb = shade_points(s.positions, s.normals, s.vertex_material, s, backend, colors=colors)
     vertex_back = _back_colours(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), vertex_rgb, s, backend,
-                                two_sided)
+                                two_sided, colors)
     return vertex_rgb, vertex_back, len(vertex_rgb) * (2 if two_sided else 1)
 
 
@@ -260,26 +286,34 @@ def _face_colours(s: ShadingInputs, backend: str, two_sided: bool):
     """Flat shading's lit face centroids: front colours, back colours, points lit."""
     if len(s.face_centroids) != len(s.face_material):
         raise ValueError("flat shading needs ShadingInputs with face centroids and normals (built for shading='flat')")
-    face_rgb = shade_points(s.face_centroids, s.face_normals, s.face_material, s, backend)
+    colors = s.colors_of("face") if s.colored else None
+    if colors is not None and len(colors) != len(s.face_material):
+        raise ValueError("flat shading with vertex colours needs ShadingInputs with face colours")
+    face_rgb = shade_points(s.face_centroids, s.face_normals, s.face_material, s, backend, colors=colors)
     face_back = _back_colours(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), face_rgb, s,
-                              backend, two_sided)
+                              backend, two_sided, colors)
     return face_rgb, face_back, len(face_rgb) * (2 if two_sided else 1)
 
 
-def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backend: str, two_sided: bool) -> np.ndarray:
+def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backend: str, two_sided: bool,
+                  colors=None) -> np.ndarray:
     """Back-face colours: lit with -n and the back material (front colours when nothing is two-sided)."""
     if not two_sided:
         return front_rgb
     back_material = np.where(back_rows >= 0, back_rows, material).astype(np.int64)
-    return shade_points(p, np.ascontiguousarray(-n), back_material, s, backend)
+    return shade_points(p, np.ascontiguousarray(-n), back_material, s, backend, colors=colors)
 
 
 def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingInputs, backend: str,
-                 shadow: np.ndarray | None = None) -> np.ndarray:
+                 shadow: np.ndarray | None = None, colors: np.ndarray | None = None) -> np.ndarray:
     """Radiance (N, 3) float64 at N view-space points, lit in `s.precision`.
     `shadow`: (L, N) shares of each light reaching each point, given by the
     caller (the ray cast's shadow rays); else from the inputs' shadow maps
-    when there are any."""
+    when there are any. `colors`: (N, 3) kd factors (vertex colours, read
+    with the VERTEX_COLOR bit), or None."""
+    colored = colors is not None and s.colored
+    colors = np.ascontiguousarray(colors if colored else np.zeros((0, 3)), dtype=s.dtype)
+    variant = s.variant if colored else s.variant & ~VERTEX_COLOR
     out = np.empty((len(p), 3), dtype=np.float64)
     ga = s.ambient()
     env = s.env()
@@ -288,7 +322,8 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     if backend == "numba":
         from rasterizer.shading import shade_kernels as k
 
-        for_precision(k.light_points_in_parallel, s.precision)(p, n, material, s.lighting_bundle(), out, s.variant)
+        for_precision(k.light_points_in_parallel, s.precision)(p, n, colors, material, s.lighting_bundle(), out,
+                                                                variant)
         return out
     _illuminate = _numpy_body(illuminate, s.precision)
     if shadow is None:
@@ -298,8 +333,9 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     for m in np.unique(material):
         sel = material == m
         q, v = p[sel], n[sel]
-        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant,
-                          None if shadow is None else shadow[:, sel])
+        color = (colors[sel, 0], colors[sel, 1], colors[sel, 2]) if colored else None
+        rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, variant,
+                          None if shadow is None else shadow[:, sel], color)
         out[sel] = np.stack(rgb, axis=1)
     return out
 
@@ -317,13 +353,19 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     nrm = _mix3(w0, w1, w2, n[corners[:, 0]], n[corners[:, 1]], n[corners[:, 2]])
     sign, mat = _numpy_body(facing, s.precision)(front[rows, cols], s.triangle_material[t], tri_back[t])
     nrm = nrm * sign[:, None]
+    col = None
+    if s.colored:
+        # The colour factors interpolated as `shade_kernels.surface_color` does.
+        c = s.colors_of("vertex")
+        col = _mix3(w0, w1, w2, c[corners[:, 0]], c[corners[:, 1]], c[corners[:, 2]])
     _illuminate = _numpy_body(illuminate, s.precision)
     shadow = s.shadow_factors(pos, nrm)
     for m in np.unique(mat):
         sel = mat == m
         q, v = pos[sel], nrm[sel]
+        color = None if col is None else (col[sel, 0], col[sel, 1], col[sel, 2])
         rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant,
-                          None if shadow is None else shadow[:, sel])
+                          None if shadow is None else shadow[:, sel], color)
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)
 
 

@@ -25,9 +25,10 @@ import numba
 import numpy as np
 
 from rasterizer.jit import jit
+from rasterizer.shading import variants as vr
 from rasterizer.shading.illumination import facing
-from rasterizer.shading.lighting_kernels import (B_B, B_G, B_NX, B_NY, B_NZ, B_PX, B_PY, B_PZ, B_R, BATCH_ROWS, CHUNK,
-                                                 N_SCRATCH, light_points)
+from rasterizer.shading.lighting_kernels import (B_B, B_CB, B_CG, B_CR, B_G, B_NX, B_NY, B_NZ, B_PX, B_PY, B_PZ, B_R,
+                                                 BATCH_ROWS, CHUNK, N_SCRATCH, light_points)
 from rasterizer.visibility.edges import mix3, screen_depth
 from rasterizer.visibility.raster_kernels import pixel_edges, run_end, run_geometry, run_pixel
 
@@ -37,11 +38,12 @@ FLOAT32_VALUES = {"SHADING_FLOAT": np.float32}
 
 
 @jit(parallel=True)
-def light_points_in_parallel(p, n, material, lighting, out, variant):
+def light_points_in_parallel(p, n, color, material, lighting, out, variant):
     """Radiance at each of N view-space points (vertices for Gouraud, face
     centroids for flat) with normals `n` and material rows `material`, in
     batches of `lighting_kernels.CHUNK` points (`light_batch`), the batches
-    in parallel."""
+    in parallel. `color` (N, 3): the points' kd factors, read with the
+    VERTEX_COLOR bit only ((0, 3) without)."""
     count = p.shape[0]
     for c in numba.prange((count + CHUNK - 1) // CHUNK):
         batch, group, scratch, index, rows_m, picked = batch_buffers()
@@ -51,6 +53,8 @@ def light_points_in_parallel(p, n, material, lighting, out, variant):
             i = start + k
             batch[B_PX, k], batch[B_PY, k], batch[B_PZ, k] = p[i, 0], p[i, 1], p[i, 2]
             batch[B_NX, k], batch[B_NY, k], batch[B_NZ, k] = n[i, 0], n[i, 1], n[i, 2]
+            if variant & vr.VERTEX_COLOR:
+                batch[B_CR, k], batch[B_CG, k], batch[B_CB, k] = color[i, 0], color[i, 1], color[i, 2]
             index[k] = i
             rows_m[k] = material[i]
         light_batch(size, batch, group, scratch, index, rows_m, picked, lighting, variant, out)
@@ -79,6 +83,18 @@ def surface_point(w0, w1, w2, a, sign, batch, k):
     batch[B_NX, k] = mix3(w0, w1, w2, a[9], a[12], a[15]) * sign
     batch[B_NY, k] = mix3(w0, w1, w2, a[10], a[13], a[16]) * sign
     batch[B_NZ, k] = mix3(w0, w1, w2, a[11], a[14], a[17]) * sign
+
+
+@jit
+def surface_color(w0, w1, w2, color, i0, i1, i2, batch, k):
+    """Batch slot k's colour factor (rows B_CR .. B_CB): the vertex colours
+    `color` of corners i0, i1, i2 at barycentrics (w0, w1, w2), the
+    perspective-correct weights `surface_point` takes, in SHADING_FLOAT.
+    Called only with the VERTEX_COLOR bit."""
+    w0, w1, w2 = SHADING_FLOAT(w0), SHADING_FLOAT(w1), SHADING_FLOAT(w2)
+    batch[B_CR, k] = mix3(w0, w1, w2, color[i0, 0], color[i1, 0], color[i2, 0])
+    batch[B_CG, k] = mix3(w0, w1, w2, color[i0, 1], color[i1, 1], color[i2, 1])
+    batch[B_CB, k] = mix3(w0, w1, w2, color[i0, 2], color[i1, 2], color[i2, 2])
 
 
 @jit
@@ -113,6 +129,9 @@ def shade_pixels_phong(tri, front, bary, triangles, vertices, lighting, backgrou
             sign, m = facing(front[row, col], triangles.material[t], triangles.back_material[t])
             a = corner_attributes(vertices, corners[t, 0], corners[t, 1], corners[t, 2])
             surface_point(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], a, sign, batch, count)
+            if variant & vr.VERTEX_COLOR:
+                surface_color(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], vertices.color,
+                              corners[t, 0], corners[t, 1], corners[t, 2], batch, count)
             cols[count] = col
             rows_m[count] = m
             count += 1
@@ -197,6 +216,9 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
                     depth[row, c] = d
                 face[row, c] = f
                 surface_point(b0, b1, b2, a, sign, batch, count)
+                if variant & vr.VERTEX_COLOR:
+                    surface_color(b0, b1, b2, vertices.color, corners[s, 0], corners[s, 1], corners[s, 2], batch,
+                                  count)
                 cols[count] = c
                 rows_m[count] = m
                 count += 1
@@ -247,6 +269,9 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, lighting, va
                 m = rows_m[k]
                 for q in range(B_NZ + 1):
                     group[q, taken] = batch[q, k]
+                if variant & vr.VERTEX_COLOR:
+                    for q in range(B_CR, B_CB + 1):
+                        group[q, taken] = batch[q, k]
                 picked[taken] = k
                 rows_m[k] = -1
                 taken += 1

@@ -102,6 +102,9 @@ def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
             variant |= inputs.variant & vr.SPECULAR
         if term != "diffuse":
             mats[:, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
+    # Vertex colours are factors of the table's kd (`pack`): zeroed with it
+    # above, read as the render read them where kd stays.
+    variant |= inputs.variant & vr.VERTEX_COLOR
     if light is not None:
         # An unlit colour is no light's: zero for every light's term.
         mats[mats[:, tb.M_MODEL] == UNLIT, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
@@ -111,25 +114,31 @@ def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
     return mats, np.ascontiguousarray(lights), ga, env, variant
 
 
-def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, names, rows: dict[int, int]) -> dict:
+def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, names, rows: dict[int, int],
+                colors: np.ndarray | None = None) -> dict:
     """{name: (N, 3) float64} of the point terms `names` (not "background")
     at N view-space points with normals `n` (as `illuminate` takes them) and
     material rows `material`, lit in `inputs.precision`, CHUNK_POINTS at a
-    time (the NumPy temporaries of `illuminate` stay a few MiB)."""
+    time (the NumPy temporaries of `illuminate` stay a few MiB). `colors`:
+    the points' kd factors (N, 3) (vertex colours), or None."""
     p = np.ascontiguousarray(p, dtype=inputs.dtype)
     n = np.ascontiguousarray(n, dtype=inputs.dtype)
     material = np.asarray(material, dtype=np.int64)
+    if colors is not None and not (inputs.variant & vr.VERTEX_COLOR):
+        colors = None
+    colors = None if colors is None else np.ascontiguousarray(colors, dtype=inputs.dtype)
     out = {name: np.zeros((len(p), 3), dtype=np.float64) for name in names}
     switched = {name: _switched_off(inputs, *split_term(name), rows) for name in names}
     for start in range(0, len(p), CHUNK_POINTS):
         part = slice(start, start + CHUNK_POINTS)
-        values = _chunk_terms(p[part], n[part], material[part], inputs, names, rows, switched)
+        values = _chunk_terms(p[part], n[part], material[part], inputs, names, rows, switched,
+                              None if colors is None else colors[part])
         for name in names:
             out[name][part] = values[name]
     return out
 
 
-def _chunk_terms(p, n, material, inputs, names, rows, switched) -> dict:
+def _chunk_terms(p, n, material, inputs, names, rows, switched, colors=None) -> dict:
     body = python_function(for_precision(illuminate, inputs.precision))
     groups = [(int(m), material == m) for m in np.unique(material)]
     # Per light the share of it that reaches each point, where lights cast
@@ -148,10 +157,11 @@ def _chunk_terms(p, n, material, inputs, names, rows, switched) -> dict:
         for m, sel in groups:
             q, v = p[sel], n[sel]
             args = (q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], mats, m, lights, *ga, env, variant)
+            color = None if colors is None else (colors[sel, 0], colors[sel, 1], colors[sel, 2])
             if light_shadow is None:
-                r, g, b = body(*args)
+                r, g, b = body(*args, color=color)
             else:
-                r, g, b = body(*args, shadow=light_shadow[:, sel])
+                r, g, b = body(*args, shadow=light_shadow[:, sel], color=color)
             rgb[sel, 0], rgb[sel, 1], rgb[sel, 2] = r, g, b
         out[name] = rgb
     return out
@@ -180,12 +190,12 @@ def fragment_terms(frags, inputs, mode: str, names, rows: dict[int, int]) -> dic
     if mode == "gouraud":
         # Gouraud's lit vertices, then interpolated (`shade._vertex_colours`).
         sides = _both_sides(s.positions, s.normals, s.vertex_material, s.back_rows("vertex"), s, point_names, rows,
-                            two_sided)
+                            two_sided, _colors(s, "vertex"))
     elif mode == "flat":
         if len(s.face_centroids) != len(s.face_material):
             raise ValueError("flat shading needs ShadingInputs with face centroids and normals (built for shading='flat')")
         sides = _both_sides(s.face_centroids, s.face_normals, s.face_material, s.back_rows("face"), s, point_names,
-                            rows, two_sided)
+                            rows, two_sided, _colors(s, "face"))
     elif mode != "phong":
         raise ValueError(f"unknown shading mode {mode!r}")
     flat_images = {nm: images[nm].reshape(-1, 3) for nm in point_names}
@@ -212,7 +222,11 @@ def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> d
         pos = _mix3(w0, w1, w2, p[corners[:, 0]], p[corners[:, 1]], p[corners[:, 2]])
         nrm = _mix3(w0, w1, w2, nv[corners[:, 0]], nv[corners[:, 1]], nv[corners[:, 2]])
         sign, mat = python_function(for_precision(facing, s.precision))(front, s.triangle_material[t], tri_back[t])
-        return point_terms(pos, nrm * sign[:, None], mat, s, names, rows)
+        colors = _colors(s, "vertex")
+        if colors is not None:
+            # Interpolated as `shade._phong_numpy` does.
+            colors = _mix3(w0, w1, w2, colors[corners[:, 0]], colors[corners[:, 1]], colors[corners[:, 2]])
+        return point_terms(pos, nrm * sign[:, None], mat, s, names, rows, colors)
     sign, _ = python_function(facing)(front, 0, tri_back[t])
     back = (sign < 0)[:, None]
     front_terms, back_terms = sides
@@ -227,15 +241,21 @@ def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> d
     return {nm: np.where(back, back_terms[nm][f], front_terms[nm][f]) for nm in names}
 
 
-def _both_sides(p, n, material, back_rows, s, names, rows, two_sided: bool):
+def _colors(s, which: str):
+    """The kd factors (vertex colours) of 'vertex' or 'face' the shading reads, or None."""
+    colors_of = getattr(s, "colors_of", None)
+    return colors_of(which) if colors_of is not None and getattr(s, "colored", False) else None
+
+
+def _both_sides(p, n, material, back_rows, s, names, rows, two_sided: bool, colors=None):
     """Front and back terms of lit vertices or faces, as `shade._back_colours`
     lights them: the back with -n and the back material (the front terms
     when nothing is two-sided)."""
-    front = point_terms(p, n, material, s, names, rows)
+    front = point_terms(p, n, material, s, names, rows, colors)
     if not two_sided:
         return front, front
     back_material = np.where(back_rows >= 0, back_rows, material).astype(np.int64)
-    return front, point_terms(p, np.ascontiguousarray(-np.asarray(n)), back_material, s, names, rows)
+    return front, point_terms(p, np.ascontiguousarray(-np.asarray(n)), back_material, s, names, rows, colors)
 
 
 __all__ = ["POINT_TERMS", "light_rows", "point_terms", "fragment_terms"]

@@ -13,6 +13,13 @@ for no speed measurable against the machine's noise: docs/architecture.md.)
 A term is switched off only when its contribution is exactly zero (or its
 factor exactly one) everywhere, so every variant gives the same bits as
 ALL for the scenes it is chosen for.
+
+VERTEX_COLOR is not a term but an input, so it is outside ALL: set (by
+`passes.inputs.shading_inputs`, never by the plan) only when the packed
+scene has vertex colours and the shading inputs carry them, it makes the
+lighting read kd per point as the material's kd times the point's colour
+factor (`pack`, docs/scene-format.md "Vertex colours"); without it the
+kernels run exactly as before.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ NORMALIZED = 1 << 8  # a normalized Phong / Blinn-Phong material
 FRESNEL_WEIGHT = 1 << 9  # seed 003's W(theta) specular weight
 SHADOWS = 1 << 10  # some light casts shadows (`shading.shadow_lookup`)
 ALL = (1 << 11) - 1
+VERTEX_COLOR = 1 << 11  # kd times a per-point colour (not a term: outside ALL)
 
 NAMES = {
     EMISSION: "emission",
@@ -42,6 +50,7 @@ NAMES = {
     NORMALIZED: "normalized",
     FRESNEL_WEIGHT: "fresnel-weight",
     SHADOWS: "shadows",
+    VERTEX_COLOR: "vertex-colour",
 }
 
 

@@ -1,5 +1,7 @@
-"""An object's inline mesh, `mesh = {positions, faces, normals}`: lists or NumPy arrays of vertex
-rows and face indices, checked row by row with at most MAX_ROW_ERRORS errors per array.
+"""An object's inline mesh, `mesh = {positions, faces, normals, colors}`: lists or NumPy arrays of
+vertex rows and face indices, checked row by row with at most MAX_ROW_ERRORS errors per array.
+`colors` are linear RGB per vertex in [0, 1], the diffuse colour there
+(docs/scene-format.md, "Vertex colours").
 
 NumPy arrays are accepted wherever a list of numbers is, so notebooks can
 pass large meshes without building Python lists.
@@ -26,7 +28,7 @@ from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
 from rasterizer.scene.checks import INVALID, Validator, as_row, describe, fmt_vec, is_int, is_number, to_float
 from rasterizer.scene.schema import MeshSpec
 
-INLINE_MESH_KEYS = ("positions", "faces", "normals")
+INLINE_MESH_KEYS = ("positions", "faces", "normals", "colors")
 
 #: Bad rows reported per array before the rest are summarised; a broken
 #: 100k-vertex mesh should not print 100k lines.
@@ -53,11 +55,21 @@ def check_inline_mesh(v: Validator, t: Mapping, path: tuple) -> Any:
                 None,
                 got_text=str(len(normals)),
             )
-    if positions is INVALID or faces is INVALID or normals is INVALID:
+    colors = None
+    if "colors" in t:
+        colors = _points(v, t["colors"], path + ("colors",), "colour", unit=True)
+        if colors is not INVALID and n_vertices is not None and len(colors) != n_vertices:
+            colors = v.fail(
+                path + ("colors",),
+                f"{n_vertices} colours (one [r, g, b] per vertex, like positions)",
+                None,
+                got_text=str(len(colors)),
+            )
+    if positions is INVALID or faces is INVALID or normals is INVALID or colors is INVALID:
         return INVALID
     if not _simple_faces(v, positions, faces, path + ("faces",)):
         return INVALID
-    return MeshSpec(kind="inline", positions=positions, faces=faces, normals=normals)
+    return MeshSpec(kind="inline", positions=positions, faces=faces, normals=normals, colors=colors)
 
 
 def _too_many(v: Validator, path: tuple, bad: int, what: str) -> None:
@@ -65,9 +77,25 @@ def _too_many(v: Validator, path: tuple, bad: int, what: str) -> None:
         v.err.add(path, f"... and {bad - MAX_ROW_ERRORS} more bad {what}")
 
 
-def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: bool = False) -> Any:
-    """A (N, 3) array of finite numbers, returned as a read-only float64 copy."""
-    expected = "a list of [x, y, z] rows or an (N, 3) array"
+def _row_wanted(nonzero: bool, unit: bool) -> str:
+    """What one row was expected to be."""
+    return "3 finite numbers" + (", not all zero" if nonzero else "") + (", each in [0, 1]" if unit else "")
+
+
+def _good_rows(arr: np.ndarray, nonzero: bool, unit: bool) -> np.ndarray:
+    """Per row of (N, 3) `arr`: finite (and not all zero, and in [0, 1], when asked)."""
+    ok = np.isfinite(arr).all(axis=1)
+    if nonzero:
+        ok &= arr.any(axis=1)
+    if unit:
+        ok &= ((arr >= 0.0) & (arr <= 1.0)).all(axis=1)
+    return ok
+
+
+def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: bool = False,
+            unit: bool = False) -> Any:
+    """A (N, 3) array of finite numbers (`unit`: each in [0, 1]), returned as a read-only float64 copy."""
+    expected = "a list of [r, g, b] rows or an (N, 3) array" if unit else "a list of [x, y, z] rows or an (N, 3) array"
     if isinstance(value, np.ma.MaskedArray):
         return v.fail(path, expected + " (not a masked array: a masked entry has no value to draw)", value,
                       got_text=f"a masked array of shape {value.shape}")
@@ -78,13 +106,10 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
             value = list(value)  # ragged object array: check row by row below
         else:
             arr = np.array(value, dtype=np.float64)
-            ok = np.isfinite(arr).all(axis=1)
-            if nonzero:
-                ok &= arr.any(axis=1)
+            ok = _good_rows(arr, nonzero, unit)
             bad_rows = np.flatnonzero(~ok)
             for i in bad_rows[:MAX_ROW_ERRORS]:
-                v.fail(path + (int(i),), "3 finite numbers" + (", not all zero" if nonzero else ""),
-                       None, got_text=fmt_vec(arr[i].tolist()))
+                v.fail(path + (int(i),), _row_wanted(nonzero, unit), None, got_text=fmt_vec(arr[i].tolist()))
             _too_many(v, path, len(bad_rows), f"{what} rows")
             if len(bad_rows):
                 return INVALID
@@ -94,7 +119,7 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
         return v.fail(path, expected, value)
     arr = _number_rows(value)
     if arr is not None:
-        return _finite_rows(v, arr, value, path, what, nonzero)
+        return _finite_rows(v, arr, value, path, what, nonzero, unit)
     rows = []
     bad = 0
     for i, row in enumerate(value):
@@ -106,11 +131,12 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
         )
         if ok:
             vec = [to_float(x) for x in items]  # type: ignore[union-attr]
-            ok = all(math.isfinite(x) for x in vec) and (not nonzero or any(vec))
+            ok = (all(math.isfinite(x) for x in vec) and (not nonzero or any(vec))
+                  and (not unit or all(0.0 <= x <= 1.0 for x in vec)))
         if not ok:
             bad += 1
             if bad <= MAX_ROW_ERRORS:
-                v.fail(path + (i,), "3 finite numbers" + (", not all zero" if nonzero else ""), row)
+                v.fail(path + (i,), _row_wanted(nonzero, unit), row)
             continue
         rows.append(vec)
     _too_many(v, path, bad, f"{what} rows")
@@ -144,14 +170,13 @@ def _number_rows(value: list | tuple) -> np.ndarray | None:
 
 
 def _finite_rows(v: Validator, arr: np.ndarray, value: list | tuple, path: tuple, what: str,
-                 nonzero: bool) -> Any:
-    """`arr` (the rows of `value`) read-only, once no row is infinite, NaN or (`nonzero`) all zero."""
-    ok = np.isfinite(arr).all(axis=1)
-    if nonzero:
-        ok &= arr.any(axis=1)
+                 nonzero: bool, unit: bool = False) -> Any:
+    """`arr` (the rows of `value`) read-only, once no row is infinite, NaN, (`nonzero`) all zero or
+    (`unit`) outside [0, 1]."""
+    ok = _good_rows(arr, nonzero, unit)
     bad_rows = np.flatnonzero(~ok)
     for i in bad_rows[:MAX_ROW_ERRORS]:
-        v.fail(path + (int(i),), "3 finite numbers" + (", not all zero" if nonzero else ""), value[int(i)])
+        v.fail(path + (int(i),), _row_wanted(nonzero, unit), value[int(i)])
     _too_many(v, path, len(bad_rows), f"{what} rows")
     if len(bad_rows):
         return INVALID
