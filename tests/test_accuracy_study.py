@@ -17,7 +17,8 @@ SIZE = (48, 36)
 def study():
     had_matplotlib = "matplotlib" in sys.modules
     st = acc.Study()
-    acc.run_study(["spheres"], ["tessellation", "supersampling", "visibility", "backend", "precision", "reference"],
+    acc.run_study(["spheres"], ["tessellation", "supersampling", "visibility", "backend", "precision", "shadow_map",
+                                "pcf", "reference"],
                   quick=True, size=SIZE, repeats=1, keep_images=True, study=st)
     if not had_matplotlib:
         assert "matplotlib" not in sys.modules, "the study itself must not need matplotlib"
@@ -102,3 +103,29 @@ def test_reading_is_computed_from_the_rows(study):
     text = "\n".join(acc.reading(study.rows, study.settings))
     ss1 = acc.pick(study.rows, "spheres", "supersampling", 1)
     assert f"{ss1['rmse']:.4f}" in text
+
+
+def test_shadow_rows_are_measured_against_ray_cast_shadows(study):
+    """The shadow knobs' truth is the ray cast with shadow rays: leaving the
+    shadows out (the base render) is far from it, every shadow map is nearer,
+    and a fine map nearer than a coarse one."""
+    off = rmse(study, "shadow_map", "off")
+    maps = [v for v in acc.SHADOW_MAPS_QUICK if v != "off"]
+    errors = {m: rmse(study, "shadow_map", m) for m in maps}
+    assert all(e < off for e in errors.values()), (off, errors)
+    assert errors[maps[-1]] < errors[maps[0]]
+    assert ("spheres", "blinn-phong+shadows") in study.references
+    truth, plain = study.references["spheres", "blinn-phong+shadows"], study.references["spheres", "blinn-phong"]
+    assert (truth <= plain + 1e-12).all() and (truth < plain - 0.05).any()  # shadows only take light away
+    for r in study.rows:
+        if r["knob"] in ("shadow_map", "pcf") and r["value"] != "off":
+            assert "shadows=map" in r["settings"] and "pcf=" in r["settings"]
+
+
+def test_pcf_rows_sweep_the_filter_radius(study):
+    rows = {r["value"]: r for r in study.rows if r["knob"] == "pcf"}
+    assert sorted(rows) == [str(k) for k in acc.SHADOW_PCF]
+    images = [study.images["spheres", "pcf", str(k), ""] for k in acc.SHADOW_PCF]
+    assert not np.array_equal(images[0], images[-1])  # the filter changes the shadow's edge
+    assert all(f"map{acc.SHADOW_BASE_MAP_QUICK} pcf={k}" in rows[str(k)]["settings"] for k in acc.SHADOW_PCF)
+    assert all(r["rmse"] < rmse(study, "shadow_map", "off") for r in rows.values())

@@ -18,7 +18,9 @@ time is swept while the others stay fixed (`KNOBS`): shading mode,
 tessellation (per shading mode), supersampling, A-buffer coverage masks,
 visibility path, shading precision (float64, float32), reflection model
 (each model against its own reference: the models differ in look, not in
-accuracy), backend.
+accuracy), backend, and hard shadows: shadow map size and PCF radius,
+against the ray cast with shadow rays (spheres only: the truth for shadows
+is the ray cast).
 
 Every setting is measured by `result.stats["time"]["render"]` (the sum of
 the pipeline's stages, Numba compile excluded; the compile or cache load of
@@ -45,7 +47,8 @@ from benchmarks.accuracy.report import (
 )
 from benchmarks.accuracy.study import (
     BACKENDS, COVERAGES, CSV_COLUMNS, FULL_REF_SAMPLES, FULL_REPEATS, FULL_SIZE, KNOBS, MODELS, PARETO_KNOBS,
-    PRECISIONS, QUICK_REF_SAMPLES, QUICK_REPEATS, QUICK_SIZE, SAMPLES, SCENES, SHADINGS, VISIBILITIES, Config,
+    PRECISIONS, QUICK_REF_SAMPLES, QUICK_REPEATS, QUICK_SIZE, SAMPLES, SCENES, SHADINGS, SHADOW_BASE_MAP,
+    SHADOW_BASE_MAP_QUICK, SHADOW_KNOBS, SHADOW_MAPS, SHADOW_MAPS_QUICK, SHADOW_PCF, VISIBILITIES, Config,
     Measured, Study, StudyScene, export, knob_settings, measure, run_study, spheres_scene, teapot_scene,
     thread_check,
 )

@@ -193,6 +193,26 @@ def reading(rows: list[dict], settings: dict) -> list[str]:
                 f"**{name}, backend**: NumPy takes {npy['time_ms']:.1f} ms, Numba {nb['time_ms']:.1f} ms "
                 f"({npy['time_ms'] / nb['time_ms']:.1f}x faster), " +
                 ("with the same error." if same else f"RMSE {npy['rmse']:.6f} vs {nb['rmse']:.6f}."))
+        maps = [r for r in rows if r["scene"] == name and r["knob"] == "shadow_map"]
+        off = next((r for r in maps if r["value"] == "off"), None)
+        maps = sorted((r for r in maps if r["value"] != "off"), key=lambda r: int(r["value"]))
+        if off and maps:
+            best = min(maps, key=lambda r: r["rmse"])
+            knee = next(r for r in maps if r["rmse"] <= off["rmse"] - 0.9 * (off["rmse"] - best["rmse"]))
+            txt = (f"**{name}, shadows** (against the ray cast's shadow rays): leaving shadows out has RMSE "
+                   f"{off['rmse']:.4f} ({off['time_ms']:.1f} ms); shadow maps of " + ", ".join(
+                       f"{r['value']} ({r['rmse']:.4f}, {r['time_ms']:.1f} ms)" for r in maps)
+                   + f" texels per side; {knee['value']} already removes 90% of what the finest removes")
+            pcf = sorted((r for r in rows if r["scene"] == name and r["knob"] == "pcf"), key=lambda r: int(r["value"]))
+            if len(pcf) > 1:
+                bp = min(pcf, key=lambda r: r["rmse"])
+                txt += (". Percentage-closer filtering at radius " + ", ".join(
+                    f"{r['value']}: {r['rmse']:.4f} ({r['time_ms']:.1f} ms)" for r in pcf)
+                        + f"; the lowest error at radius {bp['value']}" + (
+                            " (the truth is a hard shadow whose edge only the reference's supersampling softens: a "
+                            "small filter stands in for that, a wider one blurs the edge past it)"
+                            if 0 < int(bp["value"]) < int(pcf[-1]["value"]) else ""))
+            out.append(txt + ".")
         ref = pick(rows, name, "reference", "self")
         if ref:
             out.append(f"**{name}, the reference itself** renders again to error {ref['rmse']:.1e} in "
@@ -216,4 +236,8 @@ def short_label(r: dict) -> str:
         return f"{r['value']}x{r['value']} samples"
     if r["knob"] == "coverage":
         return f"A-buffer coverage {r['value']}x{r['value']}"
+    if r["knob"] == "shadow_map":
+        return "no shadows" if r["value"] == "off" else f"shadow map {r['value']}^2"
+    if r["knob"] == "pcf":
+        return f"PCF radius {r['value']}"
     return f"{r['knob']} {r['value']}"

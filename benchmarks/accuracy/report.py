@@ -16,7 +16,8 @@ import numpy as np
 
 from benchmarks.accuracy.analysis import pareto_front, pareto_points, reading, short_label
 from benchmarks.accuracy.study import (
-    CSV_COLUMNS, KNOBS, MAX_REPEATS, MIN_TIMED_S, PARETO_KNOBS, SCENES, Config, Study, knob_settings,
+    CSV_COLUMNS, KNOBS, MAX_REPEATS, MIN_TIMED_S, PARETO_KNOBS, SCENES, SHADOW_BASE_MAP, SHADOW_BASE_MAP_QUICK, Config,
+    Study, knob_settings,
 )
 
 #: Where the report goes by default (`--docs`).
@@ -66,7 +67,8 @@ KNOB_TITLES = {
     "shading": "shading mode", "tessellation": "tessellation level (one line per shading mode)",
     "supersampling": "supersampling per axis", "coverage": "A-buffer coverage samples per axis",
     "visibility": "visibility path", "precision": "shading precision", "model": "reflection model (own reference)",
-    "backend": "backend",
+    "backend": "backend", "shadow_map": "shadow map texels per side (own reference: ray-cast shadows)",
+    "pcf": "PCF radius in texels (own reference: ray-cast shadows)",
 }
 MARKERS = {"shading": "o", "tessellation": ".", "supersampling": "s", "coverage": "D", "visibility": "^",
            "precision": "x", "backend": "v"}
@@ -160,14 +162,24 @@ def error_images(study: Study, img_dir: Path) -> list[tuple[str, Path]]:
     img_dir.mkdir(parents=True, exist_ok=True)
     out = []
     for (name, model), ref in study.references.items():
-        if model == "blinn-phong":
-            p = img_dir / f"accuracy_reference_{name}.png"
+        if model in ("blinn-phong", "blinn-phong+shadows"):
+            p = img_dir / f"accuracy_reference_{name}{'_shadows' if model.endswith('+shadows') else ''}.png"
             write_png(p, ref)
-            out.append((f"{name}: reference", p))
+            out.append((f"{name}: reference" + (" with ray-cast shadows" if model.endswith("+shadows") else ""), p))
     quick = study.settings.get("quick")
     for name in dict.fromkeys(k[0] for k in study.images):
         sc = SCENES[name]
         ref = study.references.get((name, "blinn-phong"))
+        shadowed = study.references.get((name, "blinn-phong+shadows"))
+        for title, key, fname in (
+            (f"shadow map {SHADOW_BASE_MAP}, vs ray-cast shadows", (name, "shadow_map", str(SHADOW_BASE_MAP), ""),
+             f"shadow_map{SHADOW_BASE_MAP}"),
+            ("shadow map, PCF 2, vs ray-cast shadows", (name, "pcf", "2", ""), "pcf2"),
+        ):
+            if key in study.images and shadowed is not None:
+                p = img_dir / f"accuracy_error_{name}_{fname}.png"
+                write_error_png(p, study.images[key], shadowed)
+                out.append((f"{name}: {title}", p))
         lv = sc.levels_quick if quick else sc.levels
         low = 2 if 2 in lv else lv[0]
         for title, key, fname in (
@@ -253,7 +265,9 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "per pixel. For *teapot* (a mesh): the teapot at level "
         f"{SCENES['teapot'].ref_level_quick if st['quick'] else SCENES['teapot'].ref_level}, Phong-shaded, z-buffer, "
         f"{st['ref_samples']}x{st['ref_samples']} samples. The reflection-model rows are each measured against a "
-        "reference rendered with that same model.",
+        "reference rendered with that same model. The shadow rows (*spheres* only) are measured against the ray "
+        "cast with shadow rays (`visibility.raycast.light_reaches`: one exact ray per shaded point and light), "
+        "the same supersampling.",
         "- **Base setting** (what stays fixed while one knob moves): Phong shading, sphere subdivisions "
         f"{SCENES['spheres'].base_level} / teapot level {SCENES['teapot'].base_level}, 1 sample per pixel, "
         "z-buffer, Numba backend, the scene's Blinn-Phong material, float64.",
@@ -286,7 +300,11 @@ def write_report(path: Path, rows: list[dict], study: Study, command: str, elaps
         "for each shading mode); supersampling " + swept_samples + " per axis (box filter); A-buffer coverage masks 1, 2, "
         "4, 8 per axis (`visibility=\"abuffer\"`: edge coverage only, one shade per fragment); visibility "
         "(scanline, z-buffer, A-buffer, ray cast); precision; reflection model (Phong, Blinn-Phong, their "
-        "normalized forms, Cook-Torrance with the same colours and shininess); backend (Numba, NumPy).",
+        "normalized forms, Cook-Torrance with the same colours and shininess); backend (Numba, NumPy); "
+        "hard shadows (`[render] shadows = true`; the point light casts them through a cube map of six "
+        "views): shadow map size per side (`shadow_map`, \"off\" is the base render without shadows, against "
+        "the shadowed truth) and percentage-closer filter radius (`pcf`, at the default 1024 map; "
+        f"{SHADOW_BASE_MAP_QUICK} with `--quick`).",
         "",
         "## Error against time",
         "",

@@ -43,8 +43,18 @@ VISIBILITIES = ("scanline", "zbuffer", "abuffer", "raycast")
 MODELS = ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized", "cook-torrance")
 BACKENDS = ("numba", "numpy")
 PRECISIONS = ("float64", "float32")  # [render] shading_precision
+#: Hard shadows (issue 19): the light casts shadows and the truth is the ray cast's shadow rays
+#: (`visibility.raycast.light_reaches`), so these knobs run on the analytic scenes only. "off" is
+#: the unshadowed base render against the shadowed truth: what leaving shadows out costs in error.
+SHADOW_MAPS = ("off", 128, 256, 512, 1024, 2048)  # [render] shadow_map_size (a point light: a cube map, 6 of them)
+SHADOW_MAPS_QUICK = ("off", 32, 64, 128, 256)
+SHADOW_PCF = (0, 1, 2, 3)  # [render] shadow_pcf, at the base map size
+SHADOW_BASE_MAP = 1024  # the default [render] shadow_map_size
+SHADOW_BASE_MAP_QUICK = 128  # a quick image is about 100 pixels wide
 KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "model", "backend",
-         "reference")
+         "shadow_map", "pcf", "reference")
+#: Knobs whose rows are measured against the shadowed truth (their own reference).
+SHADOW_KNOBS = ("shadow_map", "pcf")
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
 PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
 CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
@@ -135,13 +145,19 @@ class Config:
     backend: str = "numba"
     model: str = "blinn-phong"
     precision: str = "float64"
+    shadows: bool = False  # the scene's lights cast shadows ([render] shadows)
+    shadow_map: int = SHADOW_BASE_MAP
+    pcf: int = 0
 
     def label(self, sc: StudyScene) -> str:
         s = f"shading={self.shading} {sc.level_name.split()[-1]}={self.level} samples={self.samples} " \
             f"visibility={self.visibility}"
         if self.visibility == "abuffer":
             s += f" coverage={self.coverage}"
-        return s + f" backend={self.backend} model={self.model} precision={self.precision}"
+        s += f" backend={self.backend} model={self.model} precision={self.precision}"
+        if self.shadows:
+            s += " shadows=ray" if self.visibility == "raycast" else f" shadows=map{self.shadow_map} pcf={self.pcf}"
+        return s
 
 
 @dataclass
@@ -166,10 +182,19 @@ class Study:
     settings: dict = field(default_factory=dict)
 
 
+def with_shadows(scene_dict: dict, cfg: Config) -> dict:
+    """The scene dict with its lights casting shadows at `cfg`'s map size and
+    PCF radius (unchanged when `cfg.shadows` is off)."""
+    if not cfg.shadows:
+        return scene_dict
+    return {**scene_dict, "render": {**scene_dict["render"], "shadows": True, "shadow_map_size": cfg.shadow_map,
+                                     "shadow_pcf": cfg.pcf}}
+
+
 def _render(scene_dict: dict, cfg: Config, width: int, height: int):
     import rasterizer as rz
 
-    scene = rz.scene_from_dict(scene_dict, source="benchmarks.accuracy")
+    scene = rz.scene_from_dict(with_shadows(scene_dict, cfg), source="benchmarks.accuracy")
     kw = dict(visibility=cfg.visibility, shading=cfg.shading, samples=cfg.samples, backend=cfg.backend,
               width=width, height=height, shading_precision=cfg.precision)  # width/height with samples: overrides are validated together
     if cfg.visibility == "abuffer":
@@ -261,15 +286,26 @@ def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[
         return [(m, "", r(base, model=m)) for m in MODELS]
     if knob == "backend":
         return [(b, "", r(base, backend=b)) for b in BACKENDS]
+    if knob == "shadow_map":
+        if not sc.analytic:
+            return []  # the truth for shadows is the ray cast: analytic scenes only
+        return [(str(m), "", base if m == "off" else r(base, shadows=True, shadow_map=m))
+                for m in (SHADOW_MAPS_QUICK if quick else SHADOW_MAPS)]
+    if knob == "pcf":
+        if not sc.analytic:
+            return []
+        size = SHADOW_BASE_MAP_QUICK if quick else SHADOW_BASE_MAP
+        return [(str(k), "", r(base, shadows=True, shadow_map=size, pcf=k)) for k in SHADOW_PCF]
     if knob == "reference":
         return [("self", "", None)]
     raise ValueError(f"unknown knob '{knob}'; use one of {', '.join(KNOBS)}")
 
 
-def _reference_config(sc: StudyScene, model: str, quick: bool, ref_samples: int) -> tuple[Config, int]:
+def _reference_config(sc: StudyScene, model: str, quick: bool, ref_samples: int,
+                      shadows: bool = False) -> tuple[Config, int]:
     if sc.analytic:
         return Config(shading="phong", level=sc.base_level, samples=ref_samples, visibility="raycast",
-                      model=model), sc.base_level
+                      model=model, shadows=shadows), sc.base_level
     level = sc.ref_level_quick if quick else sc.ref_level
     return Config(shading="phong", level=level, samples=ref_samples, visibility="zbuffer", model=model), level
 
@@ -295,14 +331,16 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
         refs: dict[str, np.ndarray] = {}
         images: dict[Config, Measured] = {}
 
-        def reference(model: str) -> np.ndarray:
-            if model not in refs:
-                cfg, level = _reference_config(sc, model, quick, ref_samples)
+        def reference(model: str, shadows: bool = False) -> np.ndarray:
+            # The shadowed truth (ray-cast shadow rays) is its own reference, keyed "MODEL+shadows".
+            key = model + ("+shadows" if shadows else "")
+            if key not in refs:
+                cfg, level = _reference_config(sc, model, quick, ref_samples, shadows)
                 t0 = time.perf_counter()
-                refs[model] = _render(sc.build(width, height, level, model), cfg, width, height).rgb
-                say(f"{sc.name}: reference ({model}) {time.perf_counter() - t0:.1f} s")
-                study.references[sc.name, model] = refs[model]
-            return refs[model]
+                refs[key] = _render(sc.build(width, height, level, model), cfg, width, height).rgb
+                say(f"{sc.name}: reference ({key}) {time.perf_counter() - t0:.1f} s")
+                study.references[sc.name, key] = refs[key]
+            return refs[key]
 
         for knob in knobs:
             settings = knob_settings(sc, knob, base, quick)
@@ -329,7 +367,7 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     m = measure(sc.build(width, height, level, base.model), rcfg, width, height, 1, warmup=False)
                     cfg = rcfg
                 else:
-                    truth = reference(cfg.model)
+                    truth = reference(cfg.model, knob in SHADOW_KNOBS)
                     m = timed[cfg]
                 from rasterizer.image.compare import image_errors
 

@@ -202,3 +202,31 @@ variants = {
 }
 show([rasterizer.render(scene_file("fog.toml", **changes)) for changes in variants.values()], list(variants),
      columns=2)
+
+# %% [markdown]
+# ## Shadows
+#
+# Seed 001 ("Shadows"): shadow algorithms determine which surfaces can be seen from the light
+# source; a point (or spot) light gives hard shadows. The local model above lights each surface
+# on its own, so a ball between the light and the floor does not darken it: the scene has to ask
+# (`shadows = true`). `scenes/shadows.toml`: three balls and a box under a spot that casts
+# shadows. The renderer draws the scene's depth from the light into a shadow map (its own front
+# end and z-buffer, from the light's position) and tests each shaded point against it: lit when
+# it is no farther from the light than the map says, less a small bias. Percentage-closer
+# filtering (`shadow_pcf = r`) averages the test over a (2r + 1)² block of texels, which softens
+# the map's stair-stepped edge (it is not a penumbra: the light is still a point).
+
+# %%
+MAP = 256 if QUICK else 1024  # texels per side of the shadow map
+shadow_variants = {
+    "shadows = false (the local model)": {"lights[0]__shadows": False},
+    f"hard shadows, {MAP}² map": {},
+    f"PCF radius 2 (5 x 5 taps), {MAP}² map": {"render__shadow_pcf": 2},
+    "a coarse 64² map: its texels show": {"render__shadow_map_size": 64},
+}
+shadow_images = [rasterizer.render(scene_file("shadows.toml", **{"render__shadow_map_size": MAP, **changes}))
+                 for changes in shadow_variants.values()]
+# Shadows only take light away: the spot's diffuse and specular terms, never the other light's.
+assert (shadow_images[1].rgb <= shadow_images[0].rgb + 1e-12).all()
+assert (shadow_images[1].rgb < shadow_images[0].rgb - 0.05).any()
+show(shadow_images, list(shadow_variants), columns=2)
