@@ -136,6 +136,10 @@ class LightTerms:
     ambient: Vec3  # att spot ka Ia_i
     diffuse: Vec3  # att spot cue kd Id_i max(N.L, 0) (or the model's diffuse)
     specular: Vec3  # att spot cue W Is_i spec_i
+    # The share of the light that reaches the point, from its shadow map
+    # (`shading.shadow_lookup`; it scales diffuse and specular, not ambient);
+    # None where the light casts no shadows.
+    shadow: float | None = None
 
 
 @dataclass(frozen=True)
@@ -288,7 +292,7 @@ def explain(scene, x: int, y: int, *, prune: bool = True, **overrides) -> PixelE
     or a scene dict, and the same overrides as `render`.
 
     Raises ValueError for a pixel outside the image or a ray-cast scene."""
-    from rasterizer.passes import prepare
+    from rasterizer.passes import light_depth_pass, prepare
     from rasterizer.passes.frame import Frame, StageClock
     from rasterizer.passes.inputs import frame_shading_inputs
     from rasterizer.pipeline import _with_overrides, as_scene
@@ -315,6 +319,8 @@ def explain(scene, x: int, y: int, *, prune: bool = True, **overrides) -> PixelE
     if render_plan.visibility == "raycast":
         raise ValueError("explain follows the rasterizing passes (zbuffer, scanline, abuffer); this scene renders "
                          "with visibility = 'raycast'")
+    # The shadow maps, as the render makes them (with the NumPy fill), when a light casts shadows.
+    light_depth_pass.run(frame)
     inputs = frame_shading_inputs(frame)
     context = _Context(frame, inputs)
     s = settings.samples
@@ -672,10 +678,15 @@ class _Context:
         ca = None if color is None else tuple(np.array([v], dtype=dtype) for v in np.asarray(color, dtype=dtype))
         # Every evaluation reads the vertex colour as the render did (the bit is no term's).
         colour_bit = variant & vr.VERTEX_COLOR if ca is not None else 0
+        # Per light the share of it that reaches p (L, 1), from the render's
+        # shadow maps; None where no light casts shadows. Every evaluation
+        # with a light in it is shadowed as the render's was.
+        shadow = s.shadow_factors(np.stack(pa, axis=1), np.stack(na, axis=1))
+        shadow_bit = variant & vr.SHADOWS if shadow is not None else 0
 
-        def lit(mat_table, light_table, ambient, bits) -> Vec3:
+        def lit(mat_table, light_table, ambient, bits, light_shadow=shadow) -> Vec3:
             r, g, b = illum(*pa, *na, mat_table, m, light_table, ambient[0], ambient[1], ambient[2], env,
-                            bits | colour_bit, None, ca)
+                            bits | colour_bit | shadow_bit, light_shadow, ca)
             return _vec([np.asarray(r).reshape(-1)[0], np.asarray(g).reshape(-1)[0], np.asarray(b).reshape(-1)[0]])
 
         def without(columns, table=mats, row=m, value=0.0):
@@ -716,6 +727,7 @@ class _Context:
             factor_bits = variant & (vr.ATTENUATION | vr.SPOT)
             for i in range(lights.shape[0]):
                 one = lights[i:i + 1]
+                one_shadow = None if shadow is None else shadow[i:i + 1]
                 kind = {tag: name for name, tag in tb.LIGHT_TAGS.items()}[int(one[0, tb.L_TYPE])]
                 # att and spot alone: a light of unit ambient only, on a material of unit ka only.
                 probe_light = without([tb.L_AMBIENT], one, 0, 1.0)
@@ -723,10 +735,12 @@ class _Context:
                 probe_mat = without([tb.M_AMBIENT], no_diffuse, m, 1.0)
                 att = lit(probe_mat, probe_light, zero3, vr.LIGHTS | vr.AMBIENT | (variant & vr.ATTENUATION))[0]
                 spot = lit(probe_mat, probe_light, zero3, vr.LIGHTS | vr.AMBIENT | (variant & vr.SPOT))[0]
-                ambient = lit(no_diffuse, one, zero3, vr.LIGHTS | factor_bits | (variant & vr.AMBIENT))
-                diffuse = lit(mats, one, zero3, vr.LIGHTS | factor_bits | cue_bits)
+                ambient = lit(no_diffuse, one, zero3, vr.LIGHTS | factor_bits | (variant & vr.AMBIENT), one_shadow)
+                diffuse = lit(mats, one, zero3, vr.LIGHTS | factor_bits | cue_bits, one_shadow)
                 spec_bits = vr.SPECULAR | vr.COOK_TORRANCE | vr.NORMALIZED | vr.FRESNEL_WEIGHT
-                specular = lit(no_diffuse, one, zero3, vr.LIGHTS | factor_bits | cue_bits | (variant & spec_bits))
+                specular = lit(no_diffuse, one, zero3, vr.LIGHTS | factor_bits | cue_bits | (variant & spec_bits),
+                               one_shadow)
+                casts = shadow is not None and one[0, tb.L_SHADOW_VIEWS] > 0
                 if kind == "directional":
                     L, distance = -np.array(one[0, tb.L_DIRECTION:tb.L_DIRECTION + 3], dtype=np.float64), None
                 else:
@@ -739,7 +753,8 @@ class _Context:
                 light_terms.append(LightTerms(
                     index=int(self.light_index[i]), kind=kind, L=_vec(L), distance=distance, H=_vec(H),
                     n_dot_l=n_dot_l, n_dot_h=float(N @ H), r_dot_v=float(R @ V), attenuation=att, spot=spot,
-                    ambient=ambient, diffuse=diffuse, specular=specular))
+                    ambient=ambient, diffuse=diffuse, specular=specular,
+                    shadow=float(np.asarray(shadow[i]).reshape(-1)[0]) if casts else None))
         dist = float(_plain(fg.eye_distance, "float64")(*p64))
         f = 1.0
         if fog_on:
@@ -812,6 +827,9 @@ def _shading_lines(sh: SurfaceShading, indent: str) -> list[str]:
             lines.append(f"{indent}    light {li.index} ({li.kind}): L = {_v(li.L)}{where_l}, H = {_v(li.H)}")
             lines.append(f"{indent}      N.L = {_f(li.n_dot_l)}, N.H = {_f(li.n_dot_h)}, R.V = {_f(li.r_dot_v)}, "
                          f"attenuation {_f(li.attenuation)}, spot {_f(li.spot)}")
+            if li.shadow is not None:
+                lines.append(f"{indent}      shadow map: {_f(li.shadow)} of the light reaches p "
+                             "(scales its diffuse and specular)")
             lines.append(f"{indent}      ambient {_v(li.ambient)}, diffuse {_v(li.diffuse)}, "
                          f"specular {_v(li.specular)}")
         if pt.fog_apply != "none":

@@ -371,6 +371,37 @@ def test_explain_matches_the_term_aovs(name, overrides):
                                        err_msg=f"{name} at ({x}, {y})")
 
 
+def test_explain_follows_the_shadow_maps():
+    """A spot that casts shadows (scenes/shadows.toml): explain reads the
+    render's shadow maps, so its colour, terms and per-light shadow share
+    agree with the render, in shadow and out of it, on each shading mode."""
+    scene = rz.load_scene(SCENES / "shadows.toml")
+    for shading in ("phong", "gouraud"):
+        size = {"width": 128, "height": 80, "shading": shading, "shadow_map_size": 256}
+        result = rz.render(scene, **size)
+        reference = rz.render(scene, backend="numpy", **size)
+        terms = rz.render(scene, aovs=("diffuse@0",), **size)
+        shares = set()
+        for y in range(46, 80, 11):
+            for x in range(6, 128, 25):
+                assert_explains(scene, x, y, result, **size)
+                e = assert_explains(scene, x, y, reference, **size)
+                np.testing.assert_allclose(e.terms.get("diffuse@0", (0, 0, 0)), terms.aov["diffuse@0"][y, x],
+                                           rtol=0, atol=_term_tolerance(e))
+                for smp in e.samples:
+                    for point in (smp.shading.points if smp.shading is not None else ()):
+                        for light in point.lights:
+                            if light.index == 0:
+                                assert light.shadow is not None and 0.0 <= light.shadow <= 1.0
+                                shares.add(light.shadow)
+                            else:
+                                assert light.shadow is None  # the fill light casts none
+        if shading == "phong":  # lit per pixel: both in shadow and lit among these floor pixels
+            assert 0.0 in shares and 1.0 in shares, sorted(shares)
+        # (Gouraud lights the floor's four corners only, all lit: docs/scene-format.md, "Shadows".)
+    assert "of the light reaches p" in str(e)
+
+
 def test_cli_explain_pixel_prints_and_still_writes_the_image(tmp_path, capsys):
     from rasterizer.cli import main
 
