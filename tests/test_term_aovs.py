@@ -233,6 +233,21 @@ def test_every_visibility_path_and_supersampling(visibility, samples):
         assert ((share > 0.05) & (share < 0.95)).sum() > 10
 
 
+@pytest.mark.parametrize("visibility", ("zbuffer", "abuffer", "raycast"))
+def test_terms_sum_with_shadows(visibility):
+    """A spot that casts shadows (scenes/shadows.toml): the shadow maps (the
+    rasterizing passes) or the shadow rays (the ray cast) scale the light's
+    terms as they scale the colour, so the terms still sum to it."""
+    scene = rz.load_scene(Path(__file__).resolve().parents[1] / "scenes" / "shadows.toml")
+    names = ALL_TERMS + ("diffuse@0", "specular@0")
+    r = rz.render(scene, aovs=names, width=96, height=60, visibility=visibility, shadow_map_size=256)
+    assert r.stats["shadows"] if visibility != "raycast" else True
+    assert_sums_to_colour(r)
+    # The spot's share is shadowed: its diffuse is zero on part of the lit floor.
+    floor = r.aov["diffuse@0"][40:, :, 0]
+    assert (floor > 0.05).sum() > 50 and ((floor < 1e-6) & (r.aov["ambient"][40:, :, 0] > 0)).sum() > 20
+
+
 @pytest.mark.parametrize("shading", SHADINGS)
 def test_float32_shading_sums_to_float32_rounding(shading):
     r = render(scene_dict("blinn-phong-normalized", shading, shading_precision="float32"))

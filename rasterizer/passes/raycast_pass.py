@@ -36,10 +36,12 @@ class RaycastPass(VisibilityPass):
         hit = hits.obj >= 0
         rgb = np.empty((len(hits.obj), 3))
         rgb[:] = inputs.background
+        # One shadow ray per hit point and casting light, for the colour and the terms alike.
+        shadow = _shadow_rays(frame, hits.p_view[hit]) if hit.any() else None
         if hit.any():
             rgb[hit] = shade_points(
                 np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(hits.n_view[hit]),
-                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy", shadow=_shadow_rays(frame, hits.p_view[hit]),
+                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy", shadow=shadow,
             )
         frame.rgb = rgb
         from rasterizer.shading.aov import term_names
@@ -51,7 +53,7 @@ class RaycastPass(VisibilityPass):
             # The terms at the same hit points, lit the same way; the background where nothing is hit.
             point_names = [n for n in names if n != "background"]
             values = point_terms(hits.p_view[hit], hits.n_view[hit], rows[hits.obj[hit]], inputs, point_names,
-                                 light_rows(frame.plan.kept_lights))
+                                 light_rows(frame.plan.kept_lights), shadow=shadow)
             for name in names:
                 image = np.zeros((len(hits.obj), 3))
                 if name == "background":

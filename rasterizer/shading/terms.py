@@ -115,12 +115,14 @@ def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
 
 
 def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, names, rows: dict[int, int],
-                colors: np.ndarray | None = None) -> dict:
+                colors: np.ndarray | None = None, shadow: np.ndarray | None = None) -> dict:
     """{name: (N, 3) float64} of the point terms `names` (not "background")
     at N view-space points with normals `n` (as `illuminate` takes them) and
     material rows `material`, lit in `inputs.precision`, CHUNK_POINTS at a
     time (the NumPy temporaries of `illuminate` stay a few MiB). `colors`:
-    the points' kd factors (N, 3) (vertex colours), or None."""
+    the points' kd factors (N, 3) (vertex colours), or None. `shadow`: per
+    light the share of it reaching each point (L, N), given by the caller
+    (the ray cast's shadow rays); None: from the inputs' shadow maps."""
     p = np.ascontiguousarray(p, dtype=inputs.dtype)
     n = np.ascontiguousarray(n, dtype=inputs.dtype)
     material = np.asarray(material, dtype=np.int64)
@@ -132,19 +134,21 @@ def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, name
     for start in range(0, len(p), CHUNK_POINTS):
         part = slice(start, start + CHUNK_POINTS)
         values = _chunk_terms(p[part], n[part], material[part], inputs, names, rows, switched,
-                              None if colors is None else colors[part])
+                              None if colors is None else colors[part],
+                              None if shadow is None else np.ascontiguousarray(shadow[:, part], dtype=inputs.dtype))
         for name in names:
             out[name][part] = values[name]
     return out
 
 
-def _chunk_terms(p, n, material, inputs, names, rows, switched, colors=None) -> dict:
+def _chunk_terms(p, n, material, inputs, names, rows, switched, colors=None, shadow=None) -> dict:
     body = python_function(for_precision(illuminate, inputs.precision))
     groups = [(int(m), material == m) for m in np.unique(material)]
     # Per light the share of it that reaches each point, where lights cast
     # shadows (`ShadingInputs.shadow_factors`, (L, N)); None: nothing is shadowed.
-    shadow_factors = getattr(inputs, "shadow_factors", None)
-    shadow = shadow_factors(p, n) if shadow_factors is not None and len(p) else None
+    if shadow is None:
+        shadow_factors = getattr(inputs, "shadow_factors", None)
+        shadow = shadow_factors(p, n) if shadow_factors is not None and len(p) else None
     out = {}
     for name in names:
         light = split_term(name)[1]
