@@ -79,6 +79,9 @@ def reference_pack(scene) -> dict:
         vertex_material=cat("vmat", (0,), np.int64),
         materials=tuple(materials),
         object_names=tuple(o.name for o in scene.objects),
+        # No scene here has vertex colours (tests/test_vertex_colours.py packs and renders them).
+        vertex_colors=None,
+        face_colors=None,
     )
 
 

@@ -31,7 +31,7 @@ __all__ = ["obj_mesh"]
 def obj_mesh(data: ObjData, crease_angle: float | None = None) -> Mesh:
     """The Mesh of `data`; `crease_angle` (degrees) is the object's scene key, None when unset."""
     if data.normals is not None:
-        return mesh_from_polygons(data.positions, data.faces, data.normals, colors=data.colors)
+        return mesh_from_polygons(data.positions, data.faces, data.normals, colors=getattr(data, "colors", None))
     return mesh_from_polygons(
         data.positions,
         data.faces,
@@ -40,5 +40,5 @@ def obj_mesh(data: ObjData, crease_angle: float | None = None) -> Mesh:
         group_crease_angle=180.0 if crease_angle is None else crease_angle,
         corner_normal_index=data.corner_normals,
         normal_table=data.normal_table,
-        colors=data.colors,
+        colors=getattr(data, "colors", None),
     )
