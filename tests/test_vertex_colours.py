@@ -263,3 +263,16 @@ def test_the_memory_estimate_counts_the_colour_arrays():
     colored = estimate(quad_scene())
     assert "vertex colours" not in dict(plain.parts)
     assert dict(colored.parts)["vertex colours"] >= 4 * 3 * 8 * 3  # four vertices, float64 rgb, three copies
+
+
+def test_colours_travel_with_vertices_split_at_creases():
+    """The MeshLab cube has no normals: its 8 shared corners split into 24
+    at the 90-degree creases, each copy keeping its corner's colour."""
+    from rasterizer.scene.obj_mesh import obj_mesh
+
+    data = read_obj(DATA / "vertex_colours_meshlab.obj")
+    mesh = obj_mesh(data)
+    assert mesh.n_vertices == 24 and mesh.colors.shape == (24, 3)
+    for position, colour in zip(mesh.positions, mesh.colors):
+        original = int(np.flatnonzero((data.positions == position).all(axis=1))[0])
+        np.testing.assert_array_equal(colour, data.colors[original])
