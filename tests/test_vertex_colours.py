@@ -162,7 +162,8 @@ def test_backends_and_precisions_agree_on_lit_vertex_colours(shading, precision)
     reference = rz.render(scene, backend="numpy")
     assert (fast.face >= 0).mean() > 0.2
     np.testing.assert_array_equal(fast.face, reference.face)
-    np.testing.assert_allclose(fast.rgb, reference.rgb, rtol=0, atol=1e-12 if precision == "float64" else 1e-6)
+    # The same leaves in the same order (a whole shininess: no libm pow): the same bits.
+    np.testing.assert_array_equal(fast.rgb, reference.rgb)
     if precision == "float32":
         double = rz.render(lit_cube_scene(shading=shading))
         np.testing.assert_allclose(fast.rgb, double.rgb, rtol=0, atol=1e-5)
