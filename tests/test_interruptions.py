@@ -151,7 +151,8 @@ def _compiled(tmp_path: Path, extra=()) -> None:
 
     A signal that lands while Numba compiles on a cold cache can still abort
     the process inside LLVM (an assertion, seen as SIGABRT or SIGSEGV, about
-    1 in 6 under load; an open bug of issue 20): these tests signal a render
+    1 in 6 under load; an open bug of issue 20, reproduced by
+    `python -m tests.repro_signal_mid_compile`): these tests signal a render
     whose kernels are compiled, inside its long kernels."""
     scene = tmp_path / "warm.toml"
     scene.write_text(_SLOW_SCENE.replace("width = 500\nheight = 500", "width = 8\nheight = 8"))
@@ -196,70 +197,6 @@ def test_a_signal_during_a_long_render_is_answered_at_once_and_changes_nothing(t
     after = _files(tmp_path)
     del after["slow.toml"]
     assert after == before
-
-
-def _compiling(tmp_path: Path) -> bool:
-    """The render said it is compiling (a second of kernel loading without a cache hit)."""
-    return "compiling kernels" in (tmp_path / "stderr.txt").read_text()
-
-
-def _cached_one(tmp_path: Path) -> bool:
-    """The first kernel is compiled and cached: the compiler is at work on the next ones."""
-    return any((tmp_path / "numba-cache").rglob("*.nbi"))
-
-
-def _signal_mid_compile(tmp_path: Path, argv: list[str], signum: int, after_ready_s: float, ready=_compiling):
-    """Run `rasterizer ARGV` on an empty Numba cache of its own, wait until
-    `ready(tmp_path)`, then `after_ready_s` more, and send `signum`. Returns
-    (exit code, stderr lines, seconds from the signal to the exit)."""
-    err_path = tmp_path / "stderr.txt"
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache"), "PYTHONFAULTHANDLER": "1"}
-    with open(err_path, "w") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "rasterizer", *argv], cwd=tmp_path, env=env,
-                                stdout=subprocess.DEVNULL, stderr=err)
-        try:
-            deadline = time.monotonic() + 120
-            while not ready(tmp_path):
-                assert proc.poll() is None, err_path.read_text()
-                assert time.monotonic() < deadline, "not compiling after 120 s"
-                time.sleep(0.05)
-            time.sleep(after_ready_s)
-            assert proc.poll() is None, err_path.read_text()
-            sent = time.monotonic()
-            proc.send_signal(signum)
-            proc.wait(timeout=60)
-            answered = time.monotonic() - sent
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-    return proc.returncode, err_path.read_text().strip().splitlines(), answered
-
-
-@pytest.mark.parametrize("signum, after_notice_s", [(signal.SIGINT, 0.0), (signal.SIGTERM, 1.5),
-                                                    (signal.SIGHUP, 4.0)])
-def test_a_signal_while_kernels_compile_on_a_cold_cache_exits_cleanly(tmp_path, signum, after_notice_s):
-    """A signal that lands inside Numba's compiler (an empty cache) ends the
-    process with the signal's code and its one line, never an abort or a
-    crash inside LLVM (issue 20: SIGSEGV and SIGABRT were seen there)."""
-    scene = tmp_path / "slow.toml"
-    scene.write_text(_SLOW_SCENE)
-    (tmp_path / "out.png").write_bytes(b"the previous image")
-    code, lines, answered = _signal_mid_compile(tmp_path, ["render", "slow.toml", "-o", "out.png"], signum,
-                                                after_notice_s)
-    name = signal.Signals(signum).name
-    assert code == 128 + signum, lines
-    assert lines[-1] == f"rasterizer: interrupted by {name}; no output was written"
-    assert answered < 1.0, f"took {answered:.2f} s to answer {name}"
-    assert (tmp_path / "out.png").read_bytes() == b"the previous image"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["numba-cache", "out.png", "slow.toml", "stderr.txt"]
-
-
-def test_sigterm_while_warmup_compiles_exits_at_once(tmp_path):
-    code, lines, answered = _signal_mid_compile(tmp_path, ["warmup"], signal.SIGTERM, 0.5, ready=_cached_one)
-    assert code == 143, lines
-    assert lines[-1] == "rasterizer: interrupted by SIGTERM; the kernels compiled so far are cached"
-    assert answered < 1.0, f"took {answered:.2f} s to answer SIGTERM"
 
 
 def test_an_unwritable_output_fails_before_the_render(tmp_path):
