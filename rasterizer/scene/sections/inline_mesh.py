@@ -45,31 +45,26 @@ def check_inline_mesh(v: Validator, t: Mapping, path: tuple) -> Any:
     positions = _points(v, t["positions"], path + ("positions",), "vertex") if "positions" in t else INVALID
     n_vertices = None if positions is INVALID else len(positions)
     faces = _faces(v, t["faces"], path + ("faces",), n_vertices) if "faces" in t else INVALID
-    normals = None
-    if "normals" in t:
-        normals = _points(v, t["normals"], path + ("normals",), "normal", nonzero=True)
-        if normals is not INVALID and n_vertices is not None and len(normals) != n_vertices:
-            normals = v.fail(
-                path + ("normals",),
-                f"{n_vertices} normals (one per vertex, like positions)",
-                None,
-                got_text=str(len(normals)),
-            )
-    colors = None
-    if "colors" in t:
-        colors = _points(v, t["colors"], path + ("colors",), "colour", unit=True)
-        if colors is not INVALID and n_vertices is not None and len(colors) != n_vertices:
-            colors = v.fail(
-                path + ("colors",),
-                f"{n_vertices} colours (one [r, g, b] per vertex, like positions)",
-                None,
-                got_text=str(len(colors)),
-            )
+    normals = _per_vertex(v, t, "normals", path, n_vertices, "normal", "normals", nonzero=True)
+    colors = _per_vertex(v, t, "colors", path, n_vertices, "colour", "colours (one [r, g, b] per vertex", unit=True)
     if positions is INVALID or faces is INVALID or normals is INVALID or colors is INVALID:
         return INVALID
     if not _simple_faces(v, positions, faces, path + ("faces",)):
         return INVALID
     return MeshSpec(kind="inline", positions=positions, faces=faces, normals=normals, colors=colors)
+
+
+def _per_vertex(v: Validator, t: Mapping, key: str, path: tuple, n_vertices, row: str, plural: str,
+                **wanted) -> Any:
+    """An optional per-vertex array `t[key]` (normals, colours): None when
+    absent, INVALID when a row is bad or there is not one per vertex."""
+    if key not in t:
+        return None
+    rows = _points(v, t[key], path + (key,), row, **wanted)
+    if rows is not INVALID and n_vertices is not None and len(rows) != n_vertices:
+        per = ", like positions)" if "(" in plural else " (one per vertex, like positions)"
+        rows = v.fail(path + (key,), f"{n_vertices} {plural}{per}", None, got_text=str(len(rows)))
+    return rows
 
 
 def _too_many(v: Validator, path: tuple, bad: int, what: str) -> None:
