@@ -21,10 +21,47 @@ import types
 def jit(fn=None, *, parallel: bool = False, fastmath: bool = False):
     import numba
 
-    decorate = numba.njit(cache=True, nogil=True, parallel=parallel, fastmath=fastmath, error_model="numpy")
+    options = dict(cache=True, nogil=True, parallel=parallel, fastmath=fastmath, error_model="numpy")
+
+    def decorate(body):
+        return _typed_without_literals(numba.njit(**options)(body))
+
     if fn is None:
         return decorate
     return decorate(fn)
+
+
+def _typed_without_literals(dispatcher):
+    """Compile calls from other kernels for plain types, never literal ones.
+
+    Numba types a constant argument (`f(0, ...)`, or a counter that starts
+    at 0 before the loop's type unification widens it to int64) as a
+    Literal, and compiles the callee, with everything it calls, once for
+    the literal and again for int64. No kernel here specializes on a
+    literal value, so each such compile was waste: on scenes/teapot.toml a
+    third of the cold compile (the lighting kernels were compiled three
+    times, docs/performance.md "First run"). The same goes for a `prange`
+    index, which Numba's parallel loops type as uint64: passed on, it made
+    a uint64 copy of the callee. Every scalar integer a kernel passes to
+    another is an index or a count and fits int64 (none is a bit mask: the
+    A-buffer's masks travel in arrays), so uint64 scalars are typed int64.
+    Calls from Python are typed from values (never literal), so only nested
+    calls change.
+    """
+    template = getattr(dispatcher, "get_call_template", None)
+    if template is None:  # NUMBA_DISABLE_JIT: the plain function
+        return dispatcher
+    from numba.core import types
+
+    def plain(t):
+        t = types.unliteral(t)
+        return types.int64 if t == types.uint64 else t
+
+    def get_call_template(args, kws):
+        return template(tuple(plain(a) for a in args), {k: plain(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = get_call_template
+    return dispatcher
 
 
 def _is_dispatcher(obj) -> bool:
