@@ -307,6 +307,20 @@ def shadow_map_views(scene: Scene) -> int:
                if (scene.render.shadows if light.shadows is None else light.shadows))
 
 
+def shadow_map_texels(scene: Scene) -> tuple[int, int]:
+    """(texels of every shadow map a render may fill, texels of the largest
+    one): each casting light's views times its map's side squared (an area
+    light's samples have their own, smaller, side: `scene.area_lights`)."""
+    if not scene.objects:
+        return 0, 0
+    from rasterizer.plan import shadow_projection
+
+    sizes = [(shadow_projection(light)[1], scene.render.shadow_map_size if light.shadow_map_size is None
+              else light.shadow_map_size) for light in scene.lights
+             if (scene.render.shadows if light.shadows is None else light.shadows)]
+    return sum(views * size * size for views, size in sizes), max((size * size for _, size in sizes), default=0)
+
+
 def estimate(scene: Scene, aovs=()) -> Estimate:
     """A bound on the bytes `render(scene, aovs=aovs)` allocates (module docstring)."""
     settings = scene.render
@@ -333,10 +347,10 @@ def estimate(scene: Scene, aovs=()) -> Estimate:
     if uses_abuffer(scene):
         parts["A-buffer"] = samples * (ABUFFER_SAMPLE_BYTES + ABUFFER_LAYER_BYTES * settings.layers
                                        + (ABUFFER_TERM_LAYER_BYTES * (settings.layers + 1) if terms else 0))
-    shadow_views = shadow_map_views(scene)
-    if shadow_views:
-        texels = settings.shadow_map_size ** 2
-        parts["shadow maps"] = shadow_views * texels * SHADOW_TEXEL_BYTES + texels * SHADOW_FILL_TEXEL_BYTES
+    shadow_texels, largest_map = shadow_map_texels(scene)
+    if shadow_texels:
+        # Every map is kept for shading; one fill's buffers at a time.
+        parts["shadow maps"] = shadow_texels * SHADOW_TEXEL_BYTES + largest_map * SHADOW_FILL_TEXEL_BYTES
     ordered = tuple(sorted(parts.items(), key=lambda kv: -kv[1]))
     return Estimate(total=BASE_BYTES + sum(parts.values()), parts=ordered, triangles=triangles, samples=samples)
 

@@ -71,6 +71,18 @@ class LightPlan:
     why: str  # why dropped, or "" when kept
     attenuation: bool
     spot: bool
+    # A sample of an area light (`scene.area_lights`): (its [[lights]] index, sample, samples).
+    area: tuple[int, int, int] | None = None
+
+    @property
+    def label(self) -> str:
+        """The light as `rasterizer plan` names it."""
+        return self.type if self.area is None else area_label(self.area)
+
+
+def area_label(area: tuple[int, int, int]) -> str:
+    """'area light 0, sample 3 of 16': a sample light's name in the plan."""
+    return f"area light {area[0]}, sample {area[1] + 1} of {area[2]}"
 
 
 #: A spot whose cone is wider than this (half-angle, degrees) gets a cube map:
@@ -88,6 +100,9 @@ class ShadowPlan:
     views: int  # depth maps rendered: 1, or 6 for a cube map
     size: int  # texels per side of each map
     pcf: int  # percentage-closer filter radius in texels (0: hard)
+    # A sample of an area light: (its [[lights]] index, sample, samples); its
+    # map is one perspective view fitted to the scene seen from the sample.
+    area: tuple[int, int, int] | None = None
 
     @property
     def texels(self) -> int:
@@ -101,7 +116,8 @@ class ShadowPlan:
         cost = f"{self.texels / 1e6:.2f} Mtexels, every triangle set up {self.views}x"
         taps = (2 * self.pcf + 1) ** 2
         lookup = f"{taps} taps per lit point (PCF radius {self.pcf})" if self.pcf else "1 tap per lit point"
-        return f"shadow pass, light {self.light} ({self.type}): {self.projection} depth map {maps} ({cost}); {lookup}"
+        label = self.type if self.area is None else area_label(self.area)
+        return f"shadow pass, light {self.light} ({label}): {self.projection} depth map {maps} ({cost}); {lookup}"
 
 
 @dataclass(frozen=True)
@@ -135,6 +151,25 @@ class RenderPlan:
         """The shading kernel the plan selects, named by the terms it compiles in."""
         return f"{self.shading}:{describe_variant(self.variant)}"
 
+    def _area_summaries(self) -> list[str]:
+        """One line per area light: its sample lights and their shadow passes' total cost."""
+        lines = []
+        for a in sorted({lp.area[0] for lp in self.lights if lp.area is not None}):
+            samples = [lp for lp in self.lights if lp.area is not None and lp.area[0] == a]
+            kept = [lp for lp in samples if lp.kept]
+            line = (f"area light {a}: {samples[0].area[2]} samples as spot lights {samples[0].index} to "
+                    f"{samples[-1].index} ({len(kept)} kept), each weighted by its area share")
+            passes = [sp for sp in self.shadows if sp.area is not None and sp.area[0] == a]
+            if passes and self.visibility == "raycast":
+                line += f"; soft shadows by {len(passes)} shadow rays per shaded sample"
+            elif passes:
+                texels = sum(sp.texels for sp in passes)
+                line += (f"; soft shadows by {len(passes)} shadow passes of {passes[0].size}x{passes[0].size} "
+                         f"({texels / 1e6:.2f} Mtexels, every triangle set up {len(passes)}x), "
+                         f"{len(passes)} lookups per lit point")
+            lines.append(line)
+        return lines
+
     def as_dict(self) -> dict:
         d = asdict(self)
         d["kernel_variant"] = self.kernel_variant
@@ -158,12 +193,14 @@ class RenderPlan:
         for lp in self.lights:
             if lp.kept:
                 extras = [x for x, on in (("attenuation", lp.attenuation), ("spot factor", lp.spot)) if on]
-                lines.append(f"light {lp.index} ({lp.type}): kept" + (f", with {' and '.join(extras)}" if extras else ""))
+                lines.append(f"light {lp.index} ({lp.label}): kept" + (f", with {' and '.join(extras)}" if extras else ""))
             else:
-                lines.append(f"light {lp.index} ({lp.type}): dropped, {lp.why}")
+                lines.append(f"light {lp.index} ({lp.label}): dropped, {lp.why}")
+        lines += self._area_summaries()
         for sp in self.shadows:
             if self.visibility == "raycast":
-                lines.append(f"shadow rays, light {sp.light} ({sp.type}): one per shaded sample (ray cast, no map)")
+                label = sp.type if sp.area is None else area_label(sp.area)
+                lines.append(f"shadow rays, light {sp.light} ({label}): one per shaded sample (ray cast, no map)")
             else:
                 lines.append(sp.describe())
         if not self.pruned:
@@ -344,6 +381,7 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
                 why="" if kept else why,
                 attenuation=light.type != "directional" and (not prune or tuple(light.attenuation) != (1.0, 0.0, 0.0)),
                 spot=light.type == "spot" and (not prune or light.cutoff < 180.0),
+                area=_area(light),
             )
         )
     kept_lights = [scene.lights[lp.index] for lp in light_plans if lp.kept]
@@ -405,6 +443,8 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
 
 def shadow_projection(light: Light) -> tuple[str, int]:
     """(projection, views) of a light's shadow map (`shadow_plans`)."""
+    if light.area_light is not None:
+        return "perspective", 1  # fitted to the scene seen from the sample (`light_depth_pass`)
     if light.type == "directional":
         return "orthographic", 1
     if light.type == "spot" and light.cutoff <= SPOT_SINGLE_VIEW_MAX_CUTOFF:
@@ -427,8 +467,14 @@ def shadow_plans(scene: Scene, light_plans) -> tuple[ShadowPlan, ...]:
         if not (casts and lp.kept) or not scene.objects:
             continue
         projection, views = shadow_projection(light)
-        out.append(ShadowPlan(lp.index, light.type, projection, views, settings.shadow_map_size, settings.shadow_pcf))
+        size = settings.shadow_map_size if light.shadow_map_size is None else light.shadow_map_size
+        out.append(ShadowPlan(lp.index, light.type, projection, views, size, settings.shadow_pcf, _area(light)))
     return tuple(out)
+
+
+def _area(light: Light) -> tuple[int, int, int] | None:
+    """(area light, sample, samples) of an area light's sample, None for other lights."""
+    return None if light.area_light is None else (light.area_light, light.area_sample, light.area_samples)
 
 
 def _variant(mat_plans, materials, light_plans, scene: Scene) -> int:

@@ -126,10 +126,10 @@ def test_pruning_never_changes_the_image(mats, lights, ambient, shading):
 
 
 def test_an_effect_the_renderer_cannot_do_is_a_warning_naming_it():
-    s = rz.scene_from_dict({**BASE, "lights": [{"type": "area", "position": [0, 3, 0]}, BASE["lights"][0]]})
+    s = rz.scene_from_dict({**BASE, "lights": [{"type": "hemisphere", "position": [0, 3, 0]}, BASE["lights"][0]]})
     assert len(s.lights) == 1
     (warning,) = s.warnings
-    assert "lights[0]" in warning and "area lights are not supported" in warning
+    assert "lights[0]" in warning and "hemisphere lights are not supported" in warning
     assert warning in str(plan(s))
     # A light type nobody knows stays an error, with a did-you-mean.
     with pytest.raises(rz.SceneError, match="spot"):

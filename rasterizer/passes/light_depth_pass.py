@@ -19,7 +19,17 @@ Which view, per light:
   directional  one orthographic view along the light, fitted to the scene's
                bounds seen from the light (every packed vertex: the square
                that holds their projection, and their depth range), so
-               every surface the camera can see is inside the map.
+               every surface the camera can see is inside the map;
+  area sample  (each of an area light's sample points, `scene.area_lights`)
+               one perspective view toward the centre of the bounds of the
+               packed vertices in front of the emitter (the only ones it
+               lights; along the normal when that centre is more than 60
+               degrees off it) whose square field of view holds them all, at
+               most 2 AREA_MAX_HALF_ANGLE: a vertex farther off the axis
+               than that is unshadowed by this sample (along the normal, its
+               light there is weighted by cos(theta_e) < cos(80) = 0.17).
+               Seed 001 ("Shadows"): the N samples' hard shadows average to
+               the umbra and penumbra.
 The perspective views' clip planes hold every vertex (far: the farthest
 vertex from the light; near: far / NEAR_RATIO, so nothing but what touches
 the light is clipped; float64 depth keeps 1e-12 of relative precision there).
@@ -48,6 +58,8 @@ from rasterizer.visibility import zbuffer
 NEAR_RATIO = 1e4
 #: Degrees added to a spot's cone (2 cutoff) for its map's field of view.
 SPOT_FOV_MARGIN = 1.0
+#: An area sample's map holds the vertices up to this angle (degrees) off the emitter's normal.
+AREA_MAX_HALF_ANGLE = 80.0
 #: The six cube-map views: (direction, up) in world space.
 CUBE_FACES = (
     ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
@@ -158,6 +170,8 @@ def _perspective(position, direction, up, fov: float, positions: np.ndarray) -> 
 
 def light_cameras(light: Light, projection: str, size: int, positions: np.ndarray) -> list[Camera]:
     """The cameras of a light's shadow views (see the module doc)."""
+    if light.area_light is not None:
+        return [_fitted(light.position, light.direction, positions)]
     if projection == "cube":
         return [_perspective(light.position, d, up, 90.0, positions) for d, up in CUBE_FACES]
     direction = np.asarray(light.direction, dtype=np.float64)
@@ -165,6 +179,32 @@ def light_cameras(light: Light, projection: str, size: int, positions: np.ndarra
     if projection == "perspective":
         return [_perspective(light.position, direction, up, 2.0 * light.cutoff + SPOT_FOV_MARGIN, positions)]
     return [_orthographic(direction, up, size, positions)]
+
+
+def _fitted(position, direction, positions: np.ndarray) -> Camera:
+    """An area sample's view: the narrowest square field of view (plus
+    SPOT_FOV_MARGIN, at most 2 AREA_MAX_HALF_ANGLE) holding every vertex in
+    front of the emitter's plane (normal `direction`), looking at the centre
+    of their bounds (the normal when that is not well in front), so a
+    tilted emitter spends no texels on the empty side of its normal."""
+    p = np.asarray(position, dtype=np.float64)
+    normal = np.asarray(direction, dtype=np.float64)
+    rel = positions - p
+    front = rel[rel @ normal > 0.0]
+    cap = math.radians(AREA_MAX_HALF_ANGLE)
+    axis = normal
+    if len(front):
+        centre = 0.5 * (front.min(axis=0) + front.max(axis=0))
+        length = float(np.sqrt(centre @ centre))
+        if length > 0.0 and centre @ normal > 0.5 * length:  # within 60 degrees of the normal
+            axis = centre / length
+        along = front @ axis
+        lateral = np.sqrt(np.maximum((front * front).sum(axis=1) - along * along, 0.0))
+        half = float(np.arctan2(lateral, along).max())
+    else:
+        half = cap
+    fov = min(2.0 * math.degrees(min(half, cap)) + SPOT_FOV_MARGIN, 2.0 * AREA_MAX_HALF_ANGLE)
+    return _perspective(p, axis, _up_for(axis), fov, positions)
 
 
 def _orthographic(direction: np.ndarray, up, size: int, positions: np.ndarray) -> Camera:

@@ -133,6 +133,14 @@ class Light:
     inner_cutoff: float | None = None
     # Whether it casts shadows; None: as `[render] shadows` says.
     shadows: bool | None = None
+    # A sample of an area light (`scene.area_lights`: validation replaces an
+    # area light by its samples, spots with these set): the [[lights]] index
+    # of the area light, this sample's number and the light's sample count.
+    area_light: int | None = None
+    area_sample: int = 0
+    area_samples: int = 0
+    # The side of this light's shadow maps; None: `[render] shadow_map_size`.
+    shadow_map_size: int | None = None
 
 
 @dataclass(frozen=True)
