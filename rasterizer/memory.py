@@ -269,6 +269,38 @@ def vertex_color_bytes(scene: Scene) -> int:
     return total
 
 
+#: Textures, per triangle of a scene that samples any (counted from the arrays, a bound):
+#: its screen-space plane equations of the texture coordinates (9 float64) and their
+#: temporaries, the texture coordinates of its (up to 3) vertices in the mesh, the packed
+#: scene and the shading inputs, and the colour factors of 1 the texture multiplies.
+TEXTURE_TRIANGLE_BYTES = 512
+
+
+def texture_bytes(scene: Scene) -> int:
+    """The texture arrays' bytes: 0 when no material an object uses has a
+    map, else each distinct image's float32 RGBA mip pyramid
+    (`scene.textures.texture_bytes`, its size read from the file's header)
+    and TEXTURE_TRIANGLE_BYTES per triangle."""
+    used = {o.material for o in scene.objects} | {getattr(o, "back_material", None) for o in scene.objects}
+    maps = {m.diffuse_map for name, m in scene.materials.items()
+            if name in used and getattr(m, "diffuse_map", None) is not None}
+    if not maps:
+        return 0
+    from rasterizer.scene import textures as tx
+
+    total = 0
+    for path in maps:
+        try:
+            from PIL import Image
+
+            with Image.open(path) as img:
+                width, height = img.size
+        except Exception:  # reported by validation; a file changed since is the render's error
+            continue
+        total += tx.texture_bytes(width, height)
+    return total + sum(triangle_count(o.mesh) for o in scene.objects) * TEXTURE_TRIANGLE_BYTES
+
+
 def _faces_triangles(faces) -> int:
     import numpy as np
 
@@ -338,6 +370,9 @@ def estimate(scene: Scene, aovs=()) -> Estimate:
     colors = vertex_color_bytes(scene)
     if colors:
         parts["vertex colours"] = colors
+    textures = texture_bytes(scene)
+    if textures:
+        parts["textures"] = textures
     if "normal" in names:
         parts["normal AOV"] = samples * NORMAL_AOV_BYTES
     terms = term_count(names)

@@ -14,6 +14,12 @@ factor; every other vertex the factor 1 (kd * 1.0 is kd, bit for bit). So
 each lighting term that zeroes the table's kd (the term AOVs, `explain`)
 zeroes the coloured diffuse too. A scene without colours packs none
 (`vertex_colors` None) and shades as it always did.
+
+Texture coordinates (docs/scene-format.md, "Textures") are packed per
+vertex, (0, 0) on objects without any; None when no object has them. A
+scene with a textured material in use (`textured`) packs vertex colours too,
+all 1 where no object gives colours, since the texture colour is one more
+factor of kd on the same per-point road (`shading.texture_sample`).
 """
 
 from __future__ import annotations
@@ -48,6 +54,14 @@ class PackedScene:
     # polygon (F, 3) for flat shading; None when no object has colours.
     vertex_colors: np.ndarray | None = None
     face_colors: np.ndarray | None = None
+    # Texture coordinates (V, 2), (0, 0) on objects without; None when no object has any.
+    vertex_uvs: np.ndarray | None = None
+
+    @property
+    def textured(self) -> bool:
+        """Whether some triangle's material (a row of `materials`) has a diffuse map."""
+        rows = [i for i, m in enumerate(self.materials) if getattr(m, "diffuse_map", None) is not None]
+        return bool(rows) and bool(np.isin(self.triangle_material, rows).any())
 
     @property
     def n_triangles(self) -> int:
@@ -151,6 +165,7 @@ def pack_scene(scene: Scene) -> PackedScene:
     v_base = f_base = 0
     colored: list[tuple[int, int, np.ndarray, np.ndarray]] = []  # (first vertex, first face, colours, face means)
     colored_row: dict[int, int] = {}  # material row -> its copy with kd = 1
+    with_uvs: list[tuple[int, np.ndarray]] = []  # (first vertex, uvs)
     for obj_id, obj in enumerate(scene.objects):
         mesh = mesh_from_spec(obj.mesh)
         m = world_from_object(obj.transform)
@@ -162,6 +177,8 @@ def pack_scene(scene: Scene) -> PackedScene:
             mat = colored_row[mat]
             colored.append((v_base, f_base, mesh.colors,
                             face_centroids(mesh.colors, mesh.face_indices, mesh.face_offsets)))
+        if mesh.uvs is not None:
+            with_uvs.append((v_base, mesh.uvs))
         nm = normal_matrix(m)
         # Every part below is a new array (never a view of the mesh, which
         # may be a cached, shared primitive), so the packed arrays can be
@@ -201,8 +218,16 @@ def pack_scene(scene: Scene) -> PackedScene:
                 return a
         return np.ascontiguousarray(np.concatenate(arrays).astype(dtype, copy=False))
 
+    vertex_uvs = None
+    if with_uvs:
+        vertex_uvs = np.zeros((v_base, 2), dtype=np.float64)
+        for v0, uv in with_uvs:
+            vertex_uvs[v0:v0 + len(uv)] = uv
+    triangle_material = cat("tmat", (0,), np.int64)
+    textured_rows = [i for i, mat in enumerate(materials) if getattr(mat, "diffuse_map", None) is not None]
+    textured = bool(textured_rows) and bool(np.isin(triangle_material, textured_rows).any())
     vertex_colors = face_colors = None
-    if colored:
+    if colored or textured:
         vertex_colors = np.ones((v_base, 3), dtype=np.float64)
         face_colors = np.ones((f_base, 3), dtype=np.float64)
         for v0, f0, c, fc in colored:
@@ -213,7 +238,7 @@ def pack_scene(scene: Scene) -> PackedScene:
         normals=cat("n", (0, 3), np.float64),
         triangles=cat("tri", (0, 3), np.int64),
         triangle_face=cat("tface", (0,), np.int64),
-        triangle_material=cat("tmat", (0,), np.int64),
+        triangle_material=triangle_material,
         triangle_cull=cat("tcull", (0,), bool),
         face_normals=cat("fn", (0, 3), np.float64),
         face_centroids=cat("fc", (0, 3), np.float64),
@@ -224,6 +249,7 @@ def pack_scene(scene: Scene) -> PackedScene:
         object_names=tuple(o.name for o in scene.objects),
         vertex_colors=vertex_colors,
         face_colors=face_colors,
+        vertex_uvs=vertex_uvs,
     )
 
 

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace as dataclass_replace
 
 import numpy as np
 
@@ -61,6 +61,8 @@ class MaterialPlan:
     terms: tuple[str, ...]  # the terms that run, in TERMS order
     skipped: tuple[tuple[str, str], ...]  # (term, why)
     translucent: bool
+    # The texture maps it samples, e.g. "diffuse wood.png (trilinear, repeat)"; () runs no texture code.
+    maps: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -190,6 +192,8 @@ class RenderPlan:
             lines.append(f"material {mp.name} ({mp.model}{', translucent' if mp.translucent else ''}): {runs}")
             for term, why in mp.skipped:
                 lines.append(f"  skipped {term}: {why}")
+            if mp.maps:
+                lines.append(f"  texture maps: {', '.join(mp.maps)}")
         for lp in self.lights:
             if lp.kept:
                 extras = [x for x, on in (("attenuation", lp.attenuation), ("spot factor", lp.spot)) if on]
@@ -389,6 +393,9 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
     from rasterizer.shading.transparency import is_opaque
 
     mat_plans = [_material_plan(m, scene, kept_lights, prune) for m in materials]
+    if settings.visibility == "raycast" and any(mp.maps for mp in mat_plans):
+        warnings.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
+                        "texture coordinates): textured materials show their kd alone")
     translucent = any(not is_opaque(m) for m in materials)
 
     if settings.visibility != "auto":
@@ -423,7 +430,7 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
     if settings.viewer != "local":
         options.append(f"{settings.viewer} viewer")
     shadows = shadow_plans(scene, light_plans)
-    return RenderPlan(
+    plan = RenderPlan(
         visibility=visibility,
         visibility_reason=reason,
         shading=settings.shading,
@@ -439,6 +446,10 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         shading_precision=settings.shading_precision,
         shadows=shadows,
     )
+    if any(mp.maps for mp in mat_plans):
+        # An input, not a term (`shading.variants`): set whether or not the plan prunes.
+        plan = dataclass_replace(plan, variant=plan.variant | vr.TEXTURE)
+    return plan
 
 
 def shadow_projection(light: Light) -> tuple[str, int]:
@@ -541,4 +552,11 @@ def _material_plan(m: Material, scene: Scene, lights: list[Light], prune: bool) 
                 terms.append(t)
     order = {t: i for i, t in enumerate(TERMS)}
     terms.sort(key=order.__getitem__)
-    return MaterialPlan(m.name, m.model, tuple(terms), tuple(skipped), not is_opaque(m))
+    return MaterialPlan(m.name, m.model, tuple(terms), tuple(skipped), not is_opaque(m), _material_maps(m))
+
+
+def _material_maps(m: Material) -> tuple[str, ...]:
+    """What `MaterialPlan.maps` lists: each texture map of `m` with its file, filter and wrap."""
+    if getattr(m, "diffuse_map", None) is None:
+        return ()
+    return (f"diffuse {m.diffuse_map.name} ({m.texture_filter}, {m.texture_wrap})",)

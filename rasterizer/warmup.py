@@ -20,7 +20,7 @@ import contextlib
 import threading
 import time
 
-from rasterizer.shading.variants import ALL
+from rasterizer.shading.variants import ALL, TEXTURE
 
 _done: set = set()
 class _Notice:
@@ -92,8 +92,9 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     `method` with shading `mode`, kernel `variant`, the fused resolve-and-shade
     pass or not (`fused`) and lighting in `precision` (`shading.float32`);
     0 when this process already has them."""
-    # The variant is a run-time argument of the shading kernels: one compile serves them all.
-    key = (method, mode, fused, precision)
+    # The variant is a run-time argument of the shading kernels: one compile serves them all,
+    # except that textures add kernels of their own (Gouraud's and flat shading's textured share).
+    key = (method, mode, fused, precision, bool(variant & TEXTURE))
     if key in _done:
         return 0.0
     from rasterizer.passes.registry import VISIBILITY_PASSES

@@ -36,6 +36,7 @@ LAYERS = {
     "rasterizer.geometry.creases": 0,  # which corners share a vertex normal (smoothing groups, crease angle)
     "rasterizer.geometry.triangulate": 0,
     "rasterizer.geometry.polygon_crossings": 0,  # the scene validation rejects self-crossing faces
+    "rasterizer.geometry.seams": 0,  # the OBJ import splits vertices at texture seams
     "rasterizer.scene": 1,
     "rasterizer.geometry": 2,
     "rasterizer.pack": 2,

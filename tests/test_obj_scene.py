@@ -166,7 +166,9 @@ def test_mtl_warnings_reach_the_scene(tmp_path):
     mtl = tmp_path / "models" / "two.mtl"
     assert f"{mtl}: material 'glass': illum 6 asks for refraction, which needs ray tracing; rendered without it" \
         in scene.warnings
-    assert any(w.startswith(f"{mtl}:13: map_Kd ignored") for w in scene.warnings)
+    # A diffuse map that cannot be read is one counted warning (read leniently), naming its line.
+    assert f"{mtl}: 1 texture map could not be used (first at line 13: map_Kd 'g.png': file not found " \
+        f"(looked for {str(mtl.parent / 'g.png')!r})); its material uses its Kd alone" in scene.warnings
 
 
 def test_same_file_twice_shares_its_materials(tmp_path):

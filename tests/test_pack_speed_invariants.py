@@ -32,8 +32,10 @@ def reference_pack(scene) -> dict:
     material_row = material_rows(scene)
     parts = {k: [] for k in ("p", "n", "tri", "tface", "tmat", "tcull", "fn", "fc", "fmat", "fobj", "vmat")}
     v_base = f_base = 0
+    uvs = []  # per object: its texture coordinates, or zeros
     for obj_id, obj in enumerate(scene.objects):
         mesh = mesh_from_spec(obj.mesh)
+        uvs.append((mesh.uvs is not None, mesh.uvs if mesh.uvs is not None else np.zeros((mesh.n_vertices, 2))))
         m = world_from_object(obj.transform)
         mat = material_row.get(obj.material, 0)
         nm = normal_matrix(m)
@@ -65,6 +67,9 @@ def reference_pack(scene) -> dict:
             return np.zeros(shape, dtype=dtype)
         return np.ascontiguousarray(np.concatenate(parts[key]).astype(dtype, copy=False))
 
+    # A textured material in use packs colour factors of 1 (the texture multiplies them).
+    textured_rows = [i for i, m in enumerate(materials) if m.diffuse_map is not None]
+    textured = bool(np.isin(cat("tmat", (0,), np.int64), textured_rows).any())
     return dict(
         positions=cat("p", (0, 3), np.float64),
         normals=cat("n", (0, 3), np.float64),
@@ -80,8 +85,10 @@ def reference_pack(scene) -> dict:
         materials=tuple(materials),
         object_names=tuple(o.name for o in scene.objects),
         # No scene here has vertex colours (tests/test_vertex_colours.py packs and renders them).
-        vertex_colors=None,
-        face_colors=None,
+        vertex_colors=np.ones((v_base, 3)) if textured else None,
+        face_colors=np.ones((f_base, 3)) if textured else None,
+        # Texture coordinates where an object has them, (0, 0) elsewhere; None when none has.
+        vertex_uvs=np.concatenate([u for _, u in uvs]) if any(has for has, _ in uvs) else None,
     )
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from rasterizer.scene import SceneError
@@ -165,8 +167,12 @@ map_Kd c.png
     data = parse_mtl(text, "m.mtl")
     assert set(data.materials) == {"a", "b"}
     notes = {w.split(": ", 1)[1].split(" ignored")[0]: w for w in data.warnings}
-    assert set(notes) == {"map_Kd", "map_Ka", "bump", "Tf", "sharpness", "refl", "Pr"}
-    assert notes["map_Kd"] == "m.mtl:3: map_Kd ignored: texture maps are not supported (and 2 more lines)"
+    # map_Kd is read (the diffuse map, relative to the MTL file; a second one replaces the first);
+    # the other maps are still notes.
+    assert set(notes) == {"map_Ka", "bump", "Tf", "sharpness", "refl", "Pr"}
+    assert notes["map_Ka"] == "m.mtl:4: map_Ka ignored: texture maps are not supported"
+    assert data.materials["a"].diffuse_map == Path("a.png")
+    assert data.materials["b"].diffuse_map == Path("c.png")
     assert notes["Tf"].startswith("m.mtl:6: Tf ignored: ")
 
 

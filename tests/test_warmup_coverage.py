@@ -17,8 +17,10 @@ import rasterizer as rz
 from rasterizer import warmup
 import rasterizer.visibility.abuffer_kernels, rasterizer.visibility.raster_kernels, rasterizer.visibility.scanline_kernels
 import rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels
+import rasterizer.shading.texture_sample
 modules = [rasterizer.visibility.abuffer_kernels, rasterizer.visibility.raster_kernels, rasterizer.visibility.scanline_kernels,
-           rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels]
+           rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels,
+           rasterizer.shading.texture_sample]
 
 from rasterizer.shading import float32
 
@@ -66,6 +68,8 @@ CASES = [[name, vis, mode, precision] for precision in ("float64", "float32") fo
 CASES += [["transparency", "abuffer", "phong", precision] for precision in ("float64", "float32")]
 # Shadow maps (the z-buffer fill from each light, which the scanline path does not load otherwise).
 CASES += [["shadows", vis, mode, "float64"] for vis in ("zbuffer", "scanline") for mode in ("phong", "gouraud")]
+# Textures (the Gouraud and flat passes add the textured diffuse share per pixel, `shading.texture_sample`).
+CASES += [["textured_plane", vis, mode, "float64"] for vis in ("zbuffer", "abuffer") for mode in ("phong", "gouraud", "flat")]
 
 
 def test_no_kernel_is_loaded_or_compiled_inside_the_timed_stages():

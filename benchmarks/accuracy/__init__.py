@@ -20,7 +20,8 @@ visibility path, shading precision (float64, float32), reflection model
 (each model against its own reference: the models differ in look, not in
 accuracy), backend, and hard shadows: shadow map size and PCF radius,
 against the ray cast with shadow rays (spheres only: the truth for shadows
-is the ray cast).
+is the ray cast), and texture filtering (nearest, bilinear, trilinear with
+mipmaps) on the checker scene only, against its supersampled reference.
 
 Every setting is measured by `result.stats["time"]["render"]` (the sum of
 the pipeline's stages, Numba compile excluded; the compile or cache load of

@@ -69,9 +69,10 @@ KNOB_TITLES = {
     "visibility": "visibility path", "precision": "shading precision", "model": "reflection model (own reference)",
     "backend": "backend", "shadow_map": "shadow map texels per side (own reference: ray-cast shadows)",
     "pcf": "PCF radius in texels (own reference: ray-cast shadows)",
+    "texture_filter": "texture filter (checker only: nearest, bilinear, trilinear mipmapping)",
 }
 MARKERS = {"shading": "o", "tessellation": ".", "supersampling": "s", "coverage": "D", "visibility": "^",
-           "precision": "x", "backend": "v"}
+           "precision": "x", "backend": "v", "texture_filter": "P"}
 
 
 def _log_axes(ax) -> None:

@@ -51,12 +51,16 @@ SHADOW_MAPS_QUICK = ("off", 32, 64, 128, 256)
 SHADOW_PCF = (0, 1, 2, 3)  # [render] shadow_pcf, at the base map size
 SHADOW_BASE_MAP = 1024  # the default [render] shadow_map_size
 SHADOW_BASE_MAP_QUICK = 128  # a quick image is about 100 pixels wide
+#: Texture filtering (issue 18): `[materials.x] texture_filter` on the textured scene (checker) only,
+#: against its supersampled reference.
+TEXTURE_FILTERS = ("nearest", "bilinear", "trilinear")
 KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "model", "backend",
-         "shadow_map", "pcf", "reference")
+         "shadow_map", "pcf", "texture_filter", "reference")
 #: Knobs whose rows are measured against the shadowed truth (their own reference).
 SHADOW_KNOBS = ("shadow_map", "pcf")
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
-PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend")
+PARETO_KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "backend",
+                "texture_filter")
 CSV_COLUMNS = ("knob", "value", "scene", "time_ms", "rmse", "max_error", "psnr", "series", "compile_ms", "runs",
                "dropped_fragments", "time_spread", "time_iqr_ms", "settings")
 
@@ -104,6 +108,24 @@ def teapot_scene(width: int, height: int, level: int = 8, model: str = "blinn-ph
     }
 
 
+def checker_scene(width: int, height: int, level: int = 0, model: str = "blinn-phong") -> dict:
+    """scenes/textured_plane.toml's checker receding to the horizon (`level`
+    unused: one quad), its map filtered as `Config.texture_filter` says."""
+    checker = Path(__file__).resolve().parents[2] / "scenes" / "checker.png"
+    return {
+        "render": {"width": width, "height": height, "background": [0.55, 0.7, 0.9]},
+        "camera": {"position": [0.0, 1.6, 6.0], "look_at": [0.0, 0.6, -20.0], "fov": 50, "near": 0.5,
+                   "far": 300.0},
+        "ambient": {"color": [0.25, 0.25, 0.25]},
+        "lights": [{"type": "directional", "direction": [0.3, -1.0, -0.5], "color": [0.9, 0.88, 0.8]}],
+        "materials": {"checker": {"model": model, "diffuse": [1, 1, 1], "ambient": [1, 1, 1],
+                                  "diffuse_map": str(checker)}},
+        "objects": [{"name": "ground", "material": "checker", "mesh": {
+            "positions": [[-50, 0, 50], [50, 0, 50], [50, 0, -200], [-50, 0, -200]], "faces": [[0, 1, 2, 3]],
+            "uvs": [[0, 0], [25, 0], [25, 62.5], [0, 62.5]]}}],
+    }
+
+
 @dataclass(frozen=True)
 class StudyScene:
     name: str
@@ -116,6 +138,9 @@ class StudyScene:
     ref_level: int = 0  # mesh scenes: the reference's tessellation
     ref_level_quick: int = 0
     description: str = ""
+    # The knobs measured on this scene (() for all); a textured scene's truth is supersampled.
+    knobs: tuple[str, ...] = ()
+    textured: bool = False
 
 
 SCENES = {
@@ -128,6 +153,12 @@ SCENES = {
         ref_level=48, ref_level_quick=32,
         description="Newell's teapot, Blinn-Phong porcelain (shininess 80), point key light and directional "
                     "fill; truth: the finest teapot, Phong-shaded"),
+    "checker": StudyScene(
+        "checker", checker_scene, False, "(one quad) level", 0, (0,), (0,),
+        description="a checker texture (scenes/checker.png) on a plane receding to the horizon, one "
+                    "directional light; truth: the same, supersampled (each sample trilinear-filtered over its "
+                    "own footprint)",
+        knobs=("supersampling", "texture_filter", "reference"), textured=True),
 }
 
 
@@ -148,6 +179,7 @@ class Config:
     shadows: bool = False  # the scene's lights cast shadows ([render] shadows)
     shadow_map: int = SHADOW_BASE_MAP
     pcf: int = 0
+    texture_filter: str = "trilinear"  # every diffuse map's [materials.x] texture_filter
 
     def label(self, sc: StudyScene) -> str:
         s = f"shading={self.shading} {sc.level_name.split()[-1]}={self.level} samples={self.samples} " \
@@ -157,6 +189,8 @@ class Config:
         s += f" backend={self.backend} model={self.model} precision={self.precision}"
         if self.shadows:
             s += " shadows=ray" if self.visibility == "raycast" else f" shadows=map{self.shadow_map} pcf={self.pcf}"
+        if sc.textured:
+            s += f" texture_filter={self.texture_filter}"
         return s
 
 
@@ -185,6 +219,10 @@ class Study:
 def with_shadows(scene_dict: dict, cfg: Config) -> dict:
     """The scene dict with its lights casting shadows at `cfg`'s map size and
     PCF radius (unchanged when `cfg.shadows` is off)."""
+    if any("diffuse_map" in m for m in scene_dict.get("materials", {}).values()):
+        scene_dict = {**scene_dict, "materials": {
+            n: {**m, "texture_filter": cfg.texture_filter} if "diffuse_map" in m else m
+            for n, m in scene_dict["materials"].items()}}
     if not cfg.shadows:
         return scene_dict
     return {**scene_dict, "render": {**scene_dict["render"], "shadows": True, "shadow_map_size": cfg.shadow_map,
@@ -194,7 +232,8 @@ def with_shadows(scene_dict: dict, cfg: Config) -> dict:
 def _render(scene_dict: dict, cfg: Config, width: int, height: int):
     import rasterizer as rz
 
-    scene = rz.scene_from_dict(with_shadows(scene_dict, cfg), source="benchmarks.accuracy")
+    # The study's own scenes are trusted: the checker's texture lies in scenes/, wherever this runs from.
+    scene = rz.scene_from_dict(with_shadows(scene_dict, cfg), source="benchmarks.accuracy", allow_outside=True)
     kw = dict(visibility=cfg.visibility, shading=cfg.shading, samples=cfg.samples, backend=cfg.backend,
               width=width, height=height, shading_precision=cfg.precision)  # width/height with samples: overrides are validated together
     if cfg.visibility == "abuffer":
@@ -296,6 +335,10 @@ def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[
             return []
         size = SHADOW_BASE_MAP_QUICK if quick else SHADOW_BASE_MAP
         return [(str(k), "", r(base, shadows=True, shadow_map=size, pcf=k)) for k in SHADOW_PCF]
+    if knob == "texture_filter":
+        if not sc.textured:
+            return []
+        return [(f, "", r(base, texture_filter=f)) for f in TEXTURE_FILTERS]
     if knob == "reference":
         return [("self", "", None)]
     raise ValueError(f"unknown knob '{knob}'; use one of {', '.join(KNOBS)}")
@@ -343,6 +386,8 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
             return refs[key]
 
         for knob in knobs:
+            if sc.knobs and knob not in sc.knobs:
+                continue
             settings = knob_settings(sc, knob, base, quick)
             # The settings a knob compares are timed together, interleaved; ray casting a mesh is
             # brute force (every triangle against every ray): seconds per frame, so it is timed once,

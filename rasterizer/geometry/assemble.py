@@ -63,6 +63,7 @@ def mesh_from_packed(
     corner_normal_index=None,
     normal_table=None,
     colors=None,
+    uvs=None,
 ) -> Mesh:
     """A Mesh from packed faces (see `rasterizer.geometry.mesh`); vertex normals computed when not given.
 
@@ -79,7 +80,8 @@ def mesh_from_packed(
     mesh's vertices are the original ones followed by the copies
     (`creases.CornerSplit`); `face_indices` and `triangles` use them.
     `colors` (V, 3): linear RGB per vertex, finite, travelling with the
-    vertices (a split copy has its original's colour).
+    vertices (a split copy has its original's colour). `uvs` (V, 2):
+    texture coordinates per vertex, finite, travelling the same way.
     """
     split_asked = crease_angle is not None or face_group is not None or corner_normal_index is not None
     if split_asked and normals is not None:
@@ -105,12 +107,18 @@ def mesh_from_packed(
             raise ValueError(f"colors must be (V, 3) like positions, got shape {colors.shape}")
         if not np.all(np.isfinite(colors)):
             raise ValueError("colors must be finite")
+    if uvs is not None:
+        uvs = np.ascontiguousarray(uvs, dtype=np.float64)
+        if uvs.shape != (len(positions), 2):
+            raise ValueError(f"uvs must be (V, 2), one per position, got shape {uvs.shape}")
+        if not np.all(np.isfinite(uvs)):
+            raise ValueError("uvs must be finite")
 
     triangles, triangle_face = triangulate(positions, face_indices, face_offsets)
     if split_asked:
         return _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face, weighting,
                            DEFAULT_CREASE_ANGLE if crease_angle is None else crease_angle, face_group,
-                           group_crease_angle, corner_normal_index, normal_table, colors)
+                           group_crease_angle, corner_normal_index, normal_table, colors, uvs)
     if normals is None:
         face_normals, vnormals = face_and_vertex_normals(positions, face_indices, face_offsets, weighting)
     else:
@@ -139,6 +147,7 @@ def mesh_from_packed(
         normals=vnormals,
         face_normals=face_normals,
         colors=colors,
+        uvs=uvs,
     )
 
 
@@ -154,7 +163,7 @@ def _unit_rows(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face, weighting, crease_angle,
-                face_group, group_crease_angle, corner_normal_index, normal_table, colors=None) -> Mesh:
+                face_group, group_crease_angle, corner_normal_index, normal_table, colors=None, uvs=None) -> Mesh:
     """A Mesh whose vertices are split where faces do not share a normal (`mesh_from_packed`)."""
     n_vertices = len(positions)
     n_faces = len(face_offsets) - 1
@@ -196,6 +205,7 @@ def _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face,
         new_positions = positions[split.source]
         # A split copy keeps its original vertex's colour.
         colors = None if colors is None else colors[split.source]
+        uvs = None if uvs is None else uvs[split.source]
         new_triangles = _triangles_after_split(face_indices, face_offsets, corner_vertex, triangles, triangle_face,
                                                n_vertices)
     return Mesh(
@@ -207,6 +217,7 @@ def _split_mesh(positions, face_indices, face_offsets, triangles, triangle_face,
         normals=vnormals,
         face_normals=face_normals,
         colors=colors,
+        uvs=uvs,
     )
 
 

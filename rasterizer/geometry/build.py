@@ -46,11 +46,12 @@ def mesh_from_spec(spec: "MeshSpec") -> Mesh:
         return _primitive(spec.primitive, tuple(sorted(dict(spec.params).items())))
     if spec.kind == "inline":
         colors = getattr(spec, "colors", None)
+        uvs = getattr(spec, "uvs", None)
         if spec.normals is not None:
-            return mesh_from_polygons(spec.positions, spec.faces, spec.normals, colors=colors)
+            return mesh_from_polygons(spec.positions, spec.faces, spec.normals, colors=colors, uvs=uvs)
         # Computed normals, split at edges sharper than the crease angle (geometry.creases).
         crease = DEFAULT_CREASE_ANGLE if spec.crease_angle is None else spec.crease_angle
-        return mesh_from_polygons(spec.positions, spec.faces, crease_angle=crease, colors=colors)
+        return mesh_from_polygons(spec.positions, spec.faces, crease_angle=crease, colors=colors, uvs=uvs)
     if spec.kind == "file":
         from rasterizer.scene.obj import read_obj
         from rasterizer.scene.obj_mesh import obj_mesh

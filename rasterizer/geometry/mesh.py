@@ -28,6 +28,9 @@ class Mesh:
     # (V, 3) float64 linear RGB per vertex (OBJ `v x y z r g b`, inline `colors`): the
     # diffuse colour there (docs/scene-format.md, "Vertex colours"); None: the material's.
     colors: np.ndarray | None = None
+    # (V, 2) float64 texture coordinates per vertex (OBJ `vt`, inline `uvs`), (0, 0) at the
+    # bottom left of an image (docs/scene-format.md, "Textures"); None: the mesh has none.
+    uvs: np.ndarray | None = None
 
     @property
     def n_faces(self) -> int:

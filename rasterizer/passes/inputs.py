@@ -12,7 +12,7 @@ from rasterizer.frontend.view_space import view_space
 from rasterizer.scene.schema import Scene
 from rasterizer.shading.shade import ShadingInputs
 from rasterizer.shading.tables import back_material_rows, environment_table, light_table, material_table
-from rasterizer.shading.variants import VERTEX_COLOR
+from rasterizer.shading.variants import TEXTURE, VERTEX_COLOR
 
 
 def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> ShadingInputs:
@@ -47,13 +47,31 @@ def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shadi
         triangle_back_material=triangle_back,
         face_back_material=face_back,
         vertex_back_material=vertex_back,
-        variant=render_plan.variant | (VERTEX_COLOR if colored else 0),
+        variant=render_plan.variant | (VERTEX_COLOR if colored else 0) | (TEXTURE if packed.textured else 0),
         vertex_colors=vertex_colors,
         face_colors=face_colors,
+        textures=frame_textures(scene, packed, view) if packed.textured else None,
     )
     if settings.shading_precision != "float64":
         inputs = inputs.in_precision(settings.shading_precision)
     return inputs
+
+
+def frame_textures(scene: Scene, packed, view: np.ndarray):
+    """The `Textures` bundle of a frame (`shading.texture_sample`): the packed
+    texture coordinates, each triangle's screen-space plane equations of them
+    through the scene's camera at the sample raster, and the material rows'
+    maps with their mip pyramids."""
+    from rasterizer.geometry.transforms import apply_points, clip_from_view
+    from rasterizer.shading.bundles import Textures
+    from rasterizer.shading.texture_sample import texture_tables, uv_frames
+
+    settings = scene.render
+    uv = packed.vertex_uvs if packed.vertex_uvs is not None else np.zeros((len(packed.positions), 2))
+    projection = clip_from_view(scene.camera, settings.width / settings.height)
+    frames = uv_frames(apply_points(view, packed.positions), packed.triangles, uv, projection,
+                       settings.width * settings.samples, settings.height * settings.samples)
+    return Textures(np.ascontiguousarray(uv, dtype=np.float64), frames, *texture_tables(packed.materials))
 
 
 def planned_materials(materials, render_plan):
@@ -75,7 +93,10 @@ def frame_shading_inputs(frame) -> ShadingInputs:
     (with its shadow maps, when the shadow passes made any)."""
     from rasterizer.passes.light_depth_pass import with_shadows
 
-    return with_shadows(shading_inputs(frame.scene, frame.packed, frame.matrices.view_from_world, frame.plan), frame)
+    inputs = with_shadows(shading_inputs(frame.scene, frame.packed, frame.matrices.view_from_world, frame.plan), frame)
+    if inputs.textures is not None:
+        frame.allocated["textures"] = int(sum(a.nbytes for a in inputs.textures))
+    return inputs
 
 
 def frame_terms(frame, frags) -> None:

@@ -36,6 +36,7 @@ MAX_BYTES = {
     "scene": 64 << 20,
     "OBJ": 2 << 30,
     "MTL": 16 << 20,
+    "texture": 256 << 20,
 }
 
 

@@ -27,9 +27,17 @@ Models 3-10 keep the local terms illum 2 has (and the transparency d gives);
 what they ask beyond that is named in a warning. Without `illum` a material
 is illum 2 (with Ks absent that is plain Lambert anyway).
 
-Texture maps, `Tf`, `sharpness`, `bump`, `refl`, the PBR extension (`Pr`,
-`Pm`, ...) are tolerated and ignored, one note per statement kind collected
-into the warnings.
+`map_Kd [options] file` is the diffuse colour map (docs/scene-format.md,
+"Textures"): the file resolves relative to the MTL file (`MtlData.map_lines`
+keeps its line, so the OBJ import can name it when the image cannot be
+used). Of its options, `-clamp on` selects clamping (else repeat) and `-s u
+[v [w]]` and `-o u [v [w]]` scale and offset the texture coordinates (u' =
+s u + o, as Blender's importer applies them); the others (`-blendu`,
+`-blendv`, `-bm`, `-boost`, `-cc`, `-imfchan`, `-mm`, `-t`, `-texres`,
+`-type`) are read past with one note each. The other texture maps, `Tf`,
+`sharpness`, `bump`, `refl`, the PBR extension (`Pr`, `Pm`, ...) are
+tolerated and ignored, one note per statement kind collected into the
+warnings.
 
 Anything else is a line the reader cannot use. Read leniently (the
 default), it is skipped and counted by kind (`PROBLEMS`), one warning per
@@ -43,6 +51,7 @@ lines collected before one SceneError is raised.
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Mapping
@@ -116,6 +125,46 @@ _XYZ_TO_RGB = (
 class MtlData:
     materials: Mapping[str, Material]  # by `newmtl` name, in file order
     warnings: tuple[str, ...] = ()
+    # (material name, statement) -> (line, file name as written) of each texture map used.
+    map_lines: Mapping[tuple[str, str], tuple[int, str]] = dataclasses.field(default_factory=dict)
+
+
+#: Texture map options (`map_Kd -opt ...`): how many values each takes, (least, most).
+MAP_OPTIONS = {"-blendu": (1, 1), "-blendv": (1, 1), "-bm": (1, 1), "-boost": (1, 1), "-cc": (1, 1),
+               "-clamp": (1, 1), "-imfchan": (1, 1), "-mm": (1, 2), "-o": (1, 3), "-s": (1, 3), "-t": (1, 3),
+               "-texres": (1, 1), "-type": (1, 1)}
+#: The options `map_Kd` honours; the rest are read past with a note.
+_USED_MAP_OPTIONS = ("-clamp", "-o", "-s")
+
+
+def _map_statement(args: list[str], keyword: str) -> tuple[str, dict[str, list[str]]]:
+    """(file name, {option: values}) of a texture map statement's arguments."""
+    options: dict[str, list[str]] = {}
+    i = 0
+    while i < len(args) and args[i].startswith("-") and args[i].lower() in MAP_OPTIONS:
+        opt = args[i].lower()
+        least, most = MAP_OPTIONS[opt]
+        values = []
+        i += 1
+        while i < len(args) and len(values) < most:
+            if len(values) >= least and not _is_number(args[i]):
+                break
+            values.append(args[i])
+            i += 1
+        if len(values) < least:
+            raise _MtlError(f"{keyword}: option {opt} expects a value, got none")
+        options[opt] = values
+    if i >= len(args):
+        raise _MtlError(f"{keyword}: expected an image file name after the options, got none")
+    return " ".join(args[i:]), options
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        float(tok)
+    except ValueError:
+        return False
+    return True
 
 
 #: What a lenient read skips, by kind (every one an error in strict mode).
@@ -232,7 +281,36 @@ def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
             f"{source}: material {excerpt(p.name)}: illum {illum} asks for {spec.dropped}, "
             f"which needs {spec.needs}; rendered without it"
         )
+    if "map_Kd" in v:
+        _diffuse_map(v["map_Kd"], source, p.name, kw, warnings)
     return Material(name=p.name, **kw)  # type: ignore[arg-type]
+
+
+def _diffuse_map(statement, source: str, material: str, kw: dict, warnings: list[str]) -> None:
+    """`map_Kd`'s image (relative to the MTL file, not yet checked: the OBJ
+    import checks and decodes it, `scene.obj_scene`) and its honoured options."""
+    name, options, line = statement
+    path = Path(name.replace("\\", "/"))
+    kw["diffuse_map"] = path if path.is_absolute() else Path(source).parent / path
+    clamp = options.get("-clamp")
+    if clamp is not None:
+        kw["texture_wrap"] = "clamp" if clamp[0].lower() == "on" else "repeat"
+    for opt, key, default in (("-s", "texture_scale", 1.0), ("-o", "texture_offset", 0.0)):
+        if opt in options:
+            try:
+                values = [float(x) for x in options[opt]]
+            except ValueError:
+                warnings.append(f"{source}:{line}: material {excerpt(material)}: map_Kd {opt} "
+                                f"{_shown(' '.join(options[opt]))}: expected numbers; ignored")
+                continue
+            u = values[0]
+            v = values[1] if len(values) > 1 else default
+            if not (math.isfinite(u) and math.isfinite(v)) or (opt == "-s" and 0.0 in (u, v)):
+                warnings.append(f"{source}:{line}: material {excerpt(material)}: map_Kd {opt} "
+                                f"{_shown(' '.join(options[opt]))}: expected finite numbers"
+                                f"{', not zero' if opt == '-s' else ''}; ignored")
+                continue
+            kw[key] = (u, v)
 
 
 def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool = False) -> MtlData:
@@ -280,8 +358,8 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
                 current = _Pending(name, start)
                 pending.append(current)
                 continue
-            known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum")
-            ignorable = keyword in _IGNORED or keyword.startswith("map_")
+            known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum", "map_Kd")
+            ignorable = keyword in _IGNORED or (keyword.startswith("map_") and keyword != "map_Kd")
             if not known and not ignorable:
                 raise _MtlError(f"unknown statement {excerpt(keyword)}", "unknown", excerpt(keyword))
             if current is None:
@@ -295,6 +373,12 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
                     ignore(f"{keyword} spectral", start, note or "")
                 else:
                     current.set(keyword, rgb)
+            elif keyword == "map_Kd":
+                name, options = _map_statement(args, keyword)
+                for opt in options:
+                    if opt not in _USED_MAP_OPTIONS:
+                        ignore(f"map_Kd {opt}", start, "this texture option is not supported")
+                current.set("map_Kd", (name, options, start))
             elif keyword == "Ns":
                 if len(args) != 1:
                     raise _MtlError(f"Ns: expected 1 number, got {len(args)}")
@@ -338,8 +422,13 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
         more = f" (and {len(where) - 1} more line{'s' if len(where) > 2 else ''})" if len(where) > 1 else ""
         warnings.append(f"{source}:{where[0]}: {keyword} ignored: {ignored_reason[keyword]}{more}")
     materials = {p.name: _material(p, source, warnings) for p in pending}
+    map_lines = {}
+    for p in pending:
+        if "map_Kd" in p.values:
+            name, _, line = p.values["map_Kd"]
+            map_lines[(p.name, "map_Kd")] = (line, name)
     skipped = [skip.warning(source) for skip in tally.skips(PROBLEMS)]
-    return MtlData(materials=materials, warnings=tuple(skipped + warnings))
+    return MtlData(materials=materials, warnings=tuple(skipped + warnings), map_lines=map_lines)
 
 
 def read_mtl(path: str | Path, *, strict: bool = False) -> MtlData:

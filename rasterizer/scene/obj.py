@@ -1,8 +1,11 @@
 """Wavefront OBJ geometry: vertices, polygon faces, per-vertex normals if consistent.
 
-Only geometry is read; texture coordinates are counted (so face references to
-them can be checked) but not kept, and materials are recorded by name per
-face (`usemtl`) without reading the .mtl file. Vertex colours (`v x y z r g
+Geometry and texture coordinates are read: `vt u [v [w]]` (w, a 3D texture's
+third coordinate, is read past; a missing v is 0), kept per face corner
+(`ObjData.corner_texcoords`, rows of `ObjData.texcoord_table`) because a
+vertex on a texture seam has one coordinate per side; `scene.obj_mesh` splits
+such vertices (docs/scene-format.md, "Textures"). Materials are recorded by
+name per face (`usemtl`) without reading the .mtl file. Vertex colours (`v x y z r g
 b`, MeshLab's, CloudCompare's and Blender's exporters) are kept
 (`ObjData.colors`), linear RGB in 0..1 (`scene.vertex_colors`: a 0..255
 file is scaled, with one warning, and the display colours decoded from
@@ -77,7 +80,7 @@ PROBLEMS: dict[str, Problem] = {
     "normal": Problem("normal with bad numbers", "normals with bad numbers",
                       "faces using a skipped normal get computed normals"),
     "texcoord": Problem("texture coordinate with bad numbers", "texture coordinates with bad numbers",
-                        "texture coordinates are not used"),
+                        "faces using one get no texture coordinates"),
     "short": Problem("face with fewer than 3 vertices", "faces with fewer than 3 vertices"),
     "long": Problem(f"face of more than {MAX_FACE_CORNERS} corners", f"faces of more than {MAX_FACE_CORNERS} corners",
                     "the limit for a face (MAX_FACE_CORNERS)"),
@@ -136,6 +139,11 @@ class ObjData:
     # Per vertex, linear RGB in 0..1 (`scene.vertex_colors`), when every `v`
     # line gives r g b; None otherwise.
     colors: np.ndarray | None = None
+    # Texture coordinates (`vt`): per corner (the faces' indices in order,
+    # (C,) int64) the row of `texcoord_table` (N, 2), -1 for the corners of
+    # faces without usable ones; both None when no face has any.
+    corner_texcoords: np.ndarray | None = None
+    texcoord_table: np.ndarray | None = None
     skipped: tuple[Skip, ...] = ()  # what the read skipped or used in part, by kind (`PROBLEMS`)
     source: str = "<obj>"  # the file, as messages name it
 
@@ -230,7 +238,9 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
     first_colored = first_plain = 0
     color_lines: list[int] = []  # the line of each vertex with a colour
     normals: list[list[float]] = []
+    texcoords: list[list[float]] = []
     n_texcoords = 0
+    bad_texcoords: list[int] = []
     # Lenient: the places of vertices and normals that were skipped.
     bad_vertices: list[int] = []
     bad_normals: list[int] = []
@@ -268,7 +278,8 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             elif keyword == "vn":
                 normals.append(_floats(args, 3, 3, "normal"))
             elif keyword == "vt":
-                _floats(args, 1, 3, "texture coordinate")
+                uvw = _floats(args, 1, 3, "texture coordinate")
+                texcoords.append([uvw[0], uvw[1] if len(uvw) > 1 else 0.0])
                 n_texcoords += 1
             elif keyword == "f" or keyword == "fo":
                 if len(args) < 3:
@@ -348,6 +359,8 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
                 bad_normals.append(len(normals))
                 normals.append(_ORIGIN)
             elif slot == "vt" or e.kind == "texcoord":
+                bad_texcoords.append(n_texcoords)
+                texcoords.append([0.0, 0.0])
                 n_texcoords += 1
 
     n_vertices = len(positions)
@@ -419,6 +432,7 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
             dtype=np.int64, count=sum(len(face[1]) for face in kept))
         corner_normals.flags.writeable = False
         normal_array.flags.writeable = False
+    corner_texcoords, texcoord_table = _corner_texcoords(kept, texcoords, bad_texcoords)
     smoothing_array = None
     if seen_smoothing:
         smoothing_array = np.array(face_smoothing, dtype=np.int64).reshape(len(face_smoothing))
@@ -431,6 +445,8 @@ def parse_obj(text: str | Iterable[list], source: str = "<obj>", *, strict: bool
         corner_normals=corner_normals,
         normal_table=normal_array if corner_normals is not None else None,
         colors=colors,
+        corner_texcoords=corner_texcoords,
+        texcoord_table=texcoord_table,
         face_material=tuple(face_material),
         face_group=tuple(face_group),
         face_object=tuple(face_object),
@@ -473,6 +489,34 @@ def _file_colors(raw_colors, color_lines, bad_vertices, first_colored: int, firs
     return linear
 
 
+def _corner_texcoords(kept, texcoords, bad_texcoords) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(per corner the texcoord row or -1, the (N, 2) table) of the faces
+    `kept`, or (None, None) when no face has usable texture coordinates. A
+    face's corners get -1 unless every corner names one that exists and was
+    read (a face whose `vt` references are partial, out of range or name a
+    skipped `vt` was counted as "texcoord index" or "texcoord" already)."""
+    n = len(texcoords)
+    skipped = set(bad_texcoords)
+    rows: list[int] = []
+    any_used = False
+    for face in kept:
+        vidx, tidx, flags = face[1], face[3], face[4]
+        usable = (len(tidx) == len(vidx) and not flags & _BAD_TEXCOORD and max(tidx) < n
+                  and (not skipped or skipped.isdisjoint(tidx)))
+        if usable:
+            rows.extend(tidx)
+            any_used = True
+        else:
+            rows.extend([-1] * len(vidx))
+    if not any_used:
+        return None, None
+    corner = np.array(rows, dtype=np.int64)
+    table = np.array(texcoords, dtype=np.float64).reshape(n, 2)
+    corner.flags.writeable = False
+    table.flags.writeable = False
+    return corner, table
+
+
 def _smoothing_group(args: list[str]) -> int:
     """The group of `s ARGS`: SMOOTHING_OFF for `off` or 0, else the number."""
     if len(args) != 1:
@@ -511,7 +555,7 @@ def _usable_faces(faces, pos, n_vertices, n_normals, n_texcoords, bad_vertices, 
                                  or (skipped_normal and not skipped_normal.isdisjoint(nidx))):
             tally.add("normal index", start)
             nidx = None
-        if flags & _BAD_TEXCOORD or (tidx and max(tidx) >= n_texcoords):
+        if flags & _BAD_TEXCOORD or (tidx and (max(tidx) >= n_texcoords or len(tidx) != len(vidx))):
             tally.add("texcoord index", start)
         kept.append((start, vidx, nidx, tidx, flags))
         keep.append(f)

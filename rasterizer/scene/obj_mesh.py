@@ -23,13 +23,25 @@ from __future__ import annotations
 from rasterizer.geometry.assemble import mesh_from_polygons
 from rasterizer.geometry.creases import DEFAULT_CREASE_ANGLE
 from rasterizer.geometry.mesh import Mesh
+from rasterizer.geometry.seams import split_texture_seams
 from rasterizer.scene.obj import ObjData
 
 __all__ = ["obj_mesh"]
 
 
 def obj_mesh(data: ObjData, crease_angle: float | None = None) -> Mesh:
-    """The Mesh of `data`; `crease_angle` (degrees) is the object's scene key, None when unset."""
+    """The Mesh of `data`; `crease_angle` (degrees) is the object's scene key, None when unset.
+    With texture coordinates (`vt`) the vertices are split at texture seams
+    after the normals are found (`geometry.seams`), so a seam is no crease."""
+    mesh = _shaded_mesh(data, crease_angle)
+    corner_uv = getattr(data, "corner_texcoords", None)
+    if corner_uv is None:
+        return mesh
+    # The crease split keeps face corners in order (it renames their vertices only).
+    return split_texture_seams(mesh, corner_uv, data.texcoord_table)
+
+
+def _shaded_mesh(data: ObjData, crease_angle: float | None) -> Mesh:
     if data.normals is not None:
         return mesh_from_polygons(data.positions, data.faces, data.normals, colors=getattr(data, "colors", None))
     return mesh_from_polygons(

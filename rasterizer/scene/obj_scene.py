@@ -259,13 +259,50 @@ class ObjImport:
                 continue
             for w in mtl.warnings:
                 self.warn(w)
-            for name, material in mtl.materials.items():
+            materials = self._checked_maps(mtl, full, strict)
+            if materials is None:
+                ok = False
+                continue
+            for name, material in materials.items():
                 if name in library:
                     self.warn(f"{full}: material {excerpt(name)} is also defined in {origin[name]}; using the first")
                     continue
                 library[name] = material
                 origin[name] = str(full)
         return (library if ok else None), origin
+
+    def _checked_maps(self, mtl, mtl_path: Path, strict: bool) -> dict[str, Material] | None:
+        """`mtl`'s materials once their texture maps pass the file gate and
+        decode (`scene.textures.checked_texture`). One that does not is an
+        error in strict mode (None: errors recorded); read leniently, the
+        material keeps its Kd alone, and one warning per MTL file counts them."""
+        from rasterizer.scene.textures import TextureError, checked_texture
+
+        out: dict[str, Material] = {}
+        failed: list[tuple[int, str]] = []
+        for name, material in mtl.materials.items():
+            if material.diffuse_map is not None:
+                line, written = mtl.map_lines.get((name, "map_Kd"), (0, str(material.diffuse_map)))
+                shown = f"{mtl_path}:{line}: map_Kd {excerpt(written)}"
+                try:
+                    resolved = checked_texture(material.diffuse_map, root=self.root, allow_outside=self.allow_outside,
+                                               shown=shown)
+                except TextureError as exc:
+                    if strict:
+                        self.err.add_line(f"{shown}: {exc.reason}")
+                    failed.append((line, f"map_Kd {excerpt(written)}: {exc.reason}"))
+                    material = dataclasses.replace(material, diffuse_map=None)
+                else:
+                    material = dataclasses.replace(material, diffuse_map=resolved)
+            out[name] = material
+        if failed and strict:
+            return None
+        if failed:
+            n = len(failed)
+            line, first = failed[0]
+            self.warn(f"{mtl_path}: {n} texture map{'s' if n != 1 else ''} could not be used (first at line {line}: "
+                      f"{first}); {'their materials use' if n != 1 else 'its material uses'} its Kd alone")
+        return out
 
     def _split(self, obj: SceneObject, data: ObjData, library: dict[str, Material]) -> tuple[SceneObject, ...]:
         from rasterizer.scene.obj_mesh import obj_mesh
@@ -302,8 +339,12 @@ class ObjImport:
             if mesh.colors is not None:
                 part_colors = np.ascontiguousarray(mesh.colors[used])
                 part_colors.flags.writeable = False
+            part_uvs = None
+            if mesh.uvs is not None:
+                part_uvs = np.ascontiguousarray(mesh.uvs[used])
+                part_uvs.flags.writeable = False
             spec = MeshSpec(kind="inline", positions=positions, faces=local_faces, normals=part_normals,
-                            colors=part_colors)
+                            colors=part_colors, uvs=part_uvs)
             in_library = mat is not None and mat in library
             out.append(
                 dataclasses.replace(

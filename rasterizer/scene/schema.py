@@ -166,6 +166,15 @@ class Material:
     distribution: str = "ggx"  # cook-torrance: one of DISTRIBUTIONS
     roughness: float | None = None  # cook-torrance: alpha in (0, 1]; None: sqrt(2 / (shininess + 2))
     fresnel_f0: Vec3 | None = None  # cook-torrance: Schlick's F0, each in [0, 1]; None: `specular`
+    # Textures (docs/scene-format.md, "Textures"; scene.textures): the diffuse colour map, a
+    # resolved image path (scene key `diffuse_map`, MTL `map_Kd`) whose linear colour
+    # multiplies kd; how texture coordinates outside [0, 1] read it and how it is filtered;
+    # a scale and offset applied to the coordinates first (MTL `-s`, `-o`): u' = s u + o.
+    diffuse_map: Path | None = None
+    texture_wrap: str = "repeat"  # one of scene.textures.WRAPS
+    texture_filter: str = "trilinear"  # one of scene.textures.FILTERS
+    texture_scale: tuple[float, float] = (1.0, 1.0)
+    texture_offset: tuple[float, float] = (0.0, 0.0)
 
 
 #: The material an object gets when it names none.
@@ -203,7 +212,9 @@ class MeshSpec:
     faces have k corners, else a tuple of index tuples, optional `normals`
     (V, 3) float64 read-only array, optional `colors` (V, 3) float64
     read-only array of linear RGB per vertex, each in [0, 1] (the diffuse
-    colour there: docs/scene-format.md, "Vertex colours").
+    colour there: docs/scene-format.md, "Vertex colours"), optional `uvs`
+    (V, 2) float64 read-only array of texture coordinates per vertex
+    (docs/scene-format.md, "Textures").
     kind == "file": `path` an existing file (resolved against the scene's
     directory).
     `crease_angle` (inline meshes without normals and files; scene key
@@ -222,6 +233,7 @@ class MeshSpec:
     path: Path | None = None
     crease_angle: float | None = None
     colors: np.ndarray | None = None
+    uvs: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

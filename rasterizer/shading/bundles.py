@@ -10,7 +10,8 @@ carry everything a shading kernel reads:
                   material row and back-material row (-1 where one-sided);
   Vertices        per vertex, view space, in the shading precision: position,
                   normal and colour factor of kd (`pack`; (0, 3) without
-                  vertex colours, read only with the VERTEX_COLOR bit);
+                  vertex colours, read only with the VERTEX_COLOR bit), and
+                  the `Textures` (texture coordinates, maps; TEXTURE bit);
   Lighting        what the lighting equation reads: the material table, the
                   light table (view space), the global ambient colour, the
                   scene-wide environment row (viewer, fog) and the shadow
@@ -51,10 +52,32 @@ class Triangles(NamedTuple):
     back_material: np.ndarray  # (T,) int64 back-material row, -1 where one-sided
 
 
+class Textures(NamedTuple):
+    """What texture sampling reads (`shading.texture_sample`); empty arrays
+    without textures. `Vertices` carries the same fields, flat (Numba's
+    parallel loops take no tuple nested in a tuple)."""
+
+    uv: np.ndarray  # (V, 2) float64 texture coordinates per vertex, or (0, 2)
+    uv_frame: np.ndarray  # (T, 9) float64 per packed triangle (`texture_sample.uv_frames`), or (0, 9)
+    map_of_material: np.ndarray  # (M,) int64: the texture of each material row's diffuse map, -1 for none
+    texture_info: np.ndarray  # (N, 4) int64 per texture: first level row, level count, wrap, filter
+    texture_transform: np.ndarray  # (N, 4) float64 per texture: u scale, v scale, u offset, v offset
+    texture_levels: np.ndarray  # (L, 3) int64 per mip level: first texel row, width, height
+    texels: np.ndarray  # (texels, 4) float32 linear RGBA, every level of every texture
+
+
 class Vertices(NamedTuple):
     position: np.ndarray  # (V, 3) view space, shading precision
     normal: np.ndarray  # (V, 3) view space, unit, shading precision
     color: np.ndarray  # (V, 3) kd factor per vertex (vertex colours), or (0, 3); shading precision
+    # The `Textures` fields, read only with the TEXTURE bit.
+    uv: np.ndarray
+    uv_frame: np.ndarray
+    map_of_material: np.ndarray
+    texture_info: np.ndarray
+    texture_transform: np.ndarray
+    texture_levels: np.ndarray
+    texels: np.ndarray
 
 
 class Lighting(NamedTuple):
@@ -71,6 +94,17 @@ class Lighting(NamedTuple):
 class Options(NamedTuple):
     background: np.ndarray  # (3,) float64
     depth_known: bool  # the depth buffer already holds the fill's depths
+
+
+#: Columns of `Textures.uv_frame` (`texture_sample.uv_frames`).
+FRAME_COLUMNS = 9
+
+
+def no_textures() -> Textures:
+    """`Vertices.maps` of a scene without textures: empty arrays of the real types."""
+    return Textures(np.zeros((0, 2)), np.zeros((0, FRAME_COLUMNS)), np.full(1, -1, dtype=np.int64),
+                    np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4)), np.zeros((0, 3), dtype=np.int64),
+                    np.zeros((0, 4), dtype=np.float32))
 
 
 def no_shadows(dtype) -> tuple[np.ndarray, np.ndarray]:

@@ -34,12 +34,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from rasterizer.jit import python_function
-from rasterizer.shading.bundles import Lighting, Options, Triangles, Vertices, no_shadows, screen_geometry
+from rasterizer.shading.bundles import FRAME_COLUMNS, Lighting, Options, Textures, Triangles, Vertices, no_shadows, no_textures, screen_geometry
 from rasterizer.shading.float32 import for_precision, shading_dtype
 from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.shading.variants import SHADOWS as SHADOWS_BIT
+from rasterizer.shading.variants import TEXTURE as TEXTURE_BIT
 from rasterizer.shading.variants import VERTEX_COLOR
 from rasterizer.visibility.edges import mix3
 from rasterizer.visibility.fragments import Fragments
@@ -96,10 +97,20 @@ class ShadingInputs:
     # then cleared, so no kernel reads them).
     vertex_colors: np.ndarray | None = None
     face_colors: np.ndarray | None = None
+    # Texture coordinates and maps (`shading.texture_sample`, float64 at any
+    # precision); None: no textures (the TEXTURE bit is then cleared).
+    textures: Textures | None = None
 
     def __post_init__(self):
         if self.vertex_colors is None and self.variant & VERTEX_COLOR:
             object.__setattr__(self, "variant", self.variant & ~VERTEX_COLOR)
+        if (self.textures is None or not self.variant & VERTEX_COLOR) and self.variant & TEXTURE_BIT:
+            object.__setattr__(self, "variant", self.variant & ~TEXTURE_BIT)
+
+    @property
+    def textured(self) -> bool:
+        """Whether shading samples diffuse maps (the TEXTURE bit)."""
+        return bool(self.variant & TEXTURE_BIT)
 
     @property
     def colored(self) -> bool:
@@ -139,7 +150,8 @@ class ShadingInputs:
         """The shading kernels' bundles (`shading.bundles`) of these inputs:
         built here only, for renders and the warm-up alike."""
         triangles = Triangles(self.triangles, self.triangle_face, self.triangle_material, self.back_rows("triangle"))
-        return triangles, Vertices(self.positions, self.normals, self.colors_of("vertex")), self.lighting_bundle()
+        maps = self.textures if self.textured else no_textures()
+        return triangles, Vertices(self.positions, self.normals, self.colors_of("vertex"), *maps), self.lighting_bundle()
 
     def colors_of(self, which: str) -> np.ndarray:
         """The kd factors of 'vertex' or 'face' in the lighting precision;
@@ -203,6 +215,8 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, backend, two_sided)
+        if s.textured:
+            vertex_rgb, vertex_back, diffuse = _textured_share(s, "vertex", backend, two_sided, vertex_rgb, vertex_back)
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
@@ -217,8 +231,12 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             back = (sign < 0)[:, None]
             rgb = [np.where(back, vertex_back[corners[:, c]], vertex_rgb[corners[:, c]]) for c in range(3)]
             out[cov] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *rgb)
+        if s.textured:
+            add_textured_diffuse(frags, front, triangles, diffuse, False, s, backend, out)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, backend, two_sided)
+        if s.textured:
+            face_rgb, face_back, diffuse = _textured_share(s, "face", backend, two_sided, face_rgb, face_back)
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
@@ -230,6 +248,8 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             sign, _ = _numpy_body(facing, "float64")(front[cov], 0, tri_back[t])
             f = s.triangle_face[t]
             out[cov] = np.where((sign < 0)[:, None], face_back[f], face_rgb[f])
+        if s.textured:
+            add_textured_diffuse(frags, front, triangles, diffuse, True, s, backend, out)
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
     return out, {"points_lit": lit}
@@ -263,14 +283,84 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
         lit = -1  # counted below, from the face ids
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
+        if s.textured:
+            vertex_rgb, vertex_back, diffuse = _textured_share(s, "vertex", "numba", two_sided, vertex_rgb, vertex_back)
         k.resolve_shade_gouraud(ids, geometry, triangles, (vertex_rgb, vertex_back), options, rgb, depth, face)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, "numba", two_sided)
+        if s.textured:
+            face_rgb, face_back, diffuse = _textured_share(s, "face", "numba", two_sided, face_rgb, face_back)
         k.resolve_shade_flat(ids, geometry, triangles, (face_rgb, face_back), options, rgb, depth, face)
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
+    if mode != "phong" and s.textured:
+        # The textured diffuse share needs each pixel's barycentrics: resolved
+        # here (the same values the fused pass used), then added per pixel.
+        from rasterizer.visibility.zbuffer import resolve
+
+        frags = resolve(screen, ids, "numba")
+        add_textured_diffuse(frags, frags.front, triangles, diffuse, mode == "flat", s, "numba", rgb)
     covered = int(np.count_nonzero(face >= 0))
     return rgb, depth, face, {"points_lit": covered if lit < 0 else lit, "covered_pixels": covered}
+
+
+def _textured_share(s: ShadingInputs, which: str, backend: str, two_sided: bool, front_rgb, back_rgb):
+    """Gouraud and flat shading with diffuse maps (docs/scene-format.md,
+    "Textures"): the vertex or face light split into the rest, lit with a
+    colour factor 0 where the (front or back) material has a map, and its
+    diffuse share D = full - rest, which `add_textured_diffuse` multiplies
+    by the map per pixel. Points without a map keep their full light and
+    D = 0. Returns (rest front, rest back, (D front, D back))."""
+    if which == "vertex":
+        p, n, material, colors = s.positions, s.normals, s.vertex_material, s.colors_of("vertex")
+    else:
+        p, n, material, colors = s.face_centroids, s.face_normals, s.face_material, s.colors_of("face")
+    has_map = s.textures.map_of_material
+    shares = []
+    for side, full in ((0, front_rgb), (1, back_rgb)):
+        if side == 1 and not two_sided:
+            shares.append(shares[0])
+            continue
+        rows = material if side == 0 else np.where(s.back_rows(which) >= 0, s.back_rows(which), material)
+        mapped = has_map[rows] >= 0
+        unmapped_colors = np.where(mapped[:, None], np.zeros_like(colors), colors)
+        normals = n if side == 0 else np.ascontiguousarray(-n)
+        rest = shade_points(p, normals, rows.astype(np.int64), s, backend, colors=unmapped_colors)
+        rest[~mapped] = full[~mapped]
+        shares.append((rest, full - rest))
+    return shares[0][0], shares[1][0], (shares[0][1], shares[1][1])
+
+
+def add_textured_diffuse(frags: Fragments, front, triangles: Triangles, diffuse, per_face: bool, s: ShadingInputs,
+                         backend: str, out: np.ndarray) -> None:
+    """out += t * D at every covered pixel of a material with a diffuse map
+    (`texture_sample.add_textured_diffuse`; NumPy: the same leaves on arrays)."""
+    from rasterizer.shading import texture_sample as ts
+
+    maps = s.textures
+    if backend == "numba":
+        ts.add_textured_diffuse(frags.triangle, np.ascontiguousarray(front, dtype=np.bool_), frags.bary, triangles,
+                                diffuse, per_face, maps, out)
+        return
+    rows, cols = np.nonzero(frags.covered)
+    t = frags.triangle[rows, cols]
+    sign, m = _numpy_body(facing, "float64")(front[rows, cols], triangles.material[t], triangles.back_material[t])
+    tex = maps.map_of_material[m]
+    diffuse_texture = python_function(ts.diffuse_texture)
+    for k in np.unique(tex[tex >= 0]):
+        sel = tex == k
+        r_, c_, t_ = rows[sel], cols[sel], t[sel]
+        w = frags.bary[r_, c_]
+        corners = triangles.corners[t_]
+        rgb = diffuse_texture(w[:, 0], w[:, 1], w[:, 2], t_, corners[:, 0], corners[:, 1], corners[:, 2], int(k), maps)
+        back = (sign[sel] < 0)[:, None]
+        if per_face:
+            f = triangles.face[t_]
+            d = np.where(back, diffuse[1][f], diffuse[0][f])
+        else:
+            lit = [np.where(back, diffuse[1][corners[:, c]], diffuse[0][corners[:, c]]) for c in range(3)]
+            d = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *lit)
+        out[r_, c_] = out[r_, c_] + np.stack(rgb, axis=1) * d
 
 
 def _vertex_colours(s: ShadingInputs, backend: str, two_sided: bool):
@@ -358,6 +448,9 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
         # The colour factors interpolated as `shade_kernels.surface_color` does.
         c = s.colors_of("vertex")
         col = _mix3(w0, w1, w2, c[corners[:, 0]], c[corners[:, 1]], c[corners[:, 2]])
+    if s.textured:
+        # Times each material's diffuse map, as `texture_sample.modulate_diffuse` does.
+        col = texture_factors(frags.bary[rows, cols], t, corners, mat, s.textures, col)
     _illuminate = _numpy_body(illuminate, s.precision)
     shadow = s.shadow_factors(pos, nrm)
     for m in np.unique(mat):
@@ -367,6 +460,26 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
         rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant,
                           None if shadow is None else shadow[:, sel], color)
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)
+
+
+def texture_factors(bary: np.ndarray, t: np.ndarray, corners: np.ndarray, mat: np.ndarray, maps: Textures,
+                    factor: np.ndarray) -> np.ndarray:
+    """The NumPy path's `texture_sample.modulate_diffuse`: the colour factors
+    (N, 3) of N points (float64 barycentrics `bary` of packed triangles `t`
+    with `corners`, lit with material rows `mat`) times their material's
+    diffuse map, one texture at a time; the product in float64, rounded once
+    into `factor`'s type."""
+    from rasterizer.shading import texture_sample as ts
+
+    tex_of_point = maps.map_of_material[mat]
+    out = factor.copy()
+    diffuse_texture = python_function(ts.diffuse_texture)
+    for tex in np.unique(tex_of_point[tex_of_point >= 0]):
+        sel = tex_of_point == tex
+        b, c = bary[sel], corners[sel]
+        rgb = diffuse_texture(b[:, 0], b[:, 1], b[:, 2], t[sel], c[:, 0], c[:, 1], c[:, 2], int(tex), maps)
+        out[sel] = factor[sel].astype(np.float64) * np.stack(rgb, axis=1)
+    return out
 
 
 def tiny_inputs(variant: int, precision: str) -> ShadingInputs:
@@ -384,6 +497,13 @@ def tiny_inputs(variant: int, precision: str) -> ShadingInputs:
         materials=np.zeros((1, MATERIAL_COLUMNS)), lights=np.zeros((1, LIGHT_COLUMNS)), global_ambient=np.zeros(3),
         background=np.zeros(3), variant=variant,
     )
+    if variant & TEXTURE_BIT:
+        # One 1 x 1 texture on the one material: the texture code's array types.
+        inputs = dataclasses.replace(
+            inputs, variant=variant | VERTEX_COLOR, vertex_colors=np.ones((3, 3)), face_colors=np.ones((1, 3)),
+            textures=Textures(np.zeros((3, 2)), np.zeros((1, FRAME_COLUMNS)), np.zeros(1, dtype=np.int64),
+                              np.array([[0, 1, 0, 2]], dtype=np.int64), np.array([[1.0, 1.0, 0.0, 0.0]]),
+                              np.array([[0, 1, 1]], dtype=np.int64), np.ones((1, 4), dtype=np.float32)))
     return inputs if precision == "float64" else inputs.in_precision(precision)
 
 

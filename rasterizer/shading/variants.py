@@ -20,6 +20,11 @@ scene has vertex colours and the shading inputs carry them, it makes the
 lighting read kd per point as the material's kd times the point's colour
 factor (`pack`, docs/scene-format.md "Vertex colours"); without it the
 kernels run exactly as before.
+
+TEXTURE is an input too: set by the plan when a material it keeps has a
+diffuse map (`shading.texture_sample`), always together with VERTEX_COLOR
+(the texture multiplies the per-point colour factor, which is 1 where an
+object has no vertex colours). Without it no texture code runs.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ FRESNEL_WEIGHT = 1 << 9  # seed 003's W(theta) specular weight
 SHADOWS = 1 << 10  # some light casts shadows (`shading.shadow_lookup`)
 ALL = (1 << 11) - 1
 VERTEX_COLOR = 1 << 11  # kd times a per-point colour (not a term: outside ALL)
+TEXTURE = 1 << 12  # kd times a material's diffuse map at the point (an input: outside ALL)
 
 NAMES = {
     EMISSION: "emission",
@@ -51,6 +57,7 @@ NAMES = {
     FRESNEL_WEIGHT: "fresnel-weight",
     SHADOWS: "shadows",
     VERTEX_COLOR: "vertex-colour",
+    TEXTURE: "texture",
 }
 
 

@@ -1,7 +1,8 @@
-"""An object's inline mesh, `mesh = {positions, faces, normals, colors}`: lists or NumPy arrays of
+"""An object's inline mesh, `mesh = {positions, faces, normals, colors, uvs}`: lists or NumPy arrays of
 vertex rows and face indices, checked row by row with at most MAX_ROW_ERRORS errors per array.
 `colors` are linear RGB per vertex in [0, 1], the diffuse colour there
-(docs/scene-format.md, "Vertex colours").
+(docs/scene-format.md, "Vertex colours"); `uvs` are [u, v] texture coordinates per vertex, any
+finite numbers (docs/scene-format.md, "Textures").
 
 NumPy arrays are accepted wherever a list of numbers is, so notebooks can
 pass large meshes without building Python lists.
@@ -28,7 +29,7 @@ from rasterizer.geometry.triangulate import MAX_FACE_CORNERS
 from rasterizer.scene.checks import INVALID, Validator, as_row, describe, fmt_vec, is_int, is_number, to_float
 from rasterizer.scene.schema import MeshSpec
 
-INLINE_MESH_KEYS = ("positions", "faces", "normals", "colors")
+INLINE_MESH_KEYS = ("positions", "faces", "normals", "colors", "uvs")
 
 #: Bad rows reported per array before the rest are summarised; a broken
 #: 100k-vertex mesh should not print 100k lines.
@@ -47,11 +48,13 @@ def check_inline_mesh(v: Validator, t: Mapping, path: tuple) -> Any:
     faces = _faces(v, t["faces"], path + ("faces",), n_vertices) if "faces" in t else INVALID
     normals = _per_vertex(v, t, "normals", path, n_vertices, "normal", "normals", nonzero=True)
     colors = _per_vertex(v, t, "colors", path, n_vertices, "colour", "colours (one [r, g, b] per vertex", unit=True)
-    if positions is INVALID or faces is INVALID or normals is INVALID or colors is INVALID:
+    uvs = _per_vertex(v, t, "uvs", path, n_vertices, "texture coordinate",
+                      "texture coordinates (one [u, v] per vertex", width=2)
+    if positions is INVALID or faces is INVALID or normals is INVALID or colors is INVALID or uvs is INVALID:
         return INVALID
     if not _simple_faces(v, positions, faces, path + ("faces",)):
         return INVALID
-    return MeshSpec(kind="inline", positions=positions, faces=faces, normals=normals, colors=colors)
+    return MeshSpec(kind="inline", positions=positions, faces=faces, normals=normals, colors=colors, uvs=uvs)
 
 
 def _per_vertex(v: Validator, t: Mapping, key: str, path: tuple, n_vertices, row: str, plural: str,
@@ -72,13 +75,13 @@ def _too_many(v: Validator, path: tuple, bad: int, what: str) -> None:
         v.err.add(path, f"... and {bad - MAX_ROW_ERRORS} more bad {what}")
 
 
-def _row_wanted(nonzero: bool, unit: bool) -> str:
+def _row_wanted(nonzero: bool, unit: bool, width: int = 3) -> str:
     """What one row was expected to be."""
-    return "3 finite numbers" + (", not all zero" if nonzero else "") + (", each in [0, 1]" if unit else "")
+    return f"{width} finite numbers" + (", not all zero" if nonzero else "") + (", each in [0, 1]" if unit else "")
 
 
 def _good_rows(arr: np.ndarray, nonzero: bool, unit: bool) -> np.ndarray:
-    """Per row of (N, 3) `arr`: finite (and not all zero, and in [0, 1], when asked)."""
+    """Per row of (N, width) `arr`: finite (and not all zero, and in [0, 1], when asked)."""
     ok = np.isfinite(arr).all(axis=1)
     if nonzero:
         ok &= arr.any(axis=1)
@@ -88,14 +91,16 @@ def _good_rows(arr: np.ndarray, nonzero: bool, unit: bool) -> np.ndarray:
 
 
 def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: bool = False,
-            unit: bool = False) -> Any:
-    """A (N, 3) array of finite numbers (`unit`: each in [0, 1]), returned as a read-only float64 copy."""
-    expected = "a list of [r, g, b] rows or an (N, 3) array" if unit else "a list of [x, y, z] rows or an (N, 3) array"
+            unit: bool = False, width: int = 3) -> Any:
+    """A (N, width) array of finite numbers (`unit`: each in [0, 1]), returned as a read-only float64
+    copy; `width` 3 (points, normals, colours) or 2 (texture coordinates)."""
+    expected = ("a list of [u, v] rows or an (N, 2) array" if width == 2 else
+                "a list of [r, g, b] rows or an (N, 3) array" if unit else "a list of [x, y, z] rows or an (N, 3) array")
     if isinstance(value, np.ma.MaskedArray):
         return v.fail(path, expected + " (not a masked array: a masked entry has no value to draw)", value,
                       got_text=f"a masked array of shape {value.shape}")
     if isinstance(value, np.ndarray):
-        if value.dtype.kind not in "iuf" or value.ndim != 2 or value.shape[1] != 3:
+        if value.dtype.kind not in "iuf" or value.ndim != 2 or value.shape[1] != width:
             if value.ndim == 0 or value.dtype.kind != "O":
                 return v.fail(path, expected, value)
             value = list(value)  # ragged object array: check row by row below
@@ -104,7 +109,8 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
             ok = _good_rows(arr, nonzero, unit)
             bad_rows = np.flatnonzero(~ok)
             for i in bad_rows[:MAX_ROW_ERRORS]:
-                v.fail(path + (int(i),), _row_wanted(nonzero, unit), None, got_text=fmt_vec(arr[i].tolist()))
+                v.fail(path + (int(i),), _row_wanted(nonzero, unit, width), None,
+                       got_text=fmt_vec(arr[i].tolist()))
             _too_many(v, path, len(bad_rows), f"{what} rows")
             if len(bad_rows):
                 return INVALID
@@ -112,16 +118,16 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
             return arr
     if not isinstance(value, (list, tuple)):
         return v.fail(path, expected, value)
-    arr = _number_rows(value)
+    arr = _number_rows(value, width)
     if arr is not None:
-        return _finite_rows(v, arr, value, path, what, nonzero, unit)
+        return _finite_rows(v, arr, value, path, what, nonzero, unit, width)
     rows = []
     bad = 0
     for i, row in enumerate(value):
         items = as_row(row)
         ok = (
             items is not None
-            and len(items) == 3
+            and len(items) == width
             and all(is_number(x) for x in items)
         )
         if ok:
@@ -131,13 +137,13 @@ def _points(v: Validator, value: object, path: tuple, what: str, *, nonzero: boo
         if not ok:
             bad += 1
             if bad <= MAX_ROW_ERRORS:
-                v.fail(path + (i,), _row_wanted(nonzero, unit), row)
+                v.fail(path + (i,), _row_wanted(nonzero, unit, width), row)
             continue
         rows.append(vec)
     _too_many(v, path, bad, f"{what} rows")
     if bad:
         return INVALID
-    arr = np.array(rows, dtype=np.float64).reshape(len(rows), 3)
+    arr = np.array(rows, dtype=np.float64).reshape(len(rows), width)
     arr.flags.writeable = False
     return arr
 
@@ -150,11 +156,11 @@ def _numbers(types: set, kinds: tuple) -> bool:
     return all(issubclass(t, kinds) and not issubclass(t, (bool, np.bool_)) for t in types)
 
 
-def _number_rows(value: list | tuple) -> np.ndarray | None:
-    """A list of [x, y, z] rows of numbers as an (N, 3) float64 array, without
+def _number_rows(value: list | tuple, width: int = 3) -> np.ndarray | None:
+    """A list of rows of `width` numbers as an (N, width) float64 array, without
     a Python call per row; None when it is anything else (the caller's
     row-by-row check then finds and reports what)."""
-    if not value or not set(map(type, value)) <= _ROW_TYPES or set(map(len, value)) != {3}:
+    if not value or not set(map(type, value)) <= _ROW_TYPES or set(map(len, value)) != {width}:
         return None
     if not _numbers(set(map(type, chain.from_iterable(value))), (int, float, np.integer, np.floating)):
         return None
@@ -165,13 +171,13 @@ def _number_rows(value: list | tuple) -> np.ndarray | None:
 
 
 def _finite_rows(v: Validator, arr: np.ndarray, value: list | tuple, path: tuple, what: str,
-                 nonzero: bool, unit: bool = False) -> Any:
+                 nonzero: bool, unit: bool = False, width: int = 3) -> Any:
     """`arr` (the rows of `value`) read-only, once no row is infinite, NaN, (`nonzero`) all zero or
     (`unit`) outside [0, 1]."""
     ok = _good_rows(arr, nonzero, unit)
     bad_rows = np.flatnonzero(~ok)
     for i in bad_rows[:MAX_ROW_ERRORS]:
-        v.fail(path + (int(i),), _row_wanted(nonzero, unit), value[int(i)])
+        v.fail(path + (int(i),), _row_wanted(nonzero, unit, width), value[int(i)])
     _too_many(v, path, len(bad_rows), f"{what} rows")
     if len(bad_rows):
         return INVALID

@@ -38,6 +38,11 @@ MATERIAL_KEYS = (
     "distribution",
     "roughness",
     "fresnel_f0",
+    "diffuse_map",
+    "texture_wrap",
+    "texture_filter",
+    "texture_scale",
+    "texture_offset",
 )
 
 #: With `color` alone, ka and kd default so that color = [1, 1, 1] gives
@@ -115,6 +120,7 @@ def _material(v: Validator, name: str, value: object, path: tuple) -> Any:
         kw["opacity"] = v.number(t["opacity"], path + ("opacity",), lo=0, hi=1)
     _transparency(v, t, path, kw)
     _lighting(v, t, path, kw)
+    _textures(v, t, path, kw)
     for key in ("ka", "kd", "ks"):
         if key in t:
             kw[key] = v.number(t[key], path + (key,), lo=0, hi=1)
@@ -178,6 +184,57 @@ def _transparency(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> 
             v.err.add(tp, f"expected min <= max, got min {lo} > max {hi}")
             return
         kw["transparency"] = (float(lo), float(hi), float(power))
+
+
+def _textures(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
+    """`diffuse_map` (an image file, relative to the scene file, through the
+    file gate and decoded now, so `check` reports a broken one) and the
+    texture options `texture_wrap`, `texture_filter`, `texture_scale`,
+    `texture_offset` (docs/scene-format.md, "Textures")."""
+    from rasterizer.scene.textures import FILTERS, WRAPS
+
+    if "diffuse_map" in t:
+        kw["diffuse_map"] = _texture_file(v, t["diffuse_map"], path + ("diffuse_map",))
+    if "texture_wrap" in t:
+        kw["texture_wrap"] = v.enum(t["texture_wrap"], path + ("texture_wrap",), WRAPS)
+    if "texture_filter" in t:
+        kw["texture_filter"] = v.enum(t["texture_filter"], path + ("texture_filter",), FILTERS)
+    for key, nonzero in (("texture_scale", True), ("texture_offset", False)):
+        if key in t:
+            kw[key] = _uv_pair(v, t[key], path + (key,), nonzero)
+
+
+def _texture_file(v: Validator, value: object, path: tuple) -> Any:
+    import os
+    from pathlib import Path
+
+    from rasterizer.scene.files import tree_root
+    from rasterizer.scene.textures import TextureError, checked_texture
+
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str) or not value:
+        return v.fail(path, "a path to an image file (PNG or JPEG)", value)
+    p = Path(value)
+    full = p if v.base_dir is None or p.is_absolute() else v.base_dir / p
+    try:
+        return checked_texture(full, root=tree_root(v.base_dir), allow_outside=v.allow_outside,
+                               shown=f"texture {excerpt(value)}")
+    except TextureError as exc:
+        v.err.add(path, f"texture {excerpt(value)}: {exc.reason}")
+        return INVALID
+
+
+def _uv_pair(v: Validator, value: object, path: tuple, nonzero: bool) -> Any:
+    row = as_row(value)
+    if row is None or len(row) != 2 or not all(is_number(x) for x in row):
+        return v.fail(path, "[u, v], two numbers", value)
+    pair = tuple(to_float(x) for x in row)
+    import math
+
+    if not all(math.isfinite(x) for x in pair) or (nonzero and 0.0 in pair):
+        return v.fail(path, "[u, v], two finite numbers" + (", not zero" if nonzero else ""), value)
+    return pair
 
 
 def _lighting(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:

@@ -1,0 +1,146 @@
+"""Texture images: the files a scene names, decoded once, and their mipmap pyramids.
+
+A material's `diffuse_map` (scene key, or MTL `map_Kd`) is an image file,
+PNG or JPEG (anything Pillow opens), read through the same gate as every
+file a scene names (`scene.files.checked_input`: inside the scene's tree
+unless allowed outside, a regular file, at most MAX_BYTES["texture"]), with
+at most MAX_TEXTURE_PIXELS texels. Colour maps store display colours, so
+they are decoded from sRGB to linear RGB (`scene.vertex_colors.srgb_to_linear`,
+the same curve as vertex colours) before anything is filtered: averaging
+encoded values would darken every mip level.
+
+Orientation: texture coordinate (0, 0) is the image's bottom-left corner and
+(1, 1) its top-right (OpenGL's and OBJ's convention), so the decoded array's
+row 0 is the image's bottom row.
+
+The mipmap pyramid (seed-independent, the classic one: Williams 1983) is a
+box filter: level k + 1 averages 2 x 2 texels of level k, down to 1 x 1. A
+level of odd size drops its last row or column (the next level is
+floor(n / 2) wide), which loses at most one texel row per level; a level
+of size 1 in one direction averages along the other only.
+
+Decoded images are cached by resolved path, size and modification time, so
+validation (which decodes to report a broken file as a `SceneError`) and
+the render's pack decode a file once.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+
+from rasterizer.scene.errors import SceneError
+from rasterizer.scene.files import InputRefused, checked_input
+
+__all__ = ["WRAPS", "FILTERS", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "checked_texture",
+           "mip_pyramid", "texture_bytes"]
+
+#: How texture coordinates outside [0, 1] read the image (`texture_wrap`).
+WRAPS = ("repeat", "clamp")
+#: How a texel is read (`texture_filter`): the nearest texel, a bilinear blend of 4 on the
+#: finest level, or a trilinear blend of 8 on the two mip levels nearest the footprint.
+FILTERS = ("nearest", "bilinear", "trilinear")
+#: The largest image a texture may be (texels): 8192 x 8192.
+MAX_TEXTURE_PIXELS = 1 << 26
+
+_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_CACHE_SIZE = 8
+
+
+class TextureError(SceneError):
+    """A texture file that cannot be used; `reason` says why without naming it."""
+
+    def __init__(self, shown: str, reason: str):
+        super().__init__(f"{shown}: {reason}")
+        self.reason = reason
+
+
+def checked_texture(path: Path, *, root: Path | None = None, allow_outside: bool = True,
+                    shown: str | None = None) -> Path:
+    """`path` resolved, once it passes the file gate (`scene.files`) and decodes
+    (`decode_texture`); TextureError (a SceneError) otherwise, its `reason`
+    saying why ("file not found", "not an image Pillow can read: ...")."""
+    shown = str(path) if shown is None else shown
+    try:
+        resolved = checked_input(path, "texture", root=root, allow_outside=allow_outside, shown=shown)
+    except FileNotFoundError:
+        raise TextureError(shown, f"file not found (looked for {str(path)!r})") from None
+    except InputRefused as exc:
+        raise TextureError(shown, exc.reason) from None
+    decode_texture(resolved, shown=shown)
+    return resolved
+
+
+def decode_texture(path: Path, *, shown: str | None = None) -> np.ndarray:
+    """The image at `path` (already through the file gate) as a read-only
+    (H, W, 4) float32 array: linear RGB decoded from sRGB, and alpha (1 where
+    the image has none), row 0 the image's bottom row. TextureError when
+    Pillow cannot decode it or it is too large."""
+    shown = str(path) if shown is None else shown
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise TextureError(shown, f"cannot read: {exc.strerror or exc}") from None
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as img:
+            w, h = img.size
+            if w * h > MAX_TEXTURE_PIXELS:
+                raise TextureError(shown, f"{w} x {h} texels, over the limit of {MAX_TEXTURE_PIXELS} "
+                                          "(MAX_TEXTURE_PIXELS); scale the image down")
+            rgba = np.asarray(img.convert("RGBA"), dtype=np.uint8)
+    except TextureError:
+        raise
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
+        raise TextureError(shown, f"not an image Pillow can decode ({type(exc).__name__}: {exc})") from None
+    from rasterizer.scene.vertex_colors import srgb_to_linear
+
+    out = np.empty(rgba.shape, dtype=np.float32)
+    out[..., :3] = srgb_to_linear(rgba[..., :3] / 255.0)
+    out[..., 3] = rgba[..., 3] / 255.0
+    out = np.ascontiguousarray(out[::-1])  # row 0: the bottom row (v = 0)
+    out.flags.writeable = False
+    _CACHE[key] = out
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return out
+
+
+def mip_pyramid(image: np.ndarray) -> list[np.ndarray]:
+    """Levels 0 (the image) .. n of the box-filtered pyramid of (H, W, C)
+    `image`, each half the size of the one before (floored, at least 1),
+    ending at 1 x 1. Sums are float64, stored as the image's dtype."""
+    levels = [image]
+    level = image
+    while level.shape[0] > 1 or level.shape[1] > 1:
+        h, w = level.shape[:2]
+        a = level.astype(np.float64)
+        if h > 1:
+            a = 0.5 * (a[0:h - h % 2:2] + a[1:h - h % 2:2])
+        if w > 1:
+            a = 0.5 * (a[:, 0:w - w % 2:2] + a[:, 1:w - w % 2:2])
+        level = np.ascontiguousarray(a.astype(image.dtype))
+        levels.append(level)
+    return levels
+
+
+def texture_bytes(width: int, height: int) -> int:
+    """Bytes of one texture's pyramid as the render holds it: float32 RGBA
+    texels of every level (at most 4/3 of the finest)."""
+    total = 0
+    w, h = width, height
+    while True:
+        total += w * h
+        if w == 1 and h == 1:
+            break
+        w, h = max(1, w // 2), max(1, h // 2)
+    return total * 16
