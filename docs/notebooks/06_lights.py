@@ -230,3 +230,36 @@ shadow_images = [rasterizer.render(scene_file("shadows.toml", **{"render__shadow
 assert (shadow_images[1].rgb <= shadow_images[0].rgb + 1e-12).all()
 assert (shadow_images[1].rgb < shadow_images[0].rgb - 0.05).any()
 show(shadow_images, list(shadow_variants), columns=2)
+
+# %% [markdown]
+# ## Hard against soft shadows: area lights
+#
+# Seed 001 ("Light Sources": the distributed (area) light source; "Shadows": umbra and penumbra).
+# A point light is seen or not: its shadow is hard. An area light can be partly hidden: where the
+# occluder hides all of it the floor is in the umbra, where it hides part of it, in the penumbra,
+# whose width grows with the distance from the occluder's edge (by similar triangles:
+# $w\,h / (H - h)$ for an emitter of width $w$ at height $H$ and an edge at height $h$).
+# `scenes/teapot_area_light.toml`: the teapot under a 3 x 2 rectangle. Its light is estimated with a
+# fixed pattern of N points on the emitter, each a point emitter weighted by the emitter's cosine
+# and its share of the area, each casting its own shadow map; the soft shadow is the average of N
+# hard ones, so few samples show N copies of the hard shadow, and more samples blend them. First a
+# point light of the same power at the rectangle's centre, for comparison.
+
+# %%
+with open(SCENES / "teapot_area_light.toml", "rb") as f:
+    emitter = tomllib.load(f)["lights"][0]
+point_light = {"type": "point", "position": emitter["position"], "color": emitter["color"],
+               # the rectangle's radiance times its area, falling off as 1 / d^2 like the area light
+               "intensity": emitter["intensity"] * emitter["size"][0] * emitter["size"][1],
+               "attenuation": [0, 0, 1], "shadows": True}
+soft_variants = {
+    "a point light: a hard shadow": {"lights[0]": point_light, "render__shadow_pcf": 0},
+    "area light, 4 samples, no PCF: four hard shadows": {"lights[0]__samples": 4, "render__shadow_pcf": 0},
+    "area light, 16 samples, PCF 1 (the scene)": {},
+    f"area light, {16 if QUICK else 64} samples, PCF 1": {"lights[0]__samples": 16 if QUICK else 64},
+}
+soft_images = [rasterizer.render(scene_file("teapot_area_light.toml", **changes)) for changes in soft_variants.values()]
+# The area light's shadow is soft: fewer floor pixels are fully dark than under the point light.
+floor_dark = [int((r.rgb.max(axis=2) < 0.05).sum()) for r in soft_images]
+assert floor_dark[2] < floor_dark[0], floor_dark
+show(soft_images, list(soft_variants), columns=2)
