@@ -386,3 +386,15 @@ def test_texture_filtering_is_a_knob_of_the_accuracy_study():
     assert set(rmse) == {"nearest", "bilinear", "trilinear"}
     assert rmse["trilinear"] < rmse["bilinear"] < rmse["nearest"]
     assert [r["rmse"] for r in rows if r["knob"] == "reference"] == [0.0]
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_term_aovs_of_a_textured_scene_sum_to_the_image(tmp_path, shading):
+    """The diffuse term carries the map (Phong: kd times it per pixel;
+    Gouraud and flat: the vertex or face diffuse light times it per pixel)."""
+    scene = receding_plane(tmp_path, checker_png(tmp_path), shading)
+    result = rz.render(scene, aovs=("diffuse", "ambient", "specular", "emission", "background"))
+    total = sum(result.aov[name] for name in ("diffuse", "ambient", "specular", "emission", "background"))
+    np.testing.assert_allclose(total, result.rgb, rtol=1e-9, atol=1e-12)
+    plain = rz.render(scene_without_map(scene), aovs=("diffuse",))
+    assert np.abs(plain.aov["diffuse"] - result.aov["diffuse"]).max() > 0.05

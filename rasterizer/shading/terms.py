@@ -230,6 +230,11 @@ def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> d
         if colors is not None:
             # Interpolated as `shade._phong_numpy` does.
             colors = _mix3(w0, w1, w2, colors[corners[:, 0]], colors[corners[:, 1]], colors[corners[:, 2]])
+        if getattr(s, "textured", False):
+            # Times the diffuse maps, as the render's colour factors (`shade.texture_factors`).
+            from rasterizer.shading.shade import texture_factors
+
+            colors = texture_factors(frags.bary.reshape(-1, 3)[pixels], t, corners, mat, s.textures, colors)
         return point_terms(pos, nrm * sign[:, None], mat, s, names, rows, colors)
     sign, _ = python_function(facing)(front, 0, tri_back[t])
     back = (sign < 0)[:, None]
@@ -240,9 +245,19 @@ def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> d
         for nm in names:
             c = [np.where(back, back_terms[nm][corners[:, k]], front_terms[nm][corners[:, k]]) for k in range(3)]
             out[nm] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *c)
-        return out
-    f = s.triangle_face[t]
-    return {nm: np.where(back, back_terms[nm][f], front_terms[nm][f]) for nm in names}
+    else:
+        f = s.triangle_face[t]
+        out = {nm: np.where(back, back_terms[nm][f], front_terms[nm][f]) for nm in names}
+    if getattr(s, "textured", False):
+        # The diffuse maps scale the diffuse light per pixel (`shade.add_textured_diffuse`).
+        from rasterizer.shading.shade import texture_factors
+
+        _, mat = python_function(facing)(front, s.triangle_material[t], tri_back[t])
+        factor = texture_factors(w, t, s.triangles[t], mat, s.textures, np.ones((len(t), 3)))
+        for nm in names:
+            if split_term(nm)[0] == "diffuse":
+                out[nm] = out[nm] * factor
+    return out
 
 
 def _colors(s, which: str):
