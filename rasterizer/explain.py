@@ -615,6 +615,11 @@ class _Context:
                 # Interpolated as `shade_kernels.surface_color` does.
                 c = s.colors_of("vertex")
                 color = mix(w0, w1, w2, c[corners[0]][None], c[corners[1]][None], c[corners[2]][None])[0]
+            if s.textured:
+                # Times the material's diffuse map there, as the render's colour factors.
+                from rasterizer.shading.shade import texture_factors
+
+                color = texture_factors(bary, np.array([src]), corners[None], mat, s.textures, color[None])[0]
             point = self.light_point("pixel", pos[0], (nrm * sign[:, None])[0], int(mat[0]), bool(sign[0] < 0),
                                      color)
             return SurfaceShading(mode, (point,), weights, point.terms, point.rgb)

@@ -398,3 +398,16 @@ def test_term_aovs_of_a_textured_scene_sum_to_the_image(tmp_path, shading):
     np.testing.assert_allclose(total, result.rgb, rtol=1e-9, atol=1e-12)
     plain = rz.render(scene_without_map(scene), aovs=("diffuse",))
     assert np.abs(plain.aov["diffuse"] - result.aov["diffuse"]).max() > 0.05
+
+
+def test_explain_follows_the_diffuse_map_under_phong_shading(tmp_path):
+    from rasterizer.explain import explain
+
+    scene = receding_plane(tmp_path, checker_png(tmp_path))
+    result = rz.render(scene, backend="numpy")
+    colours = set()
+    for x, y in [(48, 60), (20, 50), (70, 40), (48, 33)]:
+        e = explain(scene, x, y, backend="numpy")
+        np.testing.assert_array_equal(np.array(e.rgb_linear), result.rgb[y, x])
+        colours.add(tuple(np.round(e.rgb_linear, 6)))
+    assert len(colours) > 1
