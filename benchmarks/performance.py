@@ -292,26 +292,32 @@ def teapot_process(threads: int, warm_runs: int, cold_runs: int) -> dict:
     """Wall time of `rasterizer render scenes/teapot.toml --size 512x512` as a new process."""
     exe = [sys.executable, "-m", "rasterizer", "render", str(ROOT / "scenes" / "teapot.toml"), "--size", "512x512",
            "--quiet"]
-    out = {"threads": threads, "warm_s": [], "cold_s": []}
+    out = {"threads": threads, "warm_s": [], "cold_s": [], "cold_compile_s": []}
     with tempfile.TemporaryDirectory(prefix="bench-teapot-") as tmp:
         png = str(Path(tmp) / "t.png")
 
-        def run(env):
+        def run(env, *extra):
             # Python's bytecode cache on, as a pip-installed package has it
             # (pip byte-compiles at install; PYTHONDONTWRITEBYTECODE would make
             # every process compile the package's source again).
             env.pop("PYTHONDONTWRITEBYTECODE", None)
             t = time.perf_counter()
-            subprocess.run(exe + ["-o", png], env=env, check=True, capture_output=True)
+            subprocess.run(exe + ["-o", png, *extra], env=env, check=True, capture_output=True)
             return time.perf_counter() - t
 
         run(_env(threads))  # make sure the Numba and bytecode caches are populated
         for _ in range(warm_runs):
             out["warm_s"].append(run(_env(threads)))
         for k in range(cold_runs):
+            # The default first run: the NumPy path while nothing compiles (the
+            # background compile is off, so it cannot slow the runs timed next).
             cache = Path(tmp) / f"numba-cache-{k}"
             cache.mkdir()
-            out["cold_s"].append(run(_env(threads, NUMBA_CACHE_DIR=str(cache))))
+            out["cold_s"].append(run(_env(threads, NUMBA_CACHE_DIR=str(cache), RASTERIZER_BACKGROUND_COMPILE="0")))
+            # What the background compile (or --first-run compile) waits for.
+            cache = Path(tmp) / f"numba-cache-compile-{k}"
+            cache.mkdir()
+            out["cold_compile_s"].append(run(_env(threads, NUMBA_CACHE_DIR=str(cache)), "--first-run", "compile"))
     out["command"] = "rasterizer render scenes/teapot.toml --size 512x512 -o /tmp/t.png"
     return out
 
@@ -587,8 +593,13 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
             f"bytecode cache on, as after `pip install`"
             + (f"; measured again by `{raw_process_command}`" if raw_process_command else "") + "): "
             f"warm Numba cache **{statistics.median(w):.2f} s** (median of {len(w)}: "
-            + ", ".join(f"{x:.2f}" for x in w) + f"), cold cache (NUMBA_CACHE_DIR an empty temporary directory) "
-            f"**{statistics.median(c):.1f} s** (median of {len(c)}: " + ", ".join(f"{x:.1f}" for x in c) + ").\n")
+            + ", ".join(f"{x:.2f}" for x in w) + f"), cold cache (NUMBA_CACHE_DIR an empty temporary directory; "
+            "the first run renders with the NumPy path and leaves the compile to the background) "
+            f"**{statistics.median(c):.1f} s** (median of {len(c)}: " + ", ".join(f"{x:.1f}" for x in c) + ")"
+            + (f", cold with `--first-run compile` (what the background compile takes) "
+               f"**{statistics.median(teapot['cold_compile_s']):.1f} s** (median of {len(teapot['cold_compile_s'])}: "
+               + ", ".join(f"{x:.1f}" for x in teapot["cold_compile_s"]) + ")" if teapot.get("cold_compile_s") else "")
+            + ".\n")
     if memory:
         case = memory["case"]
         parts = []
@@ -694,15 +705,15 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "view-space positions and normals are one parallel pass." + _resolve_vs_lighting(runs) + "\n")
     _precision_section(L, runs)
     text = "\n".join(L) + "\n"
-    # The "Shadows" section is written by `python -m benchmarks.shadows`; keep it.
-    from benchmarks.shadows import SECTION as SHADOWS_SECTION, write_section
+    # Sections other benchmarks write (benchmarks.first_run, benchmarks.shadows) are kept as they were.
+    from benchmarks.page_sections import OWNED, replace_section, section_of
 
     old = path.read_text() if path.exists() else ""
-    start = old.find("\n" + SHADOWS_SECTION + "\n")
     path.write_text(text)
-    if start >= 0:
-        end = old.find("\n## ", start + 1)
-        write_section(path, old[start + 1:end if end >= 0 else len(old)])
+    for heading in OWNED:
+        kept = section_of(old, heading)
+        if kept is not None:
+            replace_section(path, heading, kept)
 
 
 def _resolve_vs_lighting(runs) -> str:

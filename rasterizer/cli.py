@@ -229,6 +229,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also print how pixel X,Y (column, row from the top-left pixel) got its colour: its "
                    "triangle, edge functions, depth, fragments and lighting terms (the image is written as usual)")
     r.add_argument("--no-prune", action="store_true", help="run every lighting term and light (for comparison)")
+    r.add_argument("--first-run", choices=("numpy", "compile"), default="numpy",
+                   help="when a kernel this render needs is not compiled yet: render with the NumPy path (the same "
+                   "pixels, in seconds) and compile in the background for later runs (numpy, the default), or "
+                   "compile now and wait (compile)")
     r.add_argument("--reference", metavar="REF", type=Path,
                    help="compare with a reference image (.png, .npy, .pfm): print RMSE and PSNR")
     r.add_argument("--metadata", metavar="WHAT", choices=("timings",),
@@ -581,6 +585,21 @@ def _report_interrupt(signum: int, detail: str) -> None:
     sys.stdout.flush()
 
 
+def _compile_for_later(scene, aovs, prune: bool, quiet: bool) -> None:
+    """After a first run that rendered with NumPy: compile its kernels in the background (`background_compile`)."""
+    from rasterizer import background_compile
+
+    state = background_compile.start(scene, aovs, prune)
+    if quiet:
+        return
+    said = {
+        "started": "compiling them in the background for later runs",
+        "busy": "another run is compiling kernels in the background; later runs will load them",
+        "off": f"{background_compile.ENV_SWITCH}=0, so nothing compiles them: `{PROG} warmup` does",
+    }[state]
+    print(f"kernels not compiled yet: rendered with the NumPy path (the same pixels); {said}", file=sys.stderr)
+
+
 def _compiling_notice(quiet: bool, progress):
     """What the command says, once, when kernels take longer to load than a cache load."""
     def say() -> None:
@@ -702,9 +721,10 @@ def cmd_render(args) -> int:
     notice = warmup.compile_notice(_compiling_notice(args.quiet, progress))
     def render_and_warm_encode():
         with notice:
-            result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune, max_memory=budget)
+            result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune, max_memory=budget,
+                            first_run=args.first_run)
             if out.suffix.lower() == ".png":
-                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode()
+                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode(args.first_run)
         return result
 
     try:
@@ -752,6 +772,8 @@ def cmd_render(args) -> int:
         print(msg, file=sys.stderr)
         if aov_paths:
             print("wrote " + ", ".join(str(p) for p in aov_paths), file=sys.stderr)
+    if (result.stats or {}).get("first_run"):
+        _compile_for_later(scene, aovs, not args.no_prune, args.quiet)
     if explained is not None:
         _print_explanation(explained, result)
     if reference is not None:

@@ -29,7 +29,7 @@ _RENDER_OVERRIDES = {"visibility", "shading", "width", "height", "samples", "bac
 
 
 def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bool = True, max_memory=None,
-           **overrides) -> Result:
+           first_run: str = "compile", **overrides) -> Result:
     """Render a validated scene (or a scene file's path, or a scene dict,
     validated first). Keyword overrides replace `[render]` settings
     (visibility, shading, width, height, samples, backend, background, ...).
@@ -43,7 +43,17 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     such as "4G" or "50%", a `memory.Budget`, or None for the default (a
     safe fraction of the memory available now). A render whose estimate is
     over it raises `memory.MemoryBudgetError` (a SceneError) before
-    allocating anything."""
+    allocating anything.
+
+    `first_run` says what a Numba render does when a kernel it needs is not
+    compiled yet (an empty Numba cache, a new shading mode): "compile" (the
+    default) compiles it now, which takes tens of seconds once per machine;
+    "numpy" renders this frame with the NumPy path instead, the same pixels
+    (tests/test_scenes_golden.py holds the backends to 1e-12, and the 8-bit
+    images to the same bytes), and says so in `stats["first_run"]`, leaving
+    the compile to someone else (the command line starts it in the
+    background: `rasterizer.background_compile`). docs/performance.md,
+    "First run"."""
     from rasterizer import memory
 
     # The clip planes the scene left unset fit its bounds, after the overrides moved the camera.
@@ -55,9 +65,7 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
     frame = _begin(scene, names, prune, progress)
     frame.memory_estimate, frame.memory_budget = planned, budget
     prepare.pack(frame)
-    prepare.front_end(frame)
-    prepare.choose(frame)
-    prepare.load_kernels(frame)
+    _prepare(frame, first_run)
     visibility = frame.visibility_pass
     with frame.stage("visibility"):
         light_depth_pass.run(frame)  # depth from each light that casts shadows, when the plan lists any
@@ -73,6 +81,38 @@ def render(scene: Scene, *, progress: Progress | None = None, aovs=(), prune: bo
         # to the untimed rest of render().
         frame.release_intermediates()
     return _finish(frame, summary)
+
+
+FIRST_RUN_CHOICES = ("compile", "numpy")
+
+
+def _prepare(frame: Frame, first_run: str) -> None:
+    """Front end, plan and kernel loading; with first_run="numpy", a kernel
+    that is not compiled yet turns the render over to the NumPy path
+    (`render`), before any visibility work. stats["settings"] still says
+    what was asked for (the file's metadata does not depend on the cache),
+    stats["backend"] what ran."""
+    if first_run not in FIRST_RUN_CHOICES:
+        raise TypeError(f"first_run must be one of {', '.join(map(repr, FIRST_RUN_CHOICES))}; got {first_run!r}")
+    if first_run == "compile" or frame.backend != "numba":
+        _front_end_to_kernels(frame)
+    else:
+        from rasterizer import warmup
+
+        try:
+            with warmup.cache_only():
+                _front_end_to_kernels(frame)
+        except warmup.WouldCompile as cold:
+            frame.stats["first_run"] = {"cold": True, "kernel": cold.kernel, "ran": "numpy"}
+            frame.scene = dataclasses.replace(frame.scene, render=dataclasses.replace(frame.settings, backend="numpy"))
+            _front_end_to_kernels(frame)
+    frame.stats["backend"] = frame.backend
+
+
+def _front_end_to_kernels(frame: Frame) -> None:
+    prepare.front_end(frame)
+    prepare.choose(frame)
+    prepare.load_kernels(frame)
 
 
 def _begin(scene: Scene, aovs: tuple[str, ...], prune: bool, progress: Progress | None) -> Frame:

@@ -23,6 +23,46 @@ import time
 from rasterizer.shading.variants import ALL, TEXTURE
 
 _done: set = set()
+
+
+class WouldCompile(Exception):
+    """Raised inside `cache_only()` where a kernel is not in Numba's cache."""
+
+    def __init__(self, kernel: str):
+        super().__init__(f"{kernel} is not compiled yet")
+        self.kernel = kernel
+
+
+@contextlib.contextmanager
+def cache_only():
+    """Within the block, on this thread, a kernel that Numba would compile
+    (it is neither loaded nor in the on-disk cache) raises `WouldCompile`
+    instead; kernels in the cache load as usual and stay loaded.
+
+    This is how a first run finds out, before any stage, that it would wait
+    for the compiler (`pipeline.render(first_run="numpy")`). It listens to
+    Numba's "numba:compile" event, which fires after the cache lookup has
+    missed and before any compiling starts, so nothing is left half-built."""
+    from numba.core import event
+
+    owner = threading.get_ident()
+
+    class _Refuse(event.Listener):
+        def on_start(self, ev):
+            if threading.get_ident() == owner:
+                dispatcher = (ev.data or {}).get("dispatcher")
+                fn = getattr(dispatcher, "py_func", None)
+                raise WouldCompile(f"{fn.__module__}.{fn.__qualname__}" if fn is not None else "a kernel")
+
+        def on_end(self, ev):
+            pass
+
+    listener = _Refuse()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)
 class _Notice:
     """A callback to call once, from a timer thread, when loading kernels
     takes longer than a cache load does: they are being compiled."""
@@ -130,18 +170,30 @@ def warm_shadow_maps() -> float:
     return time.perf_counter() - start
 
 
-def warm_encode() -> float:
-    """Seconds to compile or load the 8-bit encode kernel (`image.uint8_table`); 0 once loaded."""
+def warm_encode(first_run: str = "compile") -> float:
+    """Seconds to compile or load the 8-bit encode kernel (`image.uint8_table`); 0 once loaded.
+    With first_run="numpy" a kernel that is not compiled yet is not: the
+    encode then searches the same table in NumPy (`uint8_table.use_kernel`)."""
     if "encode" in _done:
         return 0.0
     import numpy as np
 
+    from rasterizer.image import uint8_table
     from rasterizer.image.write import display_uint8
     from rasterizer.scene.schema import OutputSettings
 
     start = time.perf_counter()
-    with _loading():
-        display_uint8(np.zeros((2, 2, 3)), OutputSettings())
+    if first_run == "numpy":
+        try:
+            with cache_only():
+                display_uint8(np.zeros((2, 2, 3)), OutputSettings())
+        except WouldCompile:
+            uint8_table.use_kernel(False)
+            return time.perf_counter() - start
+    else:
+        uint8_table.use_kernel(True)
+        with _loading():
+            display_uint8(np.zeros((2, 2, 3)), OutputSettings())
     _done.add("encode")
     return time.perf_counter() - start
 

@@ -89,7 +89,7 @@ def fake_render(monkeypatch):
     # The 8-bit encode kernel is loaded before a PNG is written; it counts as compile time.
     from rasterizer import warmup
 
-    monkeypatch.setattr(warmup, "warm_encode", lambda: 0.0)
+    monkeypatch.setattr(warmup, "warm_encode", lambda first_run="compile": 0.0)
     return calls
 
 

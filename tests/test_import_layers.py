@@ -51,6 +51,7 @@ LAYERS = {
     "rasterizer.pipeline": 7,
     "rasterizer.explain": 7,  # one pixel through the pipeline's front end, plan and shading inputs
     "rasterizer.jobs": 7,
+    "rasterizer.background_compile": 7,
     "rasterizer.memory": 7,  # the memory budget: estimates a render from the validated scene
     "rasterizer.cli": 8,
     "rasterizer.__main__": 8,

@@ -8,6 +8,7 @@ import pytest
 
 from rasterizer.image.encode import to_display
 from rasterizer.image.quantize import to_uint8
+from rasterizer.image import uint8_table
 from rasterizer.image.uint8_table import display_bytes, reference_bytes, table_applies, thresholds
 from rasterizer.image.write import display_uint8
 from rasterizer.scene.schema import OutputSettings
@@ -50,6 +51,22 @@ def test_table_bytes_equal_the_reference_chain(output):
     np.testing.assert_array_equal(display_bytes(image, output).reshape(-1), expected[:n])
     # Every byte value occurs among the values next to the thresholds.
     assert len(np.unique(expected)) == 256 or output.exposure != 0.0
+
+
+@pytest.mark.parametrize("output", OUTPUTS, ids=lambda o: f"{o.encoding}-{o.gamma}-{o.tone}-{o.exposure}")
+def test_the_numpy_search_gives_the_kernels_bytes(output):
+    # A first run whose encode kernel is not compiled searches the same table in NumPy.
+    values = _hard_values(output)
+    n = len(values) - len(values) % 3
+    image = values[:n].reshape(-1, 1, 3)
+    by_kernel = display_bytes(image, output)
+    uint8_table.use_kernel(False)
+    try:
+        by_search = display_bytes(image, output)
+    finally:
+        uint8_table.use_kernel(True)
+    np.testing.assert_array_equal(by_search, by_kernel)
+    np.testing.assert_array_equal(by_search.reshape(-1), reference_bytes(values[:n], output))
 
 
 def test_reinhard_is_no_staircase_so_it_takes_the_chain():

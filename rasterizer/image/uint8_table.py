@@ -157,6 +157,24 @@ def _nan_byte(exposure: float, tone: str, encoding: str, gamma: float) -> int:
     return int(reference_bytes(np.array([np.nan]), output)[0])
 
 
+#: Whether `display_bytes` runs the Numba kernel (and so compiles it, the
+#: first time on a machine). A first run that finds the kernel not compiled
+#: (`warmup.warm_encode(first_run="numpy")`) turns it off for the process:
+#: the table is then applied by a binary search in NumPy, byte for byte the
+#: same (f(x) counts the thresholds at or below x), about 10x slower.
+_use_kernel = [True]
+
+
+def use_kernel(on: bool) -> None:
+    _use_kernel[0] = bool(on)
+
+
+def _bytes_by_search(values: np.ndarray, table: np.ndarray, nan_byte: int, out: np.ndarray) -> None:
+    """The kernel's result by `np.searchsorted`: the count of thresholds 1..255 at or below x, nan_byte for NaN."""
+    found = np.searchsorted(table[1:LEVELS + 1], values, side="right")
+    out[:] = np.where(np.isnan(values), nan_byte, found)
+
+
 def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray | None:
     """(H, W, 3) uint8 of linear radiance through `thresholds(output)`, or
     None where the table does not apply (`table_applies`, `thresholds`)."""
@@ -179,8 +197,11 @@ def display_bytes(rgb_linear: np.ndarray, output: OutputSettings) -> np.ndarray 
     nan_byte = _nan_byte(*key)
     buckets, base, shift = found
     values = rgb.reshape(-1)
-    bytes_by_thresholds(values, values.view(np.int64), table, buckets, base, shift, nan_byte, out.reshape(-1))
+    if _use_kernel[0]:
+        bytes_by_thresholds(values, values.view(np.int64), table, buckets, base, shift, nan_byte, out.reshape(-1))
+    else:
+        _bytes_by_search(values, table, nan_byte, out.reshape(-1))
     return out
 
 
-__all__ = ["LEVELS", "display_bytes", "reference_bytes", "table_applies", "thresholds"]
+__all__ = ["LEVELS", "display_bytes", "reference_bytes", "table_applies", "thresholds", "use_kernel"]

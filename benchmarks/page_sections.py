@@ -1,0 +1,34 @@
+"""Sections of docs/performance.md that their own benchmarks write.
+
+`python -m benchmarks.performance` rewrites the page; the sections other
+benchmarks own ("## Shadows" by `benchmarks.shadows`, "## First run" by
+`benchmarks.first_run`) are carried over as they were, and each of those
+benchmarks replaces only its own section."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+#: Headings of the sections other benchmarks write, in page order.
+OWNED = ("## First run", "## Shadows")
+
+
+def section_of(page: str, heading: str) -> str | None:
+    """The section under `heading` (up to the next "## " heading), or None."""
+    start = page.find("\n" + heading + "\n")
+    if start < 0:
+        return None
+    end = page.find("\n## ", start + 1)
+    return page[start + 1:end if end >= 0 else len(page)]
+
+
+def replace_section(path: Path, heading: str, text: str) -> None:
+    """Replace the page's section under `heading` with `text` (which starts with the heading), or append it."""
+    page = path.read_text() if path.exists() else ""
+    start = page.find("\n" + heading + "\n")
+    if start < 0:
+        page = page.rstrip("\n") + "\n\n" + text
+    else:
+        nxt = page.find("\n## ", start + 1)
+        page = page[:start + 1] + text + (page[nxt:] if nxt >= 0 else "")
+    path.write_text(page.rstrip("\n") + "\n")
