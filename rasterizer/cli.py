@@ -232,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--first-run", choices=("numpy", "compile"), default="numpy",
                    help="when a kernel this render needs is not compiled yet: render with the NumPy path (the same "
                    "pixels, in seconds) and compile in the background for later runs (numpy, the default), or "
-                   "compile now and wait (compile)")
+                   "compile now and wait (compile; also what --backend numba does)")
     r.add_argument("--reference", metavar="REF", type=Path,
                    help="compare with a reference image (.png, .npy, .pfm): print RMSE and PSNR")
     r.add_argument("--metadata", metavar="WHAT", choices=("timings",),
@@ -719,12 +719,14 @@ def cmd_render(args) -> int:
     from rasterizer import warmup
 
     notice = warmup.compile_notice(_compiling_notice(args.quiet, progress))
+    # Asking for Numba by name (--backend numba) is asking to wait for its compile.
+    first_run = "compile" if args.backend == "numba" else args.first_run
     def render_and_warm_encode():
         with notice:
             result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune, max_memory=budget,
-                            first_run=args.first_run)
+                            first_run=first_run)
             if out.suffix.lower() == ".png":
-                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode(args.first_run)
+                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode(first_run)
         return result
 
     try:

@@ -24,6 +24,11 @@ settings.register_profile(
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
+# A command-line first run on a cold Numba cache starts a detached compiler
+# (rasterizer.background_compile) that would outlive the session and load the
+# machine under the tests; tests/test_first_run.py tests it with this set too.
+os.environ.setdefault("RASTERIZER_BACKGROUND_COMPILE", "0")
+
 
 @pytest.fixture(scope="session", autouse=True)
 def warm_kernels():

@@ -80,7 +80,7 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             work = Path(tmp)
             (work / "slow.toml").write_text(_SLOW_SCENE)
-            argv, ready = (["warmup"], _cached_one) if args.warmup else (["render", "slow.toml", "-o", "out.png"],
+            argv, ready = (["warmup"], _cached_one) if args.warmup else (["render", "slow.toml", "-o", "out.png", "--first-run", "compile"],
                                                                          _compiling)
             code, lines, answered = signal_mid_compile(work, argv, signum, args.after, ready)
         ok = code == 128 + signum and lines and lines[-1].startswith("rasterizer: interrupted by")

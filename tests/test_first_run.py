@@ -161,3 +161,24 @@ def test_the_child_renders_once_with_numba_and_removes_its_job(monkeypatch, tmp_
     assert background_compile.compile_scene(str(job)) == 0
     assert calls == [("numba", {"aovs": (), "prune": True, "first_run": "compile"})]
     assert not job.exists()
+
+
+@pytest.mark.parametrize("flags, first_run", [([], "numpy"), (["--first-run", "compile"], "compile"),
+                                              (["--backend", "numba"], "compile"), (["--backend", "numpy"], "numpy")])
+def test_the_command_line_asks_for_a_compile_only_when_told(monkeypatch, tmp_path, flags, first_run):
+    import rasterizer.pipeline
+    from rasterizer import warmup
+    from rasterizer.cli import main
+
+    seen = []
+
+    def fake_render(scene, **kw):
+        seen.append(kw["first_run"])
+        h, w = scene.render.height, scene.render.width
+        return rz.Result(rgb=np.zeros((h, w, 3)), depth=np.zeros((h, w)), face=np.full((h, w), -1),
+                         stats={"time": {"render": 0.0}}, output=scene.render.output)
+
+    monkeypatch.setattr(rasterizer.pipeline, "render", fake_render)
+    monkeypatch.setattr(warmup, "warm_encode", lambda first_run="compile": seen.append(("encode", first_run)) or 0.0)
+    assert main(["render", str(SCENE), "-q", "--size", "8x6", "-o", str(tmp_path / "o.png"), *flags]) == 0
+    assert seen == [first_run, ("encode", first_run)]
