@@ -56,12 +56,8 @@ class PackedScene:
     face_colors: np.ndarray | None = None
     # Texture coordinates (V, 2), (0, 0) on objects without; None when no object has any.
     vertex_uvs: np.ndarray | None = None
-
-    @property
-    def textured(self) -> bool:
-        """Whether some triangle's material (a row of `materials`) has a diffuse map."""
-        rows = [i for i, m in enumerate(self.materials) if getattr(m, "diffuse_map", None) is not None]
-        return bool(rows) and bool(np.isin(self.triangle_material, rows).any())
+    # Whether some triangle's material (a row of `materials`) has a diffuse map.
+    textured: bool = False
 
     @property
     def n_triangles(self) -> int:
@@ -250,6 +246,7 @@ def pack_scene(scene: Scene) -> PackedScene:
         vertex_colors=vertex_colors,
         face_colors=face_colors,
         vertex_uvs=vertex_uvs,
+        textured=textured,
     )
 
 

@@ -89,6 +89,7 @@ def reference_pack(scene) -> dict:
         face_colors=np.ones((f_base, 3)) if textured else None,
         # Texture coordinates where an object has them, (0, 0) elsewhere; None when none has.
         vertex_uvs=np.concatenate([u for _, u in uvs]) if any(has for has, _ in uvs) else None,
+        textured=textured,
     )
 
 
