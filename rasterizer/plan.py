@@ -312,7 +312,7 @@ def view_warnings(scene: Scene, spheres=None) -> list[str]:
             share = (max(near - lo, 0.0) + max(hi - far, 0.0)) / max(hi - lo, 1e-300)
             warnings.append(f"the clip planes may cut up to {share:.0%} of {name}'s depth: its bounds reach "
                             + " and ".join(b for b in beyond if b) + "; set camera.near and camera.far to contain it")
-    return warnings
+    return warnings + texture_warnings(scene)
 
 
 def object_spheres(scene: Scene, packed=None, keep_empty: bool = False):
@@ -393,9 +393,6 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
     from rasterizer.shading.transparency import is_opaque
 
     mat_plans = [_material_plan(m, scene, kept_lights, prune) for m in materials]
-    if settings.visibility == "raycast" and any(mp.maps for mp in mat_plans):
-        warnings.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
-                        "texture coordinates): textured materials show their kd alone")
     translucent = any(not is_opaque(m) for m in materials)
 
     if settings.visibility != "auto":
@@ -553,6 +550,36 @@ def _material_plan(m: Material, scene: Scene, lights: list[Light], prune: bool) 
     order = {t: i for i, t in enumerate(TERMS)}
     terms.sort(key=order.__getitem__)
     return MaterialPlan(m.name, m.model, tuple(terms), tuple(skipped), not is_opaque(m), _material_maps(m))
+
+
+def texture_warnings(scene: Scene) -> list[str]:
+    """Texture maps the image will not show as asked (part of `view_warnings`):
+    a ray-cast scene with maps (the ray cast does not apply them), and one
+    warning per object whose material has a map but whose mesh has no
+    texture coordinates (the map is read at (0, 0) all over it)."""
+    out = []
+    mapped = [obj for obj in scene.objects
+              if getattr(scene.materials.get(obj.material), "diffuse_map", None) is not None]
+    if mapped and scene.render.visibility == "raycast":
+        out.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
+                   "texture coordinates): textured materials show their kd alone")
+    for obj in mapped:
+        mesh = obj.mesh
+        if mesh.kind == "inline":
+            has_uvs = getattr(mesh, "uvs", None) is not None
+        elif mesh.kind == "file" and mesh.path is not None:
+            from rasterizer.scene.obj_scene import read_obj_cached
+
+            try:
+                has_uvs = read_obj_cached(mesh.path).corner_texcoords is not None
+            except Exception:  # reported by validation
+                has_uvs = True
+        else:
+            has_uvs = False  # primitives have no texture coordinates
+        if not has_uvs:
+            out.append(f"object {obj.name!r} has texture-mapped material {obj.material!r} but no texture "
+                       "coordinates (uvs, or OBJ vt): its map is read at (0, 0), one colour all over")
+    return out
 
 
 def _material_maps(m: Material) -> tuple[str, ...]:

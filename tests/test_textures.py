@@ -411,3 +411,41 @@ def test_explain_follows_the_diffuse_map_under_phong_shading(tmp_path):
         np.testing.assert_array_equal(np.array(e.rgb_linear), result.rgb[y, x])
         colours.add(tuple(np.round(e.rgb_linear, 6)))
     assert len(colours) > 1
+
+
+def test_a_textured_material_on_a_mesh_without_uvs_is_a_warning(tmp_path):
+    from rasterizer.plan import plan
+
+    name = checker_png(tmp_path)
+    scene = scene_from_dict({
+        "materials": {"m": {"diffuse_map": name}},
+        "lights": [{"type": "point", "position": [0, 3, 3]}],
+        "objects": [{"name": "ball", "mesh": "sphere", "material": "m"},
+                    {"name": "quad", "material": "m", "mesh": {"positions": QUAD, "faces": [[0, 1, 2, 3]]}},
+                    {"name": "mapped", "material": "m", "mesh": {"positions": QUAD, "faces": [[0, 1, 2, 3]],
+                                                                  "uvs": UV01}}],
+    }, base_dir=tmp_path)
+    warned = [w for w in plan(scene).warnings if "no texture coordinates" in w]
+    assert [w.split("'")[1] for w in warned] == ["ball", "quad"]
+
+
+def test_the_ray_cast_warns_that_it_applies_no_maps(tmp_path):
+    from rasterizer.plan import plan
+
+    scene = receding_plane(tmp_path, checker_png(tmp_path))
+    message = 'the ray cast (visibility = "raycast") does not apply texture maps'
+    assert not any(message in w for w in plan(scene).warnings)
+    raycast = rz.scene_from_dict({**_dict_of_receding_plane(tmp_path), "render": {
+        "width": 96, "height": 64, "visibility": "raycast"}}, base_dir=tmp_path)
+    assert any(message in w for w in plan(raycast).warnings)
+
+
+def _dict_of_receding_plane(tmp_path):
+    return {
+        "camera": {"position": [0, 1.5, 4], "look_at": [0, 0.5, -10], "fov": 50},
+        "lights": [{"type": "point", "position": [1, 3, 2]}],
+        "materials": {"m": {"diffuse_map": checker_png(tmp_path)}},
+        "objects": [{"material": "m", "mesh": {
+            "positions": [[-10, 0, 4], [10, 0, 4], [10, 0, -60], [-10, 0, -60]], "faces": [[0, 1, 2, 3]],
+            "uvs": [[0, 0], [5, 0], [5, 16], [0, 16]]}}],
+    }
