@@ -14,6 +14,14 @@ One child at a time per Numba cache (a lock file; a second first run
 while one compiles does not start another: it renders with NumPy again).
 RASTERIZER_BACKGROUND_COMPILE=0 turns it off (the first run then only says
 how to compile: `rasterizer warmup`). docs/performance.md, "First run".
+
+The command line's own compiles (`render --first-run compile`, `warmup`)
+run in such a child too, in the foreground: `run` waits for it, passing its
+progress on. So the command's own process never runs Numba's compiler: a
+signal while kernels compile stops the child (SIGKILL; the cache keeps what
+it finished, Numba writes each entry whole) and the command exits at once
+with its message, where a compile inside the process could end in SIGSEGV
+when the interpreter exited beside LLVM (issue 20; docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -61,13 +69,14 @@ def log_path() -> Path:
     return lock_path().with_suffix(".log")
 
 
-def _try_lock(path: Path):
-    """An open file holding an exclusive lock on `path`, or None if another process holds it."""
+def _try_lock(path: Path, wait: bool = False):
+    """An open file holding an exclusive lock on `path`, or None if another
+    process holds it (with `wait`, once it lets go)."""
     import fcntl
 
     handle = open(path, "a+")
     try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(handle, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
         handle.close()
         return None
@@ -83,6 +92,13 @@ def busy() -> bool:
     return False
 
 
+def _write_job(spec: dict) -> str:
+    fd, path = tempfile.mkstemp(prefix="rasterizer-compile-job-", suffix=".pickle")
+    with os.fdopen(fd, "wb") as f:
+        pickle.dump(spec, f, protocol=pickle.HIGHEST_PROTOCOL)
+    return path
+
+
 def start(scene, aovs=(), prune: bool = True) -> str:
     """Start compiling `scene`'s kernels in a detached child; returns what
     the command line says about it ("started", "busy" or "off")."""
@@ -90,9 +106,7 @@ def start(scene, aovs=(), prune: bool = True) -> str:
         return "off"
     if busy():
         return "busy"
-    fd, path = tempfile.mkstemp(prefix="rasterizer-scene-", suffix=".pickle")
-    with os.fdopen(fd, "wb") as f:
-        pickle.dump({"scene": scene, "aovs": tuple(aovs), "prune": bool(prune)}, f, protocol=pickle.HIGHEST_PROTOCOL)
+    path = _write_job(scene_job(scene, aovs, prune))
     log = open(log_path(), "ab")
     try:
         subprocess.Popen([sys.executable, "-m", "rasterizer.background_compile", path],
@@ -105,11 +119,72 @@ def start(scene, aovs=(), prune: bool = True) -> str:
     return "started"
 
 
-def compile_scene(job_path: str) -> int:
-    """The child: take the lock, load the pickled job (and delete it),
-    render it once with the Numba backend, compiling what is missing."""
+def scene_job(scene, aovs=(), prune: bool = True) -> dict:
+    """The job that compiles a scene's kernels (`start`, `run`)."""
+    return {"kind": "scene", "scene": scene, "aovs": tuple(aovs), "prune": bool(prune)}
+
+
+#: The foreground children running now (`run`), for `stop_running`.
+_running: list = []
+_stopped = [False]
+
+
+class Stopped(Exception):
+    """`run`'s child was stopped by `stop_running` (the command was interrupted)."""
+
+
+def run(spec: dict, progress=None) -> int:
+    """Compile in a child and wait for it: `spec` is `scene_job(...)` or
+    {"kind": "all"} (every kernel, `warmup.warm_all`). `progress(name,
+    done, total)` gets the child's progress. Returns the child's exit code
+    (0: the kernels are in the cache)."""
+    path = _write_job(spec)
+    try:
+        # Its own session: a Ctrl-C at the terminal reaches the command, which stops the child itself.
+        child = subprocess.Popen([sys.executable, "-m", "rasterizer.background_compile", path, "--wait"],
+                                 stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                 close_fds=True, start_new_session=True, text=True)
+    except OSError:
+        os.unlink(path)
+        return -1
+    _running.append(child)
+    try:
+        for line in child.stdout:
+            message = json.loads(line) if line.startswith("{") else {}
+            if progress is not None and "progress" in message:
+                progress(*message["progress"])
+        code = child.wait()
+        if _stopped[0]:
+            raise Stopped()
+        return code
+    finally:
+        _running.remove(child)
+        Path(path).unlink(missing_ok=True)
+
+
+def stop_running() -> None:
+    """SIGKILL the foreground children (the command was interrupted); called
+    from the main thread while the waiting thread still blocks on them,
+    which then raises `Stopped` instead of going on."""
+    _stopped[0] = True
+    for child in list(_running):
+        try:
+            child.kill()
+        except OSError:
+            pass
+
+
+def _say_progress(name: str, done: int, total: int) -> None:
+    print(json.dumps({"progress": [name, done, total]}), flush=True)
+
+
+def compile_job(job_path: str, wait: bool = False) -> int:
+    """The child: take the lock (in the background: or give up if another
+    child holds it; in the foreground: wait for it), load the pickled job
+    (and delete it) and compile: render a scene once with the Numba backend,
+    or warm every kernel."""
     job = Path(job_path)
-    lock = _try_lock(lock_path())
+    lock = _try_lock(lock_path(), wait=wait)
     if lock is None:  # another child got there first; it compiles the same kernels or others, later runs retry
         job.unlink(missing_ok=True)
         return 0
@@ -117,18 +192,22 @@ def compile_scene(job_path: str) -> int:
         with open(job, "rb") as f:
             spec = pickle.load(f)
         job.unlink(missing_ok=True)
-        if hasattr(os, "nice"):
+        if not wait and hasattr(os, "nice"):
             os.nice(10)
-        import dataclasses
-
         from rasterizer import warmup
-        from rasterizer.pipeline import render
 
-        scene = spec["scene"]
-        scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, backend="numba"))
-        result = render(scene, aovs=spec["aovs"], prune=spec["prune"], first_run="compile")
-        warmup.warm_encode()
-        print(json.dumps({"compiled": result.stats["time"].get("compile", 0.0)}), flush=True)
+        if spec["kind"] == "all":
+            seconds = warmup.warm_all(_say_progress)
+        else:
+            import dataclasses
+
+            from rasterizer.pipeline import render
+
+            scene = spec["scene"]
+            scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, backend="numba"))
+            result = render(scene, aovs=spec["aovs"], prune=spec["prune"], first_run="compile")
+            seconds = result.stats["time"].get("compile", 0.0) + warmup.warm_encode()
+        print(json.dumps({"compiled": seconds}), flush=True)
         return 0
     finally:
         job.unlink(missing_ok=True)
@@ -136,4 +215,4 @@ def compile_scene(job_path: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(compile_scene(sys.argv[1]))
+    sys.exit(compile_job(sys.argv[1], wait="--wait" in sys.argv[2:]))

@@ -539,6 +539,12 @@ def _in_worker(fn, *args, _detail: str = "no output was written", **kwargs):
             # objects run finalizers that call into LLVM), and nothing is
             # imported that is not loaded already.
             gc.disable()
+            compiler = sys.modules.get("rasterizer.background_compile")
+            if compiler is not None and compiler._running:
+                # A compile in its child process (`background_compile.run`): stop it, and
+                # the waiting worker ends on its own with `Stopped`.
+                compiler.stop_running()
+                worker.join(2.0)
             multiprocessing = sys.modules.get("multiprocessing")
             children = multiprocessing.active_children() if multiprocessing is not None else []
             if children:
@@ -602,9 +608,12 @@ def _compile_for_later(scene, aovs, prune: bool, quiet: bool) -> None:
 
 def _compiling_notice(quiet: bool, progress):
     """What the command says, once, when kernels take longer to load than a cache load."""
+    said = []
+
     def say() -> None:
-        if quiet:
+        if quiet or said:
             return
+        said.append(True)
         progress.clear()
         print("compiling kernels, first run only (later runs load them from Numba's cache; "
               "`rasterizer warmup` compiles them all ahead)", file=sys.stderr, flush=True)
@@ -634,7 +643,16 @@ def cmd_warmup(args) -> int:
         # In the worker thread, as a render's compile is: a signal is answered
         # at once and the process exits without unwinding through Numba's
         # compiler (`_in_worker`).
-        seconds = _in_worker(warmup.warm_all, progress, _detail="the kernels compiled so far are cached")
+        # In a child process (`background_compile.run`), so this process never
+        # runs the compiler and a signal stops the child and exits at once.
+        from rasterizer import background_compile
+
+        started = time.perf_counter()
+        code = _in_worker(background_compile.run, {"kind": "all"}, progress,
+                          _detail="the kernels compiled so far are cached")
+        if code != 0:  # the child failed: compile here, where its error is seen
+            _in_worker(warmup.warm_all, progress, _detail="the kernels compiled so far are cached")
+        seconds = time.perf_counter() - started
     finally:
         if bar is not None:
             bar.close()
@@ -718,19 +736,39 @@ def cmd_render(args) -> int:
     t0 = time.perf_counter()
     from rasterizer import warmup
 
-    notice = warmup.compile_notice(_compiling_notice(args.quiet, progress))
+    say_compiling = _compiling_notice(args.quiet, progress)
     # Asking for Numba by name (--backend numba) is asking to wait for its compile.
     first_run = "compile" if args.backend == "numba" else args.first_run
-    def render_and_warm_encode():
-        with notice:
+    png = out.suffix.lower() == ".png"
+
+    def render_and_warm_encode(run_first=first_run):
+        with warmup.compile_notice(say_compiling):
             result = render(scene, progress=progress, aovs=aovs, prune=not args.no_prune, max_memory=budget,
-                            first_run=first_run)
-            if out.suffix.lower() == ".png":
-                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode(first_run)
+                            first_run=run_first)
+            if png:
+                result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + warmup.warm_encode(run_first)
+        return result
+
+    def compile_then_render():
+        """--first-run compile: what is not in the cache compiles in a child
+        process (`background_compile.run`), never in this one, then the render loads it."""
+        from rasterizer import background_compile
+
+        try:
+            with warmup.cache_only():
+                return render_and_warm_encode("compile")
+        except warmup.WouldCompile:
+            pass
+        say_compiling()
+        started = time.perf_counter()
+        background_compile.run(background_compile.scene_job(scene, aovs, not args.no_prune))
+        compiled = time.perf_counter() - started
+        result = render_and_warm_encode("compile")  # from the cache (or compiling here what the child could not)
+        result.stats["time"]["compile"] = result.stats["time"].get("compile", 0.0) + compiled
         return result
 
     try:
-        result = _in_worker(render_and_warm_encode)
+        result = _in_worker(compile_then_render if first_run == "compile" else render_and_warm_encode)
     except SceneError as exc:
         # Problems only the pipeline can see (e.g. a mesh file that fails to parse).
         _print_scene_error(exc)

@@ -1,4 +1,9 @@
-"""Reproduce the open bug of issue 20: a signal while Numba compiles on a cold cache.
+"""Try, many times over, issue 20's bug: a signal while Numba compiles on a cold cache.
+
+Fixed since the command line compiles in a child process
+(`rasterizer.background_compile.run`): the command stops the child and exits,
+so no LLVM runs in the process that handles the signal. The suite's
+tests/test_interruptions.py runs each case once; this runs them N times.
 
 Not collected by pytest (not a test_*.py file): it is a reproducer to run by
 hand, as the bug shows about once in a few tries only, and a test that fails
@@ -19,52 +24,12 @@ Not seen in 36 cold tries by hand the same day.
 from __future__ import annotations
 
 import argparse
-import os
 import signal
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from tests.test_interruptions import _SLOW_SCENE
-
-
-def _compiling(work: Path) -> bool:
-    """The render said it is compiling (a second of kernel loading without a cache hit)."""
-    return "compiling kernels" in (work / "stderr.txt").read_text()
-
-
-def _cached_one(work: Path) -> bool:
-    """The first kernel is compiled and cached: the compiler is at work on the next ones."""
-    return any((work / "numba-cache").rglob("*.nbi"))
-
-
-def signal_mid_compile(work: Path, argv: list[str], signum: int, after_ready_s: float, ready=_compiling):
-    """Run `rasterizer ARGV` in `work` on an empty Numba cache, wait until
-    `ready(work)`, then `after_ready_s` more, and send `signum`. Returns
-    (exit code, stderr lines, seconds from the signal to the exit)."""
-    err_path = work / "stderr.txt"
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(work / "numba-cache"), "PYTHONFAULTHANDLER": "1"}
-    with open(err_path, "w") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "rasterizer", *argv], cwd=work, env=env,
-                                stdout=subprocess.DEVNULL, stderr=err)
-        try:
-            deadline = time.monotonic() + 120
-            while not ready(work):
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    raise RuntimeError("not compiling: " + err_path.read_text()[-2000:])
-                time.sleep(0.05)
-            time.sleep(after_ready_s)
-            sent = time.monotonic()
-            proc.send_signal(signum)
-            proc.wait(timeout=60)
-            answered = time.monotonic() - sent
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-    return proc.returncode, err_path.read_text().strip().splitlines(), answered
+from tests.test_interruptions import _SLOW_SCENE, _cached_one, _compiling, _signal_mid_compile
 
 
 def main() -> int:
@@ -82,7 +47,7 @@ def main() -> int:
             (work / "slow.toml").write_text(_SLOW_SCENE)
             argv, ready = (["warmup"], _cached_one) if args.warmup else (["render", "slow.toml", "-o", "out.png", "--first-run", "compile"],
                                                                          _compiling)
-            code, lines, answered = signal_mid_compile(work, argv, signum, args.after, ready)
+            code, lines, answered = _signal_mid_compile(work, argv, signum, args.after, ready)
         ok = code == 128 + signum and lines and lines[-1].startswith("rasterizer: interrupted by")
         bad += not ok
         print(f"try {i + 1}: exit {code} in {answered:.2f} s{'' if ok else '  <-- ' + ' | '.join(lines[-3:])}")

@@ -157,8 +157,8 @@ def test_the_child_renders_once_with_numba_and_removes_its_job(monkeypatch, tmp_
     monkeypatch.setattr(rasterizer.pipeline, "render", fake_render)
     scene = rz.load_scene(SCENE)
     job = tmp_path / "job.pickle"
-    job.write_bytes(pickle.dumps({"scene": scene, "aovs": (), "prune": True}))
-    assert background_compile.compile_scene(str(job)) == 0
+    job.write_bytes(pickle.dumps(background_compile.scene_job(scene)))
+    assert background_compile.compile_job(str(job)) == 0
     assert calls == [("numba", {"aovs": (), "prune": True, "first_run": "compile"})]
     assert not job.exists()
 

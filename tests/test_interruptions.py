@@ -149,15 +149,12 @@ _SLOW_SCENE = _slow_scene()
 def _compiled(tmp_path: Path, extra=()) -> None:
     """Compile (or load) the slow scene's kernels first, on a tiny image.
 
-    A signal that lands while Numba compiles on a cold cache can still abort
-    the process inside LLVM (an assertion, seen as SIGABRT or SIGSEGV, about
-    1 in 6 under load; an open bug of issue 20, reproduced by
-    `python -m tests.repro_signal_mid_compile`): these tests signal a render
-    whose kernels are compiled, inside its long kernels."""
+    These tests signal a render whose kernels are compiled, inside its long
+    kernels (the cold-compile cases are below)."""
     scene = tmp_path / "warm.toml"
     scene.write_text(_SLOW_SCENE.replace("width = 500\nheight = 500", "width = 8\nheight = 8"))
     subprocess.run([sys.executable, "-m", "rasterizer", "render", str(scene), "-o", str(tmp_path / "warm.png"),
-                    "-q", *extra], cwd=tmp_path, check=True, timeout=600)
+                    "-q", "--first-run", "compile", *extra], cwd=tmp_path, check=True, timeout=600)
     scene.unlink()
     (tmp_path / "warm.png").unlink()
     for aov in tmp_path.glob("warm.*.png"):
@@ -197,6 +194,93 @@ def test_a_signal_during_a_long_render_is_answered_at_once_and_changes_nothing(t
     after = _files(tmp_path)
     del after["slow.toml"]
     assert after == before
+
+
+def _compiling(tmp_path: Path) -> bool:
+    """The render said it is compiling (its kernels are not in the cache)."""
+    return "compiling kernels" in (tmp_path / "stderr.txt").read_text()
+
+
+def _cached_one(tmp_path: Path) -> bool:
+    """The first kernel is compiled and cached: the compiler is at work on the next ones."""
+    return any((tmp_path / "numba-cache").rglob("*.nbi"))
+
+
+def _compiler_gone(tmp_path: Path) -> bool:
+    """The compile child (`background_compile.run`) of the cache under tmp_path has let go of its lock."""
+    from rasterizer import background_compile
+
+    old = os.environ.get("NUMBA_CACHE_DIR")
+    os.environ["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")
+    try:
+        deadline = time.monotonic() + 5
+        while background_compile.busy():
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.05)
+        return True
+    finally:
+        if old is None:
+            del os.environ["NUMBA_CACHE_DIR"]
+        else:
+            os.environ["NUMBA_CACHE_DIR"] = old
+
+
+def _signal_mid_compile(tmp_path: Path, argv: list[str], signum: int, after_ready_s: float, ready=_compiling):
+    """Run `rasterizer ARGV` on an empty Numba cache of its own, wait until
+    `ready(tmp_path)`, then `after_ready_s` more, and send `signum`. Returns
+    (exit code, stderr lines, seconds from the signal to the exit)."""
+    err_path = tmp_path / "stderr.txt"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache"), "PYTHONFAULTHANDLER": "1"}
+    with open(err_path, "w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "rasterizer", *argv], cwd=tmp_path, env=env,
+                                stdout=subprocess.DEVNULL, stderr=err)
+        try:
+            deadline = time.monotonic() + 120
+            while not ready(tmp_path):
+                assert proc.poll() is None, err_path.read_text()
+                assert time.monotonic() < deadline, "not compiling after 120 s"
+                time.sleep(0.05)
+            time.sleep(after_ready_s)
+            assert proc.poll() is None, err_path.read_text()
+            sent = time.monotonic()
+            proc.send_signal(signum)
+            proc.wait(timeout=60)
+            answered = time.monotonic() - sent
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    return proc.returncode, err_path.read_text().strip().splitlines(), answered
+
+
+@pytest.mark.parametrize("signum, after_notice_s", [(signal.SIGINT, 0.0), (signal.SIGTERM, 1.5),
+                                                    (signal.SIGHUP, 4.0)])
+def test_a_signal_while_kernels_compile_on_a_cold_cache_exits_cleanly(tmp_path, signum, after_notice_s):
+    """A signal while the kernels compile (an empty cache, --first-run compile)
+    ends the process with the signal's code and its one line, and stops the
+    compile (it runs in a child process, `background_compile.run`, so the
+    command never has LLVM inside it: issue 20 saw SIGSEGV and SIGABRT when it did)."""
+    scene = tmp_path / "slow.toml"
+    scene.write_text(_SLOW_SCENE)
+    (tmp_path / "out.png").write_bytes(b"the previous image")
+    code, lines, answered = _signal_mid_compile(
+        tmp_path, ["render", "slow.toml", "-o", "out.png", "--first-run", "compile"], signum, after_notice_s)
+    name = signal.Signals(signum).name
+    assert code == 128 + signum, lines
+    assert lines[-1] == f"rasterizer: interrupted by {name}; no output was written"
+    assert answered < 1.0, f"took {answered:.2f} s to answer {name}"
+    assert (tmp_path / "out.png").read_bytes() == b"the previous image"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["numba-cache", "out.png", "slow.toml", "stderr.txt"]
+    assert _compiler_gone(tmp_path)
+
+
+def test_sigterm_while_warmup_compiles_exits_at_once(tmp_path):
+    code, lines, answered = _signal_mid_compile(tmp_path, ["warmup"], signal.SIGTERM, 0.5, ready=_cached_one)
+    assert code == 143, lines
+    assert lines[-1] == "rasterizer: interrupted by SIGTERM; the kernels compiled so far are cached"
+    assert answered < 1.0, f"took {answered:.2f} s to answer SIGTERM"
+    assert _compiler_gone(tmp_path)
 
 
 def test_an_unwritable_output_fails_before_the_render(tmp_path):

@@ -25,9 +25,46 @@ def test_warmup_command_warms_every_plan_the_front_end_and_the_encode(monkeypatc
     monkeypatch.setattr(warmup, "warm_front_end", lambda: calls.append("front end") or 0.0)
     monkeypatch.setattr(warmup, "warm_encode", lambda: calls.append("encode") or 0.0)
     monkeypatch.setattr(warmup, "warm_up", lambda m, s, v, fused, precision: calls.append((m, s, fused, precision)))
+    # The command compiles in a child process (`background_compile.run`); here the
+    # child's job runs in this process, so the stand-ins above see its calls.
+    from rasterizer import background_compile
+
+    jobs = []
+
+    def run_here(spec, progress=None):
+        jobs.append(spec)
+        warmup.warm_all(progress)
+        return 0
+
+    monkeypatch.setattr(background_compile, "run", run_here)
     assert cli.main(["warmup", "-q"]) == cli.EX_OK
+    assert jobs == [{"kind": "all"}]
     assert calls[0] == "front end" and calls[-1] == "encode"
     assert calls[1:-1] == warmup.every_plan()
+
+
+def test_the_warmup_child_warms_every_kernel_and_says_its_progress(monkeypatch, tmp_path, capsys):
+    import pickle
+
+    from rasterizer import background_compile
+
+    monkeypatch.setattr(background_compile, "lock_path", lambda: tmp_path / "compile.lock")
+    steps = []
+
+    def warm_all(progress=None):
+        for i, name in enumerate(("front end", "zbuffer phong", "done")):
+            progress(name, i, 2)
+            steps.append(name)
+        return 1.5
+
+    monkeypatch.setattr(warmup, "warm_all", warm_all)
+    job = tmp_path / "job.pickle"
+    job.write_bytes(pickle.dumps({"kind": "all"}))
+    assert background_compile.compile_job(str(job), wait=True) == 0
+    assert steps == ["front end", "zbuffer phong", "done"] and not job.exists()
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == ['{"progress": ["front end", 0, 2]}', '{"progress": ["zbuffer phong", 1, 2]}',
+                     '{"progress": ["done", 2, 2]}', '{"compiled": 1.5}']
 
 
 def test_compile_notice_fires_once_on_a_slow_load_and_never_on_a_fast_one():
