@@ -172,9 +172,11 @@ def _shares(light: dict, objects, visibility: str, **kw):
 def test_rasterized_soft_shadow_agrees_with_shadow_rays():
     """A sphere over a plane under a 1.5 x 1 rectangle, 16 samples, the
     default 512^2 map per sample: the shadow share differs from the ray
-    cast's by 0.004 on average over the floor, by at most three samples'
-    shares anywhere (a pixel on three samples' outlines at once), and by
-    more than 1.5 samples' share on under 5% of the penumbra."""
+    cast's by under 0.001 on average over the floor (measured 0.00033), by
+    under 1.5 samples' shares anywhere (0.076: a pixel on a sample's
+    outline, where the tessellated sphere's edge and the map's texels move
+    it), and by more than one sample's share on under 2% of the penumbra
+    (0.9%)."""
     n = 16
     light = {**RECT, "samples": n}
     ras, floor = _shares(light, [BALL], "zbuffer", size=101, pixel=0.04, floor=8.0)
@@ -183,9 +185,9 @@ def test_rasterized_soft_shadow_agrees_with_shadow_rays():
     diff = np.abs(ras - ray)[both]
     penumbra = both & (ray > 0.01) & (ray < 0.99)
     assert penumbra.sum() > 1500 and (both & (ray < 1e-3)).sum() > 20  # not vacuous: an umbra and a penumbra
-    assert diff.mean() < 0.004, diff.mean()
-    assert diff.max() < 3.0 / n, diff.max()
-    assert (np.abs(ras - ray)[penumbra] > 1.5 / n).sum() < 0.05 * penumbra.sum()
+    assert diff.mean() < 0.001, diff.mean()
+    assert diff.max() < 1.5 / n, diff.max()
+    assert (np.abs(ras - ray)[penumbra] > 1.0 / n).sum() < 0.02 * penumbra.sum()
 
 
 @pytest.mark.parametrize("visibility", ["raycast", "zbuffer"])
@@ -259,3 +261,33 @@ def test_same_bytes_at_one_and_two_threads(visibility):
     finally:
         numba.set_num_threads(before)
     assert images[0] == images[1]
+
+
+def test_sample_maps_cover_only_where_shadows_can_fall():
+    """A sample's map holds where the ball and the floor meet in its view (the
+    ball's cone), not the floor's wide cone: a narrower map, every ball vertex
+    inside it; a non-convex mesh alone keeps its own cone (it may shadow itself)."""
+    from rasterizer.geometry.transforms import view_from_world
+    from rasterizer.pack import pack_scene
+    from rasterizer.passes.light_depth_pass import _fitted, object_vertex_groups
+
+    s = scene_from_dict(_looking_down({**RECT, "samples": 1}, [BALL], shadows=True, floor=8.0))
+    packed = pack_scene(s)
+    light = s.lights[0]
+    groups = object_vertex_groups(s, packed)
+    assert [convex for _, convex in groups] == [True, True]
+    every = _fitted(light.position, light.direction, packed.positions)
+    fitted = _fitted(light.position, light.direction, packed.positions, groups)
+    assert fitted.fov < every.fov / 3, (fitted.fov, every.fov)
+    ball = packed.positions[groups[1][0]]
+    q = ball @ view_from_world(fitted)[:3, :3].T + view_from_world(fitted)[:3, 3]
+    half = np.tan(np.radians(fitted.fov) / 2)
+    assert np.all(-q[:, 2] > 0) and np.all(np.abs(q[:, :2]) <= half * -q[:, 2:3])
+    high = {**RECT, "samples": 1, "position": [0.3, 6.0, 0.2]}  # above the teapot (3.15 tall)
+    teapot = scene_from_dict(_looking_down(high, [{"mesh": "teapot", "level": 2}], shadows=True, floor=8.0))
+    tp = pack_scene(teapot)
+    (_, floor_convex), (pot_ids, pot_convex) = object_vertex_groups(teapot, tp)
+    assert floor_convex and not pot_convex
+    light = teapot.lights[0]
+    alone = _fitted(light.position, light.direction, tp.positions, [(pot_ids, False)])
+    assert 0 < alone.fov < 2 * 80.0

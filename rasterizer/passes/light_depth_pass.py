@@ -21,13 +21,12 @@ Which view, per light:
                that holds their projection, and their depth range), so
                every surface the camera can see is inside the map;
   area sample  (each of an area light's sample points, `scene.area_lights`)
-               one perspective view toward the centre of the bounds of the
-               packed vertices in front of the emitter (the only ones it
-               lights; along the normal when that centre is more than 60
-               degrees off it) whose square field of view holds them all, at
-               most 2 AREA_MAX_HALF_ANGLE: a vertex farther off the axis
-               than that is unshadowed by this sample (along the normal, its
-               light there is weighted by cos(theta_e) < cos(80) = 0.17).
+               one perspective view holding the directions in which a point
+               in front of the emitter can be shadowed (`_fitted`: where two
+               objects' direction cones meet, and non-convex objects' own
+               cones), at most 2 AREA_MAX_HALF_ANGLE wide: beyond that a point
+               is unshadowed by this sample (along the normal, its light
+               there is weighted by cos(theta_e) < cos(80) = 0.17).
                Seed 001 ("Shadows"): the N samples' hard shadows average to
                the umbra and penumbra.
 The perspective views' clip planes hold every vertex (far: the farthest
@@ -101,9 +100,10 @@ def run(frame) -> None:
     start = time.perf_counter()
     packed = frame.packed
     out, stats = [], []
+    groups = object_vertex_groups(frame.scene, packed) if any(sp.area for sp in render_plan.shadows) else None
     for sp in render_plan.shadows:
         light = frame.scene.lights[sp.light]
-        cameras = light_cameras(light, sp.projection, sp.size, packed.positions)
+        cameras = light_cameras(light, sp.projection, sp.size, packed.positions, groups)
         maps = np.empty((len(cameras), sp.size, sp.size))
         rasterized = 0
         for k, camera in enumerate(cameras):
@@ -168,10 +168,10 @@ def _perspective(position, direction, up, fov: float, positions: np.ndarray) -> 
                   fov=fov, near=far / NEAR_RATIO, far=far)
 
 
-def light_cameras(light: Light, projection: str, size: int, positions: np.ndarray) -> list[Camera]:
+def light_cameras(light: Light, projection: str, size: int, positions: np.ndarray, groups=None) -> list[Camera]:
     """The cameras of a light's shadow views (see the module doc)."""
     if light.area_light is not None:
-        return [_fitted(light.position, light.direction, positions)]
+        return [_fitted(light.position, light.direction, positions, groups)]
     if projection == "cube":
         return [_perspective(light.position, d, up, 90.0, positions) for d, up in CUBE_FACES]
     direction = np.asarray(light.direction, dtype=np.float64)
@@ -181,28 +181,84 @@ def light_cameras(light: Light, projection: str, size: int, positions: np.ndarra
     return [_orthographic(direction, up, size, positions)]
 
 
-def _fitted(position, direction, positions: np.ndarray) -> Camera:
-    """An area sample's view: the narrowest square field of view (plus
-    SPOT_FOV_MARGIN, at most 2 AREA_MAX_HALF_ANGLE) holding every vertex in
-    front of the emitter's plane (normal `direction`), looking at the centre
-    of their bounds (the normal when that is not well in front), so a
-    tilted emitter spends no texels on the empty side of its normal."""
+#: Primitives that are convex: one cannot shadow itself where it faces the light (a line from
+#: the light meets it in one front-facing point), so its own directions need no map.
+CONVEX_PRIMITIVES = ("sphere", "uv-sphere", "cube", "plane")
+
+
+def object_vertex_groups(scene, packed) -> list[tuple[np.ndarray, bool]]:
+    """(packed vertex ids, convex) of each scene object with vertices."""
+    vertex_object = np.full(len(packed.positions), -1, dtype=np.int64)
+    triangle_object = packed.face_object[packed.triangle_face]
+    for k in range(3):
+        vertex_object[packed.triangles[:, k]] = triangle_object
+    order = np.argsort(vertex_object, kind="stable")
+    bounds = np.searchsorted(vertex_object[order], np.arange(len(scene.objects) + 1))
+    groups = []
+    for i, obj in enumerate(scene.objects):
+        ids = order[bounds[i]:bounds[i + 1]]
+        if len(ids):
+            spec = obj.mesh
+            groups.append((ids, spec.kind == "primitive" and spec.primitive in CONVEX_PRIMITIVES))
+    return groups
+
+
+def _cone(directions: np.ndarray, axis: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """(unit axis, half-angle) of a cone holding the unit `directions`: toward the centre of
+    their bounds (or `axis`), half-angle their largest angle from it."""
+    if axis is None:
+        centre = 0.5 * (directions.min(axis=0) + directions.max(axis=0))
+        axis = centre / max(float(np.sqrt(centre @ centre)), 1e-300)
+    return axis, float(np.arccos(np.clip(directions @ axis, -1.0, 1.0)).max())
+
+
+def _fitted(position, direction, positions: np.ndarray, groups=None) -> Camera:
+    """An area sample's view: a square field of view (plus SPOT_FOV_MARGIN, at most
+    2 AREA_MAX_HALF_ANGLE) holding the directions, from the sample, in which a lit point can
+    be shadowed, in front of the emitter's plane (normal `direction`; nothing behind it is lit,
+    and a segment from the sample to a point in front stays in front).
+
+    A point P is shadowed when a surface Q lies between it and the sample, so P's direction is
+    Q's: both objects' direction cones hold it. So the map covers, per object (`groups`: its
+    vertex ids and whether it is convex), the cone of its front vertices when it is not convex
+    (it may shadow itself), and where two objects' cones meet, the smaller of the two (which
+    holds their common part). A floor under a teapot needs only the teapot's cone, not the
+    floor's wide one: the map's texels go where shadows can fall. A cone is held by its
+    vertices' directions (a triangle's farthest direction from an axis is at a corner); an
+    object reaching behind the emitter's plane is given the widest cone. Without `groups`:
+    every vertex in front as one object."""
     p = np.asarray(position, dtype=np.float64)
     normal = np.asarray(direction, dtype=np.float64)
-    rel = positions - p
-    front = rel[rel @ normal > 0.0]
     cap = math.radians(AREA_MAX_HALF_ANGLE)
-    axis = normal
-    if len(front):
-        centre = 0.5 * (front.min(axis=0) + front.max(axis=0))
-        length = float(np.sqrt(centre @ centre))
-        if length > 0.0 and centre @ normal > 0.5 * length:  # within 60 degrees of the normal
-            axis = centre / length
-        along = front @ axis
-        lateral = np.sqrt(np.maximum((front * front).sum(axis=1) - along * along, 0.0))
-        half = float(np.arctan2(lateral, along).max())
+    if groups is None:
+        groups = [(np.arange(len(positions)), False)]
+    cones = []  # (axis, half, convex, unit directions of its front vertices or None when it straddles)
+    for ids, convex in groups:
+        rel = positions[ids] - p
+        ahead = rel @ normal > 0.0
+        if not ahead.any():
+            continue  # wholly behind the emitter: neither lit nor in the way
+        d = rel[ahead] / np.sqrt((rel[ahead] ** 2).sum(axis=1))[:, None]
+        if ahead.all():
+            axis, half = _cone(d)
+            cones.append((axis, half, convex, d))
+        else:
+            cones.append((normal, 0.5 * math.pi, convex, None))
+    needed = {k for k, c in enumerate(cones) if not c[2]}
+    for a in range(len(cones)):
+        for b in range(a + 1, len(cones)):
+            (xa, ha, _, _), (xb, hb, _, _) = cones[a], cones[b]
+            if math.acos(max(-1.0, min(1.0, float(xa @ xb)))) <= ha + hb:
+                needed.add(a if ha <= hb else b)
+    if not needed and cones:
+        needed = {min(range(len(cones)), key=lambda k: cones[k][1])}  # nothing can be shadowed: any map
+    chosen = [cones[k] for k in sorted(needed)]
+    if not chosen or any(c[3] is None for c in chosen):
+        axis, half = normal, cap
     else:
-        half = cap
+        axis, half = _cone(np.concatenate([c[3] for c in chosen]))
+        if axis @ normal < 0.5:  # more than 60 degrees off the normal: look along the normal
+            axis, half = _cone(np.concatenate([c[3] for c in chosen]), normal)
     fov = min(2.0 * math.degrees(min(half, cap)) + SPOT_FOV_MARGIN, 2.0 * AREA_MAX_HALF_ANGLE)
     return _perspective(p, axis, _up_for(axis), fov, positions)
 
