@@ -150,6 +150,8 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
         for kernel in VISIBILITY_PASSES[method].kernels(mode, variant, fused, precision):
             kernel.load()
     _done.add(key)
+    if variant & TEXTURE:
+        _done.add(key[:-1] + (False,))  # the textured kernel set includes the untextured one
     return time.perf_counter() - start
 
 
@@ -227,7 +229,8 @@ def warm_all(progress=None) -> float:
     for i, (method, mode, fused, precision) in enumerate(plans, start=1):
         if progress:
             progress(f"{method} {mode}{' fused' if fused else ''} {precision}", i, total)
-        warm_up(method, mode, ALL, fused=fused, precision=precision)
+        # With the TEXTURE bit: the textured scenes' kernels too (a superset of the others).
+        warm_up(method, mode, ALL | TEXTURE, fused=fused, precision=precision)
     if progress:
         progress("8-bit encode", total - 1, total)
     warm_encode()
