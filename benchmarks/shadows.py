@@ -2,6 +2,7 @@
 spot at 1920x1080 with a 2048^2 shadow map, with and without the shadows.
 
     python -m benchmarks.shadows [--frames N] [--quick]
+    python -m benchmarks.shadows --area 1 4 16 [--frames N] [--quick]
 
 The scene is built the way users build it (`scene_from_dict`: a UV sphere of
 about 100k triangles standing on a floor plane, one spotlight from above,
@@ -25,6 +26,13 @@ the visibility stage alone (the stricter reading).
 Writes the "Shadows" section of docs/performance.md (replacing it, the rest
 of the page untouched; `benchmarks.performance` carries it over when it
 regenerates the page).
+
+`--area N ...`: soft shadows instead (issue 19, item 2; seed 001,
+"Shadows"): the spot becomes a 1 x 1 rectangular area light at its place,
+facing its way, of N samples, with and without `shadows`; each sample
+renders one 512^2 map (the area light's default), so the shadow stage is N
+light passes and the shade stage N lookups per pixel. Writes the
+"Area-light shadows" section.
 """
 
 from __future__ import annotations
@@ -43,6 +51,7 @@ from benchmarks.scenes import MATERIAL, uv_sphere_params
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTION = "## Shadows"
+AREA_SECTION = "## Area-light shadows"
 TRIANGLES = 100_000
 
 
@@ -67,9 +76,23 @@ def scene_dict(shadows: bool, width: int, height: int, map_size: int, triangles:
     }
 
 
-def measure(frames: int, width: int, height: int, map_size: int, triangles: int = TRIANGLES) -> dict:
-    scenes = {s: rz.scene_from_dict(scene_dict(s, width, height, map_size, triangles),
-                                    source=f"benchmarks.shadows shadows={s}") for s in (False, True)}
+def area_scene_dict(shadows: bool, width: int, height: int, samples: int, triangles: int = TRIANGLES) -> dict:
+    """`scene_dict` with its spot replaced by a 1 x 1 area light of `samples` samples at its place."""
+    d = scene_dict(shadows, width, height, 1024, triangles)
+    spot = d["lights"][0]
+    d["lights"] = [{"type": "area", "position": spot["position"], "normal": spot["direction"], "size": [1.0, 1.0],
+                    "samples": samples, "color": spot["color"], "intensity": 25.0, "shadows": shadows}]
+    return d
+
+
+def measure(frames: int, width: int, height: int, map_size: int, triangles: int = TRIANGLES,
+            area_samples: int | None = None) -> dict:
+    def build(s):
+        if area_samples is not None:
+            return area_scene_dict(s, width, height, area_samples, triangles)
+        return scene_dict(s, width, height, map_size, triangles)
+
+    scenes = {s: rz.scene_from_dict(build(s), source=f"benchmarks.shadows shadows={s}") for s in (False, True)}
     wall = {False: [], True: []}
     stats = {False: [], True: []}
     compile_s = {}
@@ -151,10 +174,35 @@ stage (one projection and one tap per shaded pixel, `shading/shadow_lookup.py`).
 """
 
 
-def write_section(path: Path, text: str) -> None:
-    """Replace the page's "Shadows" section (up to the next "## " heading) or append it."""
+def area_section(ms: dict, cmd: str, width: int, height: int, load: tuple) -> str:
+    f = lambda v: f"{v:.1f}"  # noqa: E731
+    rows = [[str(n), f"{width}x{height}", f"{n} x 512^2", f(m["without_ms"]), f(m["with_ms"]), f(m["added_ms"]),
+             f(m["shadow_maps_ms"]), f(m["shadow_maps_ms"] / n), f(m["shade_without_ms"]), f(m["shade_with_ms"])]
+            for n, m in ms.items()]
+    any_m = next(iter(ms.values()))
+    return f"""{AREA_SECTION}
+
+Measured by `{cmd}` on {machine_line()}; load average {load[0]:.2f} at start, {load[1]:.2f} at end.
+Soft shadows (issue 19, item 2): the "Shadows" scene above ({any_m['triangles']} triangles) with its
+spot replaced by a 1 x 1 rectangular area light at its place and facing its way, N samples; each
+sample is a spot light of the light table and, with `shadows = true`, one 512^2 shadow map (the area
+light's default `shadow_map_size`). Wall time of `rasterizer.render(scene)`, medians of
+{any_m['frames']} frames each configuration after a warm-up frame, the two alternating, compile excluded.
+
+{markdown_table(["samples", "image", "maps", "frame without shadows ms", "frame with shadows ms", "added ms",
+                 "shadow_maps ms", "per sample ms", "shade without ms", "shade with ms"], rows)}
+
+The cost is linear in N: the shadow stage is N light passes (each the front end of every triangle
+and a 512^2 z-buffer fill, so a 100k-triangle scene pays its front end N times), and the shade stage
+lights N spots with one map lookup each per pixel (without shadows the N spots cost the shade stage
+alone). `rasterizer plan` prints an area light's total texels and passes before rendering.
+"""
+
+
+def write_section(path: Path, text: str, section_title: str = SECTION) -> None:
+    """Replace the page's section `section_title` (up to the next "## " heading) or append it."""
     page = path.read_text() if path.exists() else ""
-    start = page.find("\n" + SECTION + "\n")
+    start = page.find("\n" + section_title + "\n")
     if start < 0:
         page = page.rstrip("\n") + "\n\n" + text
     else:
@@ -168,10 +216,26 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=9)
     ap.add_argument("--quick", action="store_true", help="small image and map (a smoke run; writes nothing)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "performance.md")
+    ap.add_argument("--area", type=int, nargs="+", metavar="N",
+                    help="soft shadows: an area light of N samples in place of the spot (several N: one row each)")
     args = ap.parse_args(argv)
     width, height, map_size = (320, 180, 256) if args.quick else (1920, 1080, 2048)
     frames = 3 if args.quick else args.frames
     load0 = os.getloadavg()[0]
+    if args.area:
+        ms = {n: measure(frames, width, height, map_size, 10_000 if args.quick else TRIANGLES, area_samples=n)
+              for n in args.area}
+        load1 = os.getloadavg()[0]
+        for n, m in ms.items():
+            print(f"samples {n}: without {m['without_ms']:.1f} ms, with {m['with_ms']:.1f} ms, shadow maps "
+                  f"{m['shadow_maps_ms']:.1f} ms, shade {m['shade_without_ms']:.1f} / {m['shade_with_ms']:.1f} ms")
+        if args.quick:
+            return
+        cmd = "python -m benchmarks.shadows --area " + " ".join(map(str, args.area)) + \
+            (f" --frames {args.frames}" if args.frames != 9 else "")
+        write_section(args.out, area_section(ms, cmd, width, height, (load0, load1)), AREA_SECTION)
+        print(f"wrote {args.out}")
+        return
     m = measure(frames, width, height, map_size, 10_000 if args.quick else TRIANGLES)
     load1 = os.getloadavg()[0]
     for k in ("without_ms", "with_ms", "added_ms", "shadow_maps_ms", "front_end_ms", "visibility_ms",

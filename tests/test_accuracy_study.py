@@ -129,3 +129,16 @@ def test_pcf_rows_sweep_the_filter_radius(study):
     assert not np.array_equal(images[0], images[-1])  # the filter changes the shadow's edge
     assert all(f"map{acc.SHADOW_BASE_MAP_QUICK} pcf={k}" in rows[str(k)]["settings"] for k in acc.SHADOW_PCF)
     assert all(r["rmse"] < rmse(study, "shadow_map", "off") for r in rows.values())
+
+
+def test_area_sample_rows_converge_to_the_ray_cast_area_light():
+    """The area_samples knob (issue 19, item 2): its truth is the ray cast under
+    the same area light with AREA_REF_SAMPLES samples; one sample (a hard
+    shadow) is farther from it than the most samples swept."""
+    st = acc.Study()
+    acc.run_study(["spheres"], ["area_samples"], quick=True, size=SIZE, repeats=1, ref_samples=1, study=st)
+    rows = {r["value"]: r for r in st.rows}
+    assert sorted(rows, key=int) == [str(n) for n in acc.AREA_SAMPLES_QUICK]
+    assert rows["1"]["rmse"] > rows[str(acc.AREA_SAMPLES_QUICK[-1])]["rmse"]
+    assert all(f"area_samples={n}" in rows[str(n)]["settings"] for n in acc.AREA_SAMPLES_QUICK)
+    assert list(st.references) == [("spheres", f"blinn-phong+shadows+area{acc.AREA_REF_SAMPLES}")]

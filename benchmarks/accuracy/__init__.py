@@ -20,8 +20,11 @@ visibility path, shading precision (float64, float32), reflection model
 (each model against its own reference: the models differ in look, not in
 accuracy), backend, and hard shadows: shadow map size and PCF radius,
 against the ray cast with shadow rays (spheres only: the truth for shadows
-is the ray cast), and texture filtering (nearest, bilinear, trilinear with
-mipmaps) on the checker scene only, against its supersampled reference.
+is the ray cast), area-light samples (the point light as a rectangle of N
+samples with soft shadows, against the ray cast with 256 samples and a
+shadow ray each; spheres only), and texture filtering (nearest, bilinear,
+trilinear with mipmaps) on the checker scene only, against its supersampled
+reference.
 
 Every setting is measured by `result.stats["time"]["render"]` (the sum of
 the pipeline's stages, Numba compile excluded; the compile or cache load of
@@ -47,9 +50,9 @@ from benchmarks.accuracy.report import (
     DOCS, KNOB_TITLES, error_images, plot, table, write_csv, write_error_png, write_png, write_report,
 )
 from benchmarks.accuracy.study import (
-    BACKENDS, COVERAGES, CSV_COLUMNS, FULL_REF_SAMPLES, FULL_REPEATS, FULL_SIZE, KNOBS, MODELS, PARETO_KNOBS,
+    AREA_LIGHT_SIZE, AREA_REF_SAMPLES, AREA_SAMPLES, AREA_SAMPLES_QUICK, BACKENDS, COVERAGES, CSV_COLUMNS, FULL_REF_SAMPLES, FULL_REPEATS, FULL_SIZE, KNOBS, MODELS, PARETO_KNOBS,
     PRECISIONS, QUICK_REF_SAMPLES, QUICK_REPEATS, QUICK_SIZE, SAMPLES, SCENES, SHADINGS, SHADOW_BASE_MAP,
     SHADOW_BASE_MAP_QUICK, SHADOW_KNOBS, SHADOW_MAPS, SHADOW_MAPS_QUICK, SHADOW_PCF, VISIBILITIES, Config,
     Measured, Study, StudyScene, export, knob_settings, measure, run_study, spheres_scene, teapot_scene,
-    thread_check,
+    thread_check, with_area_light,
 )

@@ -69,6 +69,7 @@ KNOB_TITLES = {
     "visibility": "visibility path", "precision": "shading precision", "model": "reflection model (own reference)",
     "backend": "backend", "shadow_map": "shadow map texels per side (own reference: ray-cast shadows)",
     "pcf": "PCF radius in texels (own reference: ray-cast shadows)",
+    "area_samples": "area-light samples (own reference: ray cast, 256 samples, a shadow ray each)",
     "texture_filter": "texture filter (checker only: nearest, bilinear, trilinear mipmapping)",
 }
 MARKERS = {"shading": "o", "tessellation": ".", "supersampling": "s", "coverage": "D", "visibility": "^",

@@ -56,6 +56,14 @@ SHADOW_BASE_MAP_QUICK = 128  # a quick image is about 100 pixels wide
 TEXTURE_FILTERS = ("nearest", "bilinear", "trilinear")
 KNOBS = ("shading", "tessellation", "supersampling", "coverage", "visibility", "precision", "model", "backend",
          "shadow_map", "pcf", "texture_filter", "reference")
+#: Area-light samples (issue 19, item 2): the analytic scenes' point light becomes a rectangular
+#: area light at its place (`with_area_light`) casting soft shadows, N samples (each its own 512^2
+#: map); the truth is the ray cast with AREA_REF_SAMPLES samples and one shadow ray per sample.
+AREA_SAMPLES = (1, 4, 16, 64)
+AREA_SAMPLES_QUICK = (1, 4, 16)
+AREA_REF_SAMPLES = 256
+AREA_LIGHT_SIZE = (1.5, 1.5)
+KNOBS = KNOBS[:-1] + ("area_samples",) + KNOBS[-1:]  # before "reference"
 #: Knobs whose rows are measured against the shadowed truth (their own reference).
 SHADOW_KNOBS = ("shadow_map", "pcf")
 #: Knobs whose rows share one reference per scene and so enter the Pareto front.
@@ -179,6 +187,7 @@ class Config:
     shadows: bool = False  # the scene's lights cast shadows ([render] shadows)
     shadow_map: int = SHADOW_BASE_MAP
     pcf: int = 0
+    area_samples: int = 0  # > 0: the point light becomes an area light of this many samples
     texture_filter: str = "trilinear"  # every diffuse map's [materials.x] texture_filter
 
     def label(self, sc: StudyScene) -> str:
@@ -189,6 +198,10 @@ class Config:
         s += f" backend={self.backend} model={self.model} precision={self.precision}"
         if self.shadows:
             s += " shadows=ray" if self.visibility == "raycast" else f" shadows=map{self.shadow_map} pcf={self.pcf}"
+        if self.area_samples:
+            from rasterizer.scene.area_lights import AREA_SHADOW_MAP_SIZE
+
+            s += f" area_samples={self.area_samples} area_maps={AREA_SHADOW_MAP_SIZE}"
         if sc.textured:
             s += f" texture_filter={self.texture_filter}"
         return s
@@ -225,8 +238,27 @@ def with_shadows(scene_dict: dict, cfg: Config) -> dict:
             for n, m in scene_dict["materials"].items()}}
     if not cfg.shadows:
         return scene_dict
-    return {**scene_dict, "render": {**scene_dict["render"], "shadows": True, "shadow_map_size": cfg.shadow_map,
-                                     "shadow_pcf": cfg.pcf}}
+    return with_area_light({**scene_dict, "render": {**scene_dict["render"], "shadows": True,
+                                                     "shadow_map_size": cfg.shadow_map, "shadow_pcf": cfg.pcf}}, cfg)
+
+
+def with_area_light(scene_dict: dict, cfg: Config) -> dict:
+    """With `cfg.area_samples`, the scene's point lights as AREA_LIGHT_SIZE rectangles at their
+    places, facing the scene's origin, `cfg.area_samples` samples each, lighting about as they did
+    (radiance times area = the point's colour, the point's attenuation; the emitter's cosine is
+    about 1 toward the objects); else the scene unchanged."""
+    if not cfg.area_samples:
+        return scene_dict
+    w, h = AREA_LIGHT_SIZE
+    lights = []
+    for light in scene_dict["lights"]:
+        if light.get("type") == "point":
+            light = {"type": "area", "position": light["position"], "normal": [-x for x in light["position"]],
+                     "size": [w, h], "color": light.get("color", [1.0, 1.0, 1.0]),
+                     "intensity": light.get("intensity", 1.0) / (w * h), "samples": cfg.area_samples,
+                     "attenuation": light.get("attenuation", [1.0, 0.0, 0.0])}
+        lights.append(light)
+    return {**scene_dict, "lights": lights}
 
 
 def _render(scene_dict: dict, cfg: Config, width: int, height: int):
@@ -339,16 +371,21 @@ def knob_settings(sc: StudyScene, knob: str, base: Config, quick: bool) -> list[
         if not sc.textured:
             return []
         return [(f, "", r(base, texture_filter=f)) for f in TEXTURE_FILTERS]
+    if knob == "area_samples":
+        if not sc.analytic:
+            return []  # the truth is the ray cast's shadow rays: analytic scenes only
+        return [(str(n), "", r(base, shadows=True, area_samples=n))
+                for n in (AREA_SAMPLES_QUICK if quick else AREA_SAMPLES)]
     if knob == "reference":
         return [("self", "", None)]
     raise ValueError(f"unknown knob '{knob}'; use one of {', '.join(KNOBS)}")
 
 
 def _reference_config(sc: StudyScene, model: str, quick: bool, ref_samples: int,
-                      shadows: bool = False) -> tuple[Config, int]:
+                      shadows: bool = False, area_samples: int = 0) -> tuple[Config, int]:
     if sc.analytic:
         return Config(shading="phong", level=sc.base_level, samples=ref_samples, visibility="raycast",
-                      model=model, shadows=shadows), sc.base_level
+                      model=model, shadows=shadows, area_samples=area_samples), sc.base_level
     level = sc.ref_level_quick if quick else sc.ref_level
     return Config(shading="phong", level=level, samples=ref_samples, visibility="zbuffer", model=model), level
 
@@ -374,11 +411,12 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
         refs: dict[str, np.ndarray] = {}
         images: dict[Config, Measured] = {}
 
-        def reference(model: str, shadows: bool = False) -> np.ndarray:
-            # The shadowed truth (ray-cast shadow rays) is its own reference, keyed "MODEL+shadows".
-            key = model + ("+shadows" if shadows else "")
+        def reference(model: str, shadows: bool = False, area_samples: int = 0) -> np.ndarray:
+            # The shadowed truth (ray-cast shadow rays) is its own reference, keyed "MODEL+shadows"
+            # ("MODEL+shadows+areaN" under an area light of N samples).
+            key = model + ("+shadows" if shadows else "") + (f"+area{area_samples}" if area_samples else "")
             if key not in refs:
-                cfg, level = _reference_config(sc, model, quick, ref_samples, shadows)
+                cfg, level = _reference_config(sc, model, quick, ref_samples, shadows, area_samples)
                 t0 = time.perf_counter()
                 refs[key] = _render(sc.build(width, height, level, model), cfg, width, height).rgb
                 say(f"{sc.name}: reference ({key}) {time.perf_counter() - t0:.1f} s")
@@ -412,7 +450,8 @@ def run_study(scenes=None, knobs=None, quick: bool = False, size: tuple[int, int
                     m = measure(sc.build(width, height, level, base.model), rcfg, width, height, 1, warmup=False)
                     cfg = rcfg
                 else:
-                    truth = reference(cfg.model, knob in SHADOW_KNOBS)
+                    area = AREA_REF_SAMPLES if knob == "area_samples" else 0
+                    truth = reference(cfg.model, knob in SHADOW_KNOBS or area > 0, area)
                     m = timed[cfg]
                 from rasterizer.image.compare import image_errors
 
