@@ -138,6 +138,8 @@ def run(spec: dict, progress=None) -> int:
     {"kind": "all"} (every kernel, `warmup.warm_all`). `progress(name,
     done, total)` gets the child's progress. Returns the child's exit code
     (0: the kernels are in the cache)."""
+    if _stopped[0]:
+        raise Stopped()
     path = _write_job(spec)
     try:
         # Its own session: a Ctrl-C at the terminal reaches the command, which stops the child itself.
@@ -149,6 +151,8 @@ def run(spec: dict, progress=None) -> int:
         return -1
     _running.append(child)
     try:
+        if _stopped[0]:  # stopped between the check above and now: `stop_running` may have missed it
+            child.kill()
         for line in child.stdout:
             message = json.loads(line) if line.startswith("{") else {}
             if progress is not None and "progress" in message:

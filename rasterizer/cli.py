@@ -427,8 +427,13 @@ def cmd_check(args) -> int:
     scene = _load(args.scene, [], args.overrides, allow_outside=args.allow_outside, strict=args.strict)
     est, budget = _memory(scene, args)
     _print_view_warnings(scene)
+    # An area light is its samples (`scene.area_lights`): counted once, its samples said.
+    areas = {light.area_light for light in scene.lights if light.area_light is not None}
+    samples = sum(1 for light in scene.lights if light.area_light is not None)
+    lights = f"{len(scene.lights) - samples + len(areas)} lights" + (
+        f" ({len(areas)} area, as {samples} sample lights)" if areas else "")
     print(
-        f"{args.scene}: ok ({len(scene.objects)} objects, {len(scene.lights)} lights, "
+        f"{args.scene}: ok ({len(scene.objects)} objects, {lights}, "
         f"{len(scene.materials)} materials)"
     )
     print(_memory_line(est, budget))
@@ -540,9 +545,9 @@ def _in_worker(fn, *args, _detail: str = "no output was written", **kwargs):
             # imported that is not loaded already.
             gc.disable()
             compiler = sys.modules.get("rasterizer.background_compile")
-            if compiler is not None and compiler._running:
-                # A compile in its child process (`background_compile.run`): stop it, and
-                # the waiting worker ends on its own with `Stopped`.
+            if compiler is not None:
+                # A compile in its child process (`background_compile.run`), running or
+                # about to start: stop it, and the waiting worker ends on its own with `Stopped`.
                 compiler.stop_running()
                 worker.join(2.0)
             multiprocessing = sys.modules.get("multiprocessing")
