@@ -291,3 +291,12 @@ def test_sample_maps_cover_only_where_shadows_can_fall():
     light = teapot.lights[0]
     alone = _fitted(light.position, light.direction, tp.positions, [(pot_ids, False)])
     assert 0 < alone.fov < 2 * 80.0
+
+
+def test_check_counts_an_area_light_once(capsys):
+    from rasterizer.cli import main
+
+    path = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenes" / "teapot_area_light.toml"
+    assert main(["check", str(path)]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == f"{path}: ok (2 objects, 2 lights (1 area, as 16 sample lights), 2 materials)"
