@@ -327,18 +327,6 @@ def uses_abuffer(scene: Scene) -> bool:
     return False
 
 
-def shadow_map_views(scene: Scene) -> int:
-    """The shadow-map views a render of `scene` may fill: 1 or 6 per light
-    that casts shadows (`plan.shadow_projection`), counted before the plan
-    drops lights that reach nothing, so a bound."""
-    if not scene.objects:
-        return 0
-    from rasterizer.plan import shadow_projection
-
-    return sum(shadow_projection(light)[1] for light in scene.lights
-               if (scene.render.shadows if light.shadows is None else light.shadows))
-
-
 def shadow_map_texels(scene: Scene) -> tuple[int, int]:
     """(texels of every shadow map a render may fill, texels of the largest
     one): each casting light's views times its map's side squared (an area
