@@ -274,6 +274,8 @@ def vertex_color_bytes(scene: Scene) -> int:
 #: temporaries, the texture coordinates of its (up to 3) vertices in the mesh, the packed
 #: scene and the shading inputs, and the colour factors of 1 the texture multiplies.
 TEXTURE_TRIANGLE_BYTES = 512
+#: Cut-outs per screen triangle: its opacity map id and the texture coordinates at its corners.
+CUTOUT_TRIANGLE_BYTES = 8 + 3 * 2 * 8
 
 
 def texture_bytes(scene: Scene) -> int:
@@ -284,12 +286,15 @@ def texture_bytes(scene: Scene) -> int:
     used = {o.material for o in scene.objects} | {getattr(o, "back_material", None) for o in scene.objects}
     maps = {m.diffuse_map for name, m in scene.materials.items()
             if name in used and getattr(m, "diffuse_map", None) is not None}
-    if not maps:
+    # Opacity maps (cut-outs, `visibility.cutout`): one float32 per texel of the finest level.
+    opacity = {m.opacity_map for name, m in scene.materials.items()
+               if name in used and getattr(m, "opacity_map", None) is not None}
+    if not maps and not opacity:
         return 0
     from rasterizer.scene import textures as tx
 
     total = 0
-    for path in maps:
+    for path, bytes_of in [(p, tx.texture_bytes) for p in maps] + [(p, lambda w, h: 4 * w * h) for p in opacity]:
         try:
             from PIL import Image
 
@@ -297,8 +302,9 @@ def texture_bytes(scene: Scene) -> int:
                 width, height = img.size
         except Exception:  # reported by validation; a file changed since is the render's error
             continue
-        total += tx.texture_bytes(width, height)
-    return total + sum(triangle_count(o.mesh) for o in scene.objects) * TEXTURE_TRIANGLE_BYTES
+        total += bytes_of(width, height)
+    per_triangle = (TEXTURE_TRIANGLE_BYTES if maps else 0) + (CUTOUT_TRIANGLE_BYTES if opacity else 0)
+    return total + sum(triangle_count(o.mesh) for o in scene.objects) * per_triangle
 
 
 def _faces_triangles(faces) -> int:

@@ -400,6 +400,9 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
     elif translucent:
         names = ", ".join(m.name for m in materials if not is_opaque(m))
         visibility, reason = "abuffer", f"translucent material(s): {names}"
+    elif any(getattr(m, "opacity_map", None) is not None for m in materials):
+        names = ", ".join(m.name for m in materials if getattr(m, "opacity_map", None) is not None)
+        visibility, reason = "zbuffer", f"cut-out material(s): {names} (the z-buffer's fill discards their fragments)"
     else:
         if screen is None:
             from rasterizer.frontend.screen import scene_screen_triangles
@@ -443,9 +446,11 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         shading_precision=settings.shading_precision,
         shadows=shadows,
     )
-    if any(mp.maps for mp in mat_plans):
+    if any(getattr(m, "diffuse_map", None) is not None for m in materials):
         # An input, not a term (`shading.variants`): set whether or not the plan prunes.
         plan = dataclass_replace(plan, variant=plan.variant | vr.TEXTURE)
+    if any(getattr(m, "opacity_map", None) is not None for m in materials):
+        plan = dataclass_replace(plan, variant=plan.variant | vr.CUTOUT)
     return plan
 
 
@@ -558,11 +563,25 @@ def texture_warnings(scene: Scene) -> list[str]:
     warning per object whose material has a map but whose mesh has no
     texture coordinates (the map is read at (0, 0) all over it)."""
     out = []
-    mapped = [obj for obj in scene.objects
-              if getattr(scene.materials.get(obj.material), "diffuse_map", None) is not None]
-    if mapped and scene.render.visibility == "raycast":
+
+    def has_map(obj, field):
+        return getattr(scene.materials.get(obj.material), field, None) is not None
+
+    mapped = [obj for obj in scene.objects if has_map(obj, "diffuse_map") or has_map(obj, "opacity_map")]
+    if any(has_map(obj, "diffuse_map") for obj in mapped) and scene.render.visibility == "raycast":
         out.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
                    "texture coordinates): textured materials show their kd alone")
+    cut = sorted({obj.material for obj in mapped if has_map(obj, "opacity_map")})
+    if cut:
+        from rasterizer.shading.transparency import is_opaque
+
+        asked = scene.render.visibility
+        if asked == "auto" and any(not is_opaque(m) for name, m in scene.materials.items()
+                                   if name in {o.material for o in scene.objects}):
+            asked = "abuffer"
+        if asked in ("scanline", "abuffer", "raycast"):
+            out.append(f"cut-outs (opacity maps of {', '.join(map(repr, cut))}) are applied by the z-buffer only: "
+                       f'visibility "{asked}" draws those surfaces whole')
     for obj in mapped:
         mesh = obj.mesh
         if mesh.kind == "inline":
@@ -584,6 +603,10 @@ def texture_warnings(scene: Scene) -> list[str]:
 
 def _material_maps(m: Material) -> tuple[str, ...]:
     """What `MaterialPlan.maps` lists: each texture map of `m` with its file, filter and wrap."""
-    if getattr(m, "diffuse_map", None) is None:
-        return ()
-    return (f"diffuse {m.diffuse_map.name} ({m.texture_filter}, {m.texture_wrap})",)
+    out = []
+    if getattr(m, "diffuse_map", None) is not None:
+        out.append(f"diffuse {m.diffuse_map.name} ({m.texture_filter}, {m.texture_wrap})")
+    if getattr(m, "opacity_map", None) is not None:
+        filt = "nearest" if m.texture_filter == "nearest" else "bilinear"
+        out.append(f"opacity {m.opacity_map.name} (cut-out below {m.alpha_cutoff:g}; {filt}, {m.texture_wrap})")
+    return tuple(out)

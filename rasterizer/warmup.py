@@ -20,7 +20,7 @@ import contextlib
 import threading
 import time
 
-from rasterizer.shading.variants import ALL, TEXTURE
+from rasterizer.shading.variants import ALL, CUTOUT, TEXTURE
 
 _done: set = set()
 
@@ -135,6 +135,8 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     # The variant is a run-time argument of the shading kernels: one compile serves them all,
     # except that textures add kernels of their own (Gouraud's and flat shading's textured share).
     key = (method, mode, fused, precision, bool(variant & TEXTURE))
+    if variant & CUTOUT:
+        key += ("cut-out",)  # the z-buffer's fill with cut-outs (`visibility.cutout`) too
     if key in _done:
         return 0.0
     from rasterizer.passes.registry import VISIBILITY_PASSES
@@ -150,8 +152,10 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
         for kernel in VISIBILITY_PASSES[method].kernels(mode, variant, fused, precision):
             kernel.load()
     _done.add(key)
+    if variant & CUTOUT:
+        _done.add(key[:5])  # the cut-out kernel set includes the one without
     if variant & TEXTURE:
-        _done.add(key[:-1] + (False,))  # the textured kernel set includes the untextured one
+        _done.add(key[:4] + (False,))  # the textured kernel set includes the untextured one
     return time.perf_counter() - start
 
 
@@ -229,8 +233,9 @@ def warm_all(progress=None) -> float:
     for i, (method, mode, fused, precision) in enumerate(plans, start=1):
         if progress:
             progress(f"{method} {mode}{' fused' if fused else ''} {precision}", i, total)
-        # With the TEXTURE bit: the textured scenes' kernels too (a superset of the others).
-        warm_up(method, mode, ALL | TEXTURE, fused=fused, precision=precision)
+        # With the TEXTURE and CUTOUT bits: the textured and cut-out scenes' kernels too
+        # (a superset of the others).
+        warm_up(method, mode, ALL | TEXTURE | CUTOUT, fused=fused, precision=precision)
     if progress:
         progress("8-bit encode", total - 1, total)
     warm_encode()

@@ -27,8 +27,8 @@ Models 3-10 keep the local terms illum 2 has (and the transparency d gives);
 what they ask beyond that is named in a warning. Without `illum` a material
 is illum 2 (with Ks absent that is plain Lambert anyway).
 
-`map_Kd [options] file` is the diffuse colour map (docs/scene-format.md,
-"Textures"): the file resolves relative to the MTL file (`MtlData.map_lines`
+`map_Kd [options] file` is the diffuse colour map and `map_d [options] file`
+the opacity map of cut-outs (docs/scene-format.md, "Textures", "Cut-outs"): the file resolves relative to the MTL file (`MtlData.map_lines`
 keeps its line, so the OBJ import can name it when the image cannot be
 used). Of its options, `-clamp on` selects clamping (else repeat) and `-s u
 [v [w]]` and `-o u [v [w]]` scale and offset the texture coordinates (u' =
@@ -135,6 +135,8 @@ MAP_OPTIONS = {"-blendu": (1, 1), "-blendv": (1, 1), "-bm": (1, 1), "-boost": (1
                "-texres": (1, 1), "-type": (1, 1)}
 #: The options `map_Kd` honours; the rest are read past with a note.
 _USED_MAP_OPTIONS = ("-clamp", "-o", "-s")
+#: The texture maps applied, and the Material field each sets.
+_USED_MAPS = {"map_Kd": "diffuse_map", "map_d": "opacity_map"}
 
 
 def _map_statement(args: list[str], keyword: str) -> tuple[str, dict[str, list[str]]]:
@@ -281,17 +283,19 @@ def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
             f"{source}: material {excerpt(p.name)}: illum {illum} asks for {spec.dropped}, "
             f"which needs {spec.needs}; rendered without it"
         )
-    if "map_Kd" in v:
-        _diffuse_map(v["map_Kd"], source, p.name, kw, warnings)
+    # map_d first: where both give options, map_Kd's win (one set per material).
+    for keyword in ("map_d", "map_Kd"):
+        if keyword in v:
+            _texture_map(v[keyword], keyword, source, p.name, kw, warnings)
     return Material(name=p.name, **kw)  # type: ignore[arg-type]
 
 
-def _diffuse_map(statement, source: str, material: str, kw: dict, warnings: list[str]) -> None:
-    """`map_Kd`'s image (relative to the MTL file, not yet checked: the OBJ
+def _texture_map(statement, keyword: str, source: str, material: str, kw: dict, warnings: list[str]) -> None:
+    """`map_Kd`'s or `map_d`'s image (relative to the MTL file, not yet checked: the OBJ
     import checks and decodes it, `scene.obj_scene`) and its honoured options."""
     name, options, line = statement
     path = Path(name.replace("\\", "/"))
-    kw["diffuse_map"] = path if path.is_absolute() else Path(source).parent / path
+    kw[_USED_MAPS[keyword]] = path if path.is_absolute() else Path(source).parent / path
     clamp = options.get("-clamp")
     if clamp is not None:
         kw["texture_wrap"] = "clamp" if clamp[0].lower() == "on" else "repeat"
@@ -300,13 +304,13 @@ def _diffuse_map(statement, source: str, material: str, kw: dict, warnings: list
             try:
                 values = [float(x) for x in options[opt]]
             except ValueError:
-                warnings.append(f"{source}:{line}: material {excerpt(material)}: map_Kd {opt} "
+                warnings.append(f"{source}:{line}: material {excerpt(material)}: {keyword} {opt} "
                                 f"{_shown(' '.join(options[opt]))}: expected numbers; ignored")
                 continue
             u = values[0]
             v = values[1] if len(values) > 1 else default
             if not (math.isfinite(u) and math.isfinite(v)) or (opt == "-s" and 0.0 in (u, v)):
-                warnings.append(f"{source}:{line}: material {excerpt(material)}: map_Kd {opt} "
+                warnings.append(f"{source}:{line}: material {excerpt(material)}: {keyword} {opt} "
                                 f"{_shown(' '.join(options[opt]))}: expected finite numbers"
                                 f"{', not zero' if opt == '-s' else ''}; ignored")
                 continue
@@ -358,8 +362,8 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
                 current = _Pending(name, start)
                 pending.append(current)
                 continue
-            known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum", "map_Kd")
-            ignorable = keyword in _IGNORED or (keyword.startswith("map_") and keyword != "map_Kd")
+            known = keyword in _COLOURS or keyword in ("Ns", "d", "Tr", "Ni", "illum") or keyword in _USED_MAPS
+            ignorable = keyword in _IGNORED or (keyword.startswith("map_") and keyword not in _USED_MAPS)
             if not known and not ignorable:
                 raise _MtlError(f"unknown statement {excerpt(keyword)}", "unknown", excerpt(keyword))
             if current is None:
@@ -373,12 +377,12 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
                     ignore(f"{keyword} spectral", start, note or "")
                 else:
                     current.set(keyword, rgb)
-            elif keyword == "map_Kd":
+            elif keyword in _USED_MAPS:
                 name, options = _map_statement(args, keyword)
                 for opt in options:
                     if opt not in _USED_MAP_OPTIONS:
-                        ignore(f"map_Kd {opt}", start, "this texture option is not supported")
-                current.set("map_Kd", (name, options, start))
+                        ignore(f"{keyword} {opt}", start, "this texture option is not supported")
+                current.set(keyword, (name, options, start))
             elif keyword == "Ns":
                 if len(args) != 1:
                     raise _MtlError(f"Ns: expected 1 number, got {len(args)}")
@@ -424,9 +428,10 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
     materials = {p.name: _material(p, source, warnings) for p in pending}
     map_lines = {}
     for p in pending:
-        if "map_Kd" in p.values:
-            name, _, line = p.values["map_Kd"]
-            map_lines[(p.name, "map_Kd")] = (line, name)
+        for keyword in _USED_MAPS:
+            if keyword in p.values:
+                name, _, line = p.values[keyword]
+                map_lines[(p.name, keyword)] = (line, name)
     skipped = [skip.warning(source) for skip in tally.skips(PROBLEMS)]
     return MtlData(materials=materials, warnings=tuple(skipped + warnings), map_lines=map_lines)
 

@@ -281,19 +281,21 @@ class ObjImport:
         out: dict[str, Material] = {}
         failed: list[tuple[int, str]] = []
         for name, material in mtl.materials.items():
-            if material.diffuse_map is not None:
-                line, written = mtl.map_lines.get((name, "map_Kd"), (0, str(material.diffuse_map)))
-                shown = f"{mtl_path}:{line}: map_Kd {excerpt(written)}"
+            for keyword, field in (("map_Kd", "diffuse_map"), ("map_d", "opacity_map")):
+                image = getattr(material, field)
+                if image is None:
+                    continue
+                line, written = mtl.map_lines.get((name, keyword), (0, str(image)))
+                shown = f"{mtl_path}:{line}: {keyword} {excerpt(written)}"
                 try:
-                    resolved = checked_texture(material.diffuse_map, root=self.root, allow_outside=self.allow_outside,
-                                               shown=shown)
+                    resolved = checked_texture(image, root=self.root, allow_outside=self.allow_outside, shown=shown)
                 except TextureError as exc:
                     if strict:
                         self.err.add_line(f"{shown}: {exc.reason}")
-                    failed.append((line, f"map_Kd {excerpt(written)}: {exc.reason}"))
-                    material = dataclasses.replace(material, diffuse_map=None)
+                    failed.append((line, f"{keyword} {excerpt(written)}: {exc.reason}"))
+                    material = dataclasses.replace(material, **{field: None})
                 else:
-                    material = dataclasses.replace(material, diffuse_map=resolved)
+                    material = dataclasses.replace(material, **{field: resolved})
             out[name] = material
         if failed and strict:
             return None

@@ -175,6 +175,12 @@ class Material:
     texture_filter: str = "trilinear"  # one of scene.textures.FILTERS
     texture_scale: tuple[float, float] = (1.0, 1.0)
     texture_offset: tuple[float, float] = (0.0, 0.0)
+    # Cut-outs (docs/scene-format.md, "Cut-outs"; visibility.cutout): an opacity map (scene key
+    # `opacity_map`, MTL `map_d`), read with the same wrap, scale and offset; a fragment where
+    # its opacity (the image's alpha, or its luminance when it has no alpha) is below
+    # `alpha_cutoff` is discarded by the visibility pass, so what is behind shows through.
+    opacity_map: Path | None = None
+    alpha_cutoff: float = 0.5
 
 
 #: The material an object gets when it names none.

@@ -1,6 +1,7 @@
 """Texture images: the files a scene names, decoded once, and their mipmap pyramids.
 
-A material's `diffuse_map` (scene key, or MTL `map_Kd`) is an image file,
+A material's `diffuse_map` (scene key, or MTL `map_Kd`) or `opacity_map`
+(MTL `map_d`, read by `decode_opacity`: alpha or luminance) is an image file,
 PNG or JPEG (anything Pillow opens), read through the same gate as every
 file a scene names (`scene.files.checked_input`: inside the scene's tree
 unless allowed outside, a regular file, at most MAX_BYTES["texture"]), with
@@ -35,7 +36,7 @@ import numpy as np
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import InputRefused, checked_input
 
-__all__ = ["WRAPS", "FILTERS", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "checked_texture",
+__all__ = ["WRAPS", "FILTERS", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "decode_opacity", "checked_texture",
            "mip_pyramid", "texture_bytes"]
 
 #: How texture coordinates outside [0, 1] read the image (`texture_wrap`).
@@ -108,6 +109,42 @@ def decode_texture(path: Path, *, shown: str | None = None) -> np.ndarray:
     out[..., :3] = srgb_to_linear(rgba[..., :3] / 255.0)
     out[..., 3] = rgba[..., 3] / 255.0
     out = np.ascontiguousarray(out[::-1])  # row 0: the bottom row (v = 0)
+    out.flags.writeable = False
+    _CACHE[key] = out
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return out
+
+
+def decode_opacity(path, *, shown: str | None = None) -> np.ndarray:
+    """The opacity map at `path` (already through the file gate, and checked
+    by `checked_texture`) as a read-only (H, W) float32 array in [0, 1], row 0
+    the image's bottom row: its alpha channel when the image has one (a mode
+    with "A", or a palette or grey image with a transparent colour), else its
+    luminance (Pillow's "L", ITU-R 601 luma of the stored values: opacity is
+    data, so no sRGB decoding). Cached like `decode_texture`."""
+    path = Path(path)
+    shown = str(path) if shown is None else shown
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise TextureError(shown, f"cannot read: {exc.strerror or exc}") from None
+    key = ("opacity", str(path), st.st_size, st.st_mtime_ns)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            if "A" in img.getbands() or "transparency" in img.info:
+                values = np.asarray(img.convert("RGBA"), dtype=np.uint8)[..., 3]
+            else:
+                values = np.asarray(img.convert("L"), dtype=np.uint8)
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise TextureError(shown, f"not an image Pillow can decode ({type(exc).__name__}: {exc})") from None
+    out = np.ascontiguousarray((values / 255.0).astype(np.float32)[::-1])
     out.flags.writeable = False
     _CACHE[key] = out
     while len(_CACHE) > _CACHE_SIZE:

@@ -43,6 +43,7 @@ SHADOWS = 1 << 10  # some light casts shadows (`shading.shadow_lookup`)
 ALL = (1 << 11) - 1
 VERTEX_COLOR = 1 << 11  # kd times a per-point colour (not a term: outside ALL)
 TEXTURE = 1 << 12  # kd times a material's diffuse map at the point (an input: outside ALL)
+CUTOUT = 1 << 13  # some material's opacity map cuts fragments out (visibility.cutout; no shading kernel reads it)
 
 NAMES = {
     EMISSION: "emission",
@@ -58,6 +59,7 @@ NAMES = {
     SHADOWS: "shadows",
     VERTEX_COLOR: "vertex-colour",
     TEXTURE: "texture",
+    CUTOUT: "cut-out",
 }
 
 

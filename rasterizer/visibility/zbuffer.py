@@ -31,16 +31,18 @@ _mix3 = python_function(edges.mix3)
 CHUNK_CANDIDATES = 1 << 22
 
 
-def zbuffer(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
-    tri, depth, stats = zbuffer_visible(screen, backend)
+def zbuffer(screen: ScreenTriangles, backend: str = "numba", cutouts=None) -> Fragments:
+    tri, depth, stats = zbuffer_visible(screen, backend, cutouts)
     frags = resolve(screen, tri, backend, reuse=(tri, depth))
     frags.stats.update(stats)
     return frags
 
 
-def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba"):
+def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba", cutouts=None):
     """The fill alone: (screen-triangle id per pixel, -1 where empty; window
-    depth, inf where empty; stats), for a resolve or a fused resolve-and-shade."""
+    depth, inf where empty; stats), for a resolve or a fused resolve-and-shade.
+    `cutouts` (`visibility.cutout.Cutouts`, or None): fragments an opacity
+    map cuts out are discarded (by a fill kernel of its own)."""
     height, width = screen.height, screen.width
     if backend == "numba":
         from rasterizer.visibility import raster_kernels as raster
@@ -50,6 +52,13 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba"):
         depth = frame_buffers.empty((height, width), np.float64)  # the fill clears it band by band
         tri = frame_buffers.empty((height, width), np.int64)
         n_bands = (height + raster.ROWS_PER_BAND - 1) // raster.ROWS_PER_BAND
+        if cutouts is not None:
+            from rasterizer.visibility.cutout_kernels import zbuffer_fill_cutout
+
+            tests = int(zbuffer_fill_cutout(
+                screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, screen.inv_w, cutouts,
+                depth, tri, n_bands, raster.ROWS_PER_BAND).sum())
+            return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen)}
         tests = int(
             raster.zbuffer_fill(
                 screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, depth, tri,
@@ -59,7 +68,7 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba"):
     else:
         depth = np.full((height, width), DEPTH_EMPTY, dtype=np.float64)
         tri = np.full((height, width), NO_FACE, dtype=np.int64)
-        tests = _fill_numpy(screen, depth, tri)
+        tests = _fill_numpy(screen, depth, tri, cutouts)
     return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen)}
 
 
@@ -74,7 +83,7 @@ def pixel_edges(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row: np
     return e0, e1, e2
 
 
-def _fill_numpy(screen: ScreenTriangles, depth: np.ndarray, tri: np.ndarray) -> int:
+def _fill_numpy(screen: ScreenTriangles, depth: np.ndarray, tri: np.ndarray, cutouts=None) -> int:
     width = screen.width
     bbox = screen.bbox
     box_w = bbox[:, 1] - bbox[:, 0] + 1
@@ -95,6 +104,15 @@ def _fill_numpy(screen: ScreenTriangles, depth: np.ndarray, tri: np.ndarray) -> 
         tests += len(t)
         z = screen.z[t]
         d = _depth(e0, e1, e2, z[:, 0], z[:, 1], z[:, 2], screen.area[t])
+        if cutouts is not None:
+            # The cut-out test (`visibility.cutout`): what it discards never
+            # competes in depth, as in the Numba fill.
+            iw = screen.inv_w[t]
+            w0, w1, w2 = _weights(e0, e1, e2, iw[:, 0], iw[:, 1], iw[:, 2])
+            from rasterizer.visibility.cutout import kept_numpy
+
+            keep = kept_numpy(cutouts, t, w0, w1, w2)
+            t, d, pix = t[keep], d[keep], pix[keep]
         # Per pixel: nearest depth, then lowest triangle id (the earlier one).
         order = np.lexsort((t, d, pix))
         pix, d, t = pix[order], d[order], t[order]
@@ -169,6 +187,15 @@ def load_fill_kernel() -> None:
     from rasterizer.frontend.setup import tiny_screen
 
     zbuffer_visible(tiny_screen(), "numba")
+
+
+def load_cutout_fill_kernel() -> None:
+    """Compile (or load) the Numba z-buffer fill with cut-outs (scenes with opacity maps)."""
+    from rasterizer.frontend.setup import tiny_screen
+    from rasterizer.visibility.cutout import tiny_cutouts
+
+    screen = tiny_screen()
+    zbuffer_visible(screen, "numba", tiny_cutouts(len(screen)))
 
 
 def load_fragment_kernels() -> None:

@@ -43,6 +43,8 @@ MATERIAL_KEYS = (
     "texture_filter",
     "texture_scale",
     "texture_offset",
+    "opacity_map",
+    "alpha_cutoff",
 )
 
 #: With `color` alone, ka and kd default so that color = [1, 1, 1] gives
@@ -187,14 +189,23 @@ def _transparency(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> 
 
 
 def _textures(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
-    """`diffuse_map` (an image file, relative to the scene file, through the
+    """`diffuse_map` and `opacity_map` (image files, relative to the scene file, through the
     file gate and decoded now, so `check` reports a broken one) and the
     texture options `texture_wrap`, `texture_filter`, `texture_scale`,
-    `texture_offset` (docs/scene-format.md, "Textures")."""
+    `texture_offset`, and the cut-out threshold `alpha_cutoff` (docs/scene-format.md,
+    "Textures" and "Cut-outs")."""
     from rasterizer.scene.textures import FILTERS, WRAPS
 
     if "diffuse_map" in t:
         kw["diffuse_map"] = _texture_file(v, t["diffuse_map"], path + ("diffuse_map",))
+    if "opacity_map" in t:
+        kw["opacity_map"] = _texture_file(v, t["opacity_map"], path + ("opacity_map",))
+    if "alpha_cutoff" in t:
+        cutoff = t["alpha_cutoff"]
+        if not is_number(cutoff) or not 0.0 <= float(cutoff) <= 1.0:
+            v.fail(path + ("alpha_cutoff",), "a number in [0, 1] (opacity below it is cut out)", cutoff)
+        else:
+            kw["alpha_cutoff"] = float(cutoff)
     if "texture_wrap" in t:
         kw["texture_wrap"] = v.enum(t["texture_wrap"], path + ("texture_wrap",), WRAPS)
     if "texture_filter" in t:
