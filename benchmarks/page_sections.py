@@ -1,16 +1,16 @@
 """Sections of docs/performance.md that their own benchmarks write.
 
 `python -m benchmarks.performance` rewrites the page; the sections other
-benchmarks own ("## Shadows" by `benchmarks.shadows`, "## First run" by
-`benchmarks.first_run`) are carried over as they were, and each of those
-benchmarks replaces only its own section."""
+benchmarks own ("## Shadows" and "## Area-light shadows" by
+`benchmarks.shadows`, "## First run" by `benchmarks.first_run`) are carried
+over as they were, and each of those benchmarks replaces only its own section."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 #: Headings of the sections other benchmarks write, in page order.
-OWNED = ("## First run", "## Shadows")
+OWNED = ("## First run", "## Shadows", "## Area-light shadows")
 
 
 def section_of(page: str, heading: str) -> str | None:

@@ -47,6 +47,7 @@ import numpy as np
 
 import rasterizer as rz
 from benchmarks.common import machine_line, markdown_table
+from benchmarks.page_sections import replace_section
 from benchmarks.scenes import MATERIAL, uv_sphere_params
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -201,14 +202,7 @@ alone). `rasterizer plan` prints an area light's total texels and passes before 
 
 def write_section(path: Path, text: str, section_title: str = SECTION) -> None:
     """Replace the page's section `section_title` (up to the next "## " heading) or append it."""
-    page = path.read_text() if path.exists() else ""
-    start = page.find("\n" + section_title + "\n")
-    if start < 0:
-        page = page.rstrip("\n") + "\n\n" + text
-    else:
-        nxt = page.find("\n## ", start + 1)
-        page = page[:start + 1] + text + (page[nxt:] if nxt >= 0 else "")
-    path.write_text(page.rstrip("\n") + "\n")
+    replace_section(path, section_title, text)
 
 
 def main(argv=None):
