@@ -157,14 +157,45 @@ def test_a_scene_without_opacity_maps_runs_no_cut_out_kernel(tmp_path):
     assert "z-buffer fill with cut-outs" not in names
     names = [k.name for k in VISIBILITY_PASSES["zbuffer"].kernels("phong", plan.variant, True, "float64")]
     assert "z-buffer fill with cut-outs" in names and "z-buffer fill" not in names
+    names = [k.name for k in VISIBILITY_PASSES["abuffer"].kernels("phong", plan.variant, False, "float64")]
+    assert "A-buffer fill with cut-outs and compositing" in names
 
 
 def test_other_visibility_paths_warn_that_they_draw_the_surface_whole(tmp_path):
-    for visibility in ("scanline", "abuffer", "raycast"):
+    for visibility in ("scanline", "raycast"):
         scene = cutout_scene(tmp_path, {}, visibility=visibility)
         warnings = make_plan(scene).warnings
-        assert any("applied by the z-buffer only" in w and visibility in w for w in warnings), warnings
-    assert not any("z-buffer only" in w for w in make_plan(cutout_scene(tmp_path, {})).warnings)
+        assert any("applied by the z-buffer and the A-buffer only" in w and visibility in w for w in warnings)
+    for visibility in ("zbuffer", "abuffer", "auto"):
+        scene = cutout_scene(tmp_path, {}, visibility=visibility)
+        assert not any("A-buffer only" in w for w in make_plan(scene).warnings)
+
+
+def test_the_abuffer_with_one_sample_cuts_out_as_the_zbuffer_does(tmp_path):
+    for backend in ("numpy", "numba"):
+        z = rz.render(cutout_scene(tmp_path, {"texture_filter": "bilinear"}, visibility="zbuffer"), backend=backend)
+        a = rz.render(cutout_scene(tmp_path, {"texture_filter": "bilinear"}, visibility="abuffer"), backend=backend)
+        np.testing.assert_array_equal(a.face, z.face)
+        np.testing.assert_array_equal(a.rgb, z.rgb)
+        assert (a.rgb[..., 2] > 0.5).sum() > 100
+
+
+def test_abuffer_coverage_samples_cut_per_sample_and_backends_agree(tmp_path):
+    """4 x 4 coverage samples per pixel: the outline of the
+    hole gets partial coverage (mixed colours), and Numba = NumPy bit for bit."""
+    scene = cutout_scene(tmp_path, {"texture_filter": "bilinear"}, visibility="abuffer", coverage=4)
+    ref = rz.render(scene, backend="numpy")
+    fast = rz.render(scene, backend="numba")
+    np.testing.assert_array_equal(fast.rgb, ref.rgb)
+    np.testing.assert_array_equal(fast.face, ref.face)
+    red, blue = ref.rgb[..., 0], ref.rgb[..., 2]
+    want = analytic_front()
+    core = ~outline(want)
+    # Away from the outline: wholly the quad or wholly the backdrop.
+    assert np.allclose(red[core & want], 1.0) and np.allclose(blue[core & ~want], 1.0)
+    # On it: partial coverage, some of each.
+    mixed = (red > 0.05) & (red < 0.95) & (blue > 0.05)
+    assert mixed.sum() > 20 and not (mixed & core).any()
 
 
 def test_memory_estimate_counts_the_opacity_map(tmp_path):

@@ -11,6 +11,8 @@ import numpy as np
 
 from rasterizer.passes.base import Kernel, VisibilityPass
 from rasterizer.passes.inputs import frame_shading_inputs
+from rasterizer.passes.zbuffer_pass import frame_cutouts
+from rasterizer.shading.variants import CUTOUT
 
 
 class ABufferPass(VisibilityPass):
@@ -21,7 +23,11 @@ class ABufferPass(VisibilityPass):
         from rasterizer.shading.shade import load_fragment_kernels
         from rasterizer.visibility.abuffer import load_kernels
 
-        return (Kernel("A-buffer fill and compositing", load_kernels),
+        if variant & CUTOUT:
+            fill = Kernel("A-buffer fill with cut-outs and compositing", partial(load_kernels, True))
+        else:
+            fill = Kernel("A-buffer fill and compositing", load_kernels)
+        return (fill,
                 Kernel(f"{mode} shading of fragments", partial(load_fragment_kernels, mode, variant, precision)))
 
     def find_visible(self, frame) -> None:
@@ -31,7 +37,8 @@ class ABufferPass(VisibilityPass):
         packed, screen, settings = frame.packed, frame.screen, frame.settings
         opaque_material = np.array([is_opaque(m) for m in packed.materials])
         opaque = opaque_material[packed.triangle_material[screen.source]]
-        frame.visible = abuffer(screen, opaque, settings.layers, settings.coverage, settings.backend)
+        frame.visible = abuffer(screen, opaque, settings.layers, settings.coverage, settings.backend,
+                                frame_cutouts(frame))
         frame.pass_stats = dict(frame.visible.stats)
 
     def shade(self, frame) -> None:

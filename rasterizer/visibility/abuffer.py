@@ -20,6 +20,7 @@ per pixel and keeps the nearest, with no insertion logic at all.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -72,8 +73,10 @@ def empty_lists(height: int, width: int, layers: int, samples: int) -> FragmentL
 
 
 def abuffer(screen: ScreenTriangles, opaque: np.ndarray, layers: int = 8, samples: int = 1,
-            backend: str = "numba") -> FragmentLists:
-    """Fragment lists of screen triangles; `opaque[t]` per screen triangle."""
+            backend: str = "numba", cutouts=None) -> FragmentLists:
+    """Fragment lists of screen triangles; `opaque[t]` per screen triangle.
+    `cutouts` (`visibility.cutout.Cutouts`, or None): coverage samples an
+    opacity map cuts out are removed from their fragments (a kernel of its own)."""
     if samples not in COVERAGE_SAMPLES:
         raise ValueError(f"coverage samples per axis must be one of {COVERAGE_SAMPLES}")
     if layers < 1:
@@ -86,13 +89,20 @@ def abuffer(screen: ScreenTriangles, opaque: np.ndarray, layers: int = 8, sample
     if backend == "numba":
         from rasterizer.visibility import abuffer_kernels as k
 
-        k.abuffer_fill(
-            screen.x, screen.y, screen.z, screen.area, screen.bias, bbox, opaque, samples,
+        if cutouts is not None:
+            from rasterizer.visibility.cutout_kernels import abuffer_fill_cutout
+
+            fill = partial(abuffer_fill_cutout, screen.x, screen.y, screen.z, screen.area, screen.bias, bbox,
+                           screen.inv_w, cutouts)
+        else:
+            fill = partial(k.abuffer_fill, screen.x, screen.y, screen.z, screen.area, screen.bias, bbox)
+        fill(
+            opaque, samples,
             np.uint64(full), ROWS_PER_BAND, lists.cut_depth, lists.cut_tri, lists.depth, lists.tri,
             lists.mask, lists.count, lists.dropped,
         )
     else:
-        _fill_oracle(screen, opaque, lists, bbox)
+        _fill_oracle(screen, opaque, lists, bbox, cutouts)
     lists.stats.update(
         {
             "abuffer_layers": layers,
@@ -120,9 +130,10 @@ def coverage_bbox(screen: ScreenTriangles, samples: int) -> np.ndarray:
     return np.ascontiguousarray(bbox)
 
 
-def fragments_of(screen: ScreenTriangles, samples: int, bbox: np.ndarray):
+def fragments_of(screen: ScreenTriangles, samples: int, bbox: np.ndarray, cutouts=None):
     """Every (triangle, pixel) fragment with a non-empty coverage mask:
-    (t, col, row, mask, centre depth), in triangle order."""
+    (t, col, row, mask, centre depth), in triangle order; with `cutouts`,
+    the samples an opacity map cuts out are not covered."""
     ids = np.arange(len(screen))
     box_w = bbox[:, 1] - bbox[:, 0] + 1
     box_n = box_w * (bbox[:, 3] - bbox[:, 2] + 1)
@@ -139,11 +150,15 @@ def fragments_of(screen: ScreenTriangles, samples: int, bbox: np.ndarray):
         py = (row << SUBPIXEL_BITS) + sj * step + step // 2
         for si in range(samples):
             px = (col << SUBPIXEL_BITS) + si * step + step // 2
-            inside = (
-                (_edge(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py) + b[:, 0] >= 0)
-                & (_edge(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py) + b[:, 1] >= 0)
-                & (_edge(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py) + b[:, 2] >= 0)
-            )
+            s0 = _edge(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py)
+            s1 = _edge(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py)
+            s2 = _edge(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py)
+            inside = (s0 + b[:, 0] >= 0) & (s1 + b[:, 1] >= 0) & (s2 + b[:, 2] >= 0)
+            if cutouts is not None:
+                from rasterizer.visibility.cutout import cut_out_numpy
+
+                at = np.flatnonzero(inside)
+                inside[at] = ~cut_out_numpy(cutouts, screen.inv_w, t[at], s0[at], s1[at], s2[at])
             mask |= inside.astype(np.uint64) << np.uint64(bit)
             bit += 1
     keep = mask != 0
@@ -160,10 +175,10 @@ def fragments_of(screen: ScreenTriangles, samples: int, bbox: np.ndarray):
     return t, col, row, mask, d
 
 
-def _fill_oracle(screen: ScreenTriangles, opaque: np.ndarray, lists: FragmentLists, bbox) -> None:
+def _fill_oracle(screen: ScreenTriangles, opaque: np.ndarray, lists: FragmentLists, bbox, cutouts=None) -> None:
     """Collect every fragment, sort per pixel, cut at the nearest full opaque one, keep K."""
     height, width, layers = lists.tri.shape
-    t, col, row, mask, d = fragments_of(screen, lists.samples, bbox)
+    t, col, row, mask, d = fragments_of(screen, lists.samples, bbox, cutouts)
     pix = row * width + col
     order = np.lexsort((t, d, pix))
     t, pix, mask, d = t[order], pix[order], mask[order], d[order]
@@ -201,14 +216,19 @@ def _fill_oracle(screen: ScreenTriangles, opaque: np.ndarray, lists: FragmentLis
     lists.mask.reshape(-1)[flat] = mask[kept]
 
 
-def load_kernels() -> None:
+def load_kernels(cutouts: bool = False) -> None:
     """Compile (or load) the Numba A-buffer fill, for single and multi-sample
-    coverage masks, and its compositing."""
+    coverage masks, and its compositing (and the fill with cut-outs: `cutouts`)."""
     from rasterizer.frontend.setup import tiny_screen
     from rasterizer.visibility.abuffer_kernels import composite
 
     screen = tiny_screen()
     for samples in (1, 2):
         lists = abuffer(screen, np.array([False]), 2, samples, "numba")
+    if cutouts:
+        from rasterizer.visibility.cutout import tiny_cutouts
+
+        for samples in (1, 2):
+            abuffer(screen, np.array([False]), 2, samples, "numba", tiny_cutouts(len(screen)))
     composite(lists.count, lists.mask, np.zeros((2, 2, 2, 3)), np.zeros((2, 2, 2)), lists.cut_tri,
               np.zeros((2, 2, 3)), np.zeros(3), 4, np.empty((2, 2, 3)))

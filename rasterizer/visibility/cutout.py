@@ -36,8 +36,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rasterizer.conventions import SUBPIXEL_SCALE
 from rasterizer.jit import jit
-from rasterizer.visibility.edges import mix3, perspective_weights
+from rasterizer.visibility.edges import edge_function, mix3, perspective_weights
 
 #: How coordinates outside [0, 1] read a map (the order of scene.textures.WRAPS).
 WRAP_REPEAT, WRAP_CLAMP = 0, 1
@@ -108,6 +109,41 @@ def opacity_at(cut, k, u, v):
     return (a00 * (1.0 - ax) + a10 * ax) * (1.0 - ay) + (a01 * (1.0 - ax) + a11 * ax) * ay
 
 
+@jit
+def fragment_opacity(cut, inv_w, t, k, e0, e1, e2):
+    """Opacity of map k (screen triangle t's) at the point of t with edge
+    functions (e0, e1, e2): perspective weights, then the corner coordinates mixed."""
+    w0, w1, w2 = perspective_weights(e0, e1, e2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
+    cu = cut.corner_uv
+    u = mix3(w0, w1, w2, cu[t, 0, 0], cu[t, 1, 0], cu[t, 2, 0])
+    v = mix3(w0, w1, w2, cu[t, 0, 1], cu[t, 1, 1], cu[t, 2, 1])
+    return opacity_at(cut, k, u, v)
+
+
+@jit
+def cut_coverage(cut, inv_w, x0, y0, x1, y1, x2, y2, t, mask, col, row, n):
+    """Coverage mask `mask` of the n x n samples of pixel (col, row) (the
+    A-buffer's, `abuffer_kernels._coverage`) without the samples where
+    screen triangle t's opacity map is below its cutoff."""
+    k = cut.texture[t]
+    if k < 0:
+        return mask
+    step = SUBPIXEL_SCALE // n
+    bit = 0
+    for sj in range(n):
+        py = row * SUBPIXEL_SCALE + sj * step + step // 2
+        for si in range(n):
+            if (mask >> np.uint64(bit)) & np.uint64(1):
+                px = col * SUBPIXEL_SCALE + si * step + step // 2
+                e0 = edge_function(x1, y1, x2, y2, px, py)
+                e1 = edge_function(x2, y2, x0, y0, px, py)
+                e2 = edge_function(x0, y0, x1, y1, px, py)
+                if fragment_opacity(cut, inv_w, t, k, e0, e1, e2) < cut.cutoff[k]:
+                    mask &= ~(np.uint64(1) << np.uint64(bit))
+            bit += 1
+    return mask
+
+
 # -- building the tables (NumPy, once per frame) -------------------------------------------------
 
 
@@ -152,23 +188,20 @@ def screen_cutouts(materials, triangle_material: np.ndarray, triangles: np.ndarr
                    transform.reshape(-1, 4), cutoff, np.ascontiguousarray(np.concatenate(chunks), dtype=np.float32))
 
 
-def kept_numpy(cut: Cutouts, t: np.ndarray, w0: np.ndarray, w1: np.ndarray, w2: np.ndarray) -> np.ndarray:
-    """Which candidate fragments of screen triangles `t`, with perspective
-    weights (w0, w1, w2) w.r.t. their corners, survive the cut-out test
-    (the NumPy fill's; the Numba fill applies `opacity_at` per fragment)."""
+def cut_out_numpy(cut: Cutouts, inv_w: np.ndarray, t: np.ndarray, e0: np.ndarray, e1: np.ndarray,
+                  e2: np.ndarray) -> np.ndarray:
+    """Which points of screen triangles `t`, with edge functions (e0, e1, e2),
+    their opacity maps cut out (False where a triangle has none): the NumPy
+    fills' test, `fragment_opacity` run on the candidates of one map at a time."""
     from rasterizer.jit import python_function
 
-    opacity = python_function(opacity_at)
-    mix = python_function(mix3)
-    keep = np.ones(len(t), dtype=bool)
+    opacity = python_function(fragment_opacity)
+    out = np.zeros(len(t), dtype=bool)
     k_of = cut.texture[t]
     for k in np.unique(k_of[k_of >= 0]):
         sel = np.nonzero(k_of == k)[0]
-        c = cut.corner_uv[t[sel]]
-        u = mix(w0[sel], w1[sel], w2[sel], c[:, 0, 0], c[:, 1, 0], c[:, 2, 0])
-        v = mix(w0[sel], w1[sel], w2[sel], c[:, 0, 1], c[:, 1, 1], c[:, 2, 1])
-        keep[sel] = ~(opacity(cut, int(k), u, v) < cut.cutoff[k])
-    return keep
+        out[sel] = opacity(cut, inv_w, t[sel], int(k), e0[sel], e1[sel], e2[sel]) < cut.cutoff[k]
+    return out
 
 
 def tiny_cutouts(n_triangles: int) -> Cutouts:

@@ -1,8 +1,8 @@
-"""Numba driver of the z-buffer fill with cut-outs (`visibility.cutout`).
+"""Numba drivers of the z-buffer and A-buffer fills with cut-outs (`visibility.cutout`).
 
 A module of its own, so the kernels of `visibility.raster_kernels` (every
 scene's) keep their cache when this one changes, and a scene without
-opacity maps never loads it. Same band-parallel order as `zbuffer_fill`:
+opacity maps never loads them. Same band-parallel orders as `zbuffer_fill` and `abuffer_fill`:
 deterministic at any thread count, ties to the earlier triangle.
 """
 
@@ -13,8 +13,9 @@ import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
 from rasterizer.jit import jit
-from rasterizer.visibility.cutout import opacity_at
-from rasterizer.visibility.edges import edge_function, mix3, perspective_weights, screen_depth
+from rasterizer.visibility.abuffer_kernels import _before, _centre_depth, _coverage
+from rasterizer.visibility.cutout import cut_coverage, fragment_opacity
+from rasterizer.visibility.edges import edge_function, screen_depth
 from rasterizer.visibility.raster_kernels import bin_triangles, span_columns
 
 
@@ -69,17 +70,75 @@ def zbuffer_fill_cutout(x, y, z, area, bias, bbox, inv_w, cut, depth, tri, n_ban
                     f0, f1, f2 = e0 + k * step0, e1 + k * step1, e2 + k * step2
                     d = screen_depth(f0, f1, f2, z0, z1, z2, a)
                     if d < depth_span[j]:
-                        if k_map >= 0:
-                            # The alpha test after the depth test (early z): a
-                            # fragment that would be hidden is never sampled.
-                            w0, w1, w2 = perspective_weights(f0, f1, f2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2])
-                            cu = cut.corner_uv
-                            u = mix3(w0, w1, w2, cu[t, 0, 0], cu[t, 1, 0], cu[t, 2, 0])
-                            v = mix3(w0, w1, w2, cu[t, 0, 1], cu[t, 1, 1], cu[t, 2, 1])
-                            if opacity_at(cut, k_map, u, v) < cut.cutoff[k_map]:
-                                continue
+                        # The alpha test after the depth test (early z): a
+                        # fragment that would be hidden is never sampled.
+                        if k_map >= 0 and fragment_opacity(cut, inv_w, t, k_map, f0, f1, f2) < cut.cutoff[k_map]:
+                            continue
                         depth_span[j] = d
                         tri_span[j] = t
                 count += max(hi + 1 - lo, 0)
         tests[band] = count
     return tests
+
+
+@jit(parallel=True)
+def abuffer_fill_cutout(x, y, z, area, bias, bbox, inv_w, cut, opaque, n, full_mask, rows_per_band,
+                 cut_depth, cut_tri, depth, tri, mask, count, dropped):
+    """`abuffer_kernels.abuffer_fill` with cut-outs: each fragment's coverage
+    loses the samples its opacity map cuts out (`cutout.cut_coverage`), so a
+    cut-out fragment covers the pixel partly (never the opaque cut) or not at
+    all. The same two passes otherwise."""
+    height = cut_depth.shape[0]
+    capacity = depth.shape[2]
+    n_tri = x.shape[0]
+    n_bands = (height + rows_per_band - 1) // rows_per_band
+    for band in numba.prange(n_bands):
+        row_lo = band * rows_per_band
+        row_hi = min(row_lo + rows_per_band, height) - 1
+        for phase in range(2):
+            for t in range(n_tri):
+                if phase == 0 and not opaque[t]:
+                    continue
+                r0 = max(bbox[t, 2], row_lo)
+                r1 = min(bbox[t, 3], row_hi)
+                if r0 > r1:
+                    continue
+                x0, x1, x2 = x[t, 0], x[t, 1], x[t, 2]
+                y0, y1, y2 = y[t, 0], y[t, 1], y[t, 2]
+                for row in range(r0, r1 + 1):
+                    for col in range(bbox[t, 0], bbox[t, 1] + 1):
+                        m = _coverage(x0, y0, x1, y1, x2, y2, bias[t, 0], bias[t, 1], bias[t, 2], col, row, n)
+                        if m != 0:
+                            m = cut_coverage(cut, inv_w, x0, y0, x1, y1, x2, y2, t, m, col, row, n)
+                        if m == 0:
+                            continue
+                        d = _centre_depth(x0, y0, x1, y1, x2, y2, z[t, 0], z[t, 1], z[t, 2], area[t], col, row)
+                        if phase == 0:
+                            if m == full_mask and _before(d, t, cut_depth[row, col], cut_tri[row, col] if cut_tri[row, col] >= 0 else n_tri):
+                                cut_depth[row, col] = d
+                                cut_tri[row, col] = t
+                            continue
+                        if t == cut_tri[row, col]:
+                            continue
+                        if cut_tri[row, col] >= 0 and not _before(d, t, cut_depth[row, col], cut_tri[row, col]):
+                            continue  # hidden behind the opaque cut
+                        c = count[row, col]
+                        if c == capacity:
+                            # Full: the new fragment is dropped if it is the farthest,
+                            # else the current farthest is.
+                            dropped[row, col] += 1
+                            if not _before(d, t, depth[row, col, c - 1], tri[row, col, c - 1]):
+                                continue
+                            c -= 1
+                        else:
+                            count[row, col] = c + 1
+                        # Insertion by (depth, id), shifting farther entries back.
+                        k = c
+                        while k > 0 and _before(d, t, depth[row, col, k - 1], tri[row, col, k - 1]):
+                            depth[row, col, k] = depth[row, col, k - 1]
+                            tri[row, col, k] = tri[row, col, k - 1]
+                            mask[row, col, k] = mask[row, col, k - 1]
+                            k -= 1
+                        depth[row, col, k] = d
+                        tri[row, col, k] = t
+                        mask[row, col, k] = m

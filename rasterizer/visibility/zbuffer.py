@@ -107,11 +107,9 @@ def _fill_numpy(screen: ScreenTriangles, depth: np.ndarray, tri: np.ndarray, cut
         if cutouts is not None:
             # The cut-out test (`visibility.cutout`): what it discards never
             # competes in depth, as in the Numba fill.
-            iw = screen.inv_w[t]
-            w0, w1, w2 = _weights(e0, e1, e2, iw[:, 0], iw[:, 1], iw[:, 2])
-            from rasterizer.visibility.cutout import kept_numpy
+            from rasterizer.visibility.cutout import cut_out_numpy
 
-            keep = kept_numpy(cutouts, t, w0, w1, w2)
+            keep = ~cut_out_numpy(cutouts, screen.inv_w, t, e0, e1, e2)
             t, d, pix = t[keep], d[keep], pix[keep]
         # Per pixel: nearest depth, then lowest triangle id (the earlier one).
         order = np.lexsort((t, d, pix))
