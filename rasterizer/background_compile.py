@@ -92,6 +92,17 @@ def busy() -> bool:
     return False
 
 
+def _child_argv(job_path: str, *flags: str) -> list[str]:
+    """The child's command: this interpreter, importing this same `rasterizer`
+    (`python -m` would put the working directory first on the path, so a
+    checkout there would shadow the installed package whose cache the next
+    run reads)."""
+    package_parent = str(Path(__file__).resolve().parents[1])
+    code = (f"import sys; sys.path.insert(0, {package_parent!r}); "
+            "from rasterizer.background_compile import main; sys.exit(main())")
+    return [sys.executable, "-c", code, job_path, *flags]
+
+
 def _write_job(spec: dict) -> str:
     fd, path = tempfile.mkstemp(prefix="rasterizer-compile-job-", suffix=".pickle")
     with os.fdopen(fd, "wb") as f:
@@ -109,7 +120,7 @@ def start(scene, aovs=(), prune: bool = True) -> str:
     path = _write_job(scene_job(scene, aovs, prune))
     log = open(log_path(), "ab")
     try:
-        subprocess.Popen([sys.executable, "-m", "rasterizer.background_compile", path],
+        subprocess.Popen(_child_argv(path),
                          stdin=subprocess.DEVNULL, stdout=log, stderr=log, close_fds=True, start_new_session=True)
     except OSError:
         os.unlink(path)
@@ -143,7 +154,7 @@ def run(spec: dict, progress=None) -> int:
     path = _write_job(spec)
     try:
         # Its own session: a Ctrl-C at the terminal reaches the command, which stops the child itself.
-        child = subprocess.Popen([sys.executable, "-m", "rasterizer.background_compile", path, "--wait"],
+        child = subprocess.Popen(_child_argv(path, "--wait"),
                                  stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                  close_fds=True, start_new_session=True, text=True)
     except OSError:
@@ -218,5 +229,10 @@ def compile_job(job_path: str, wait: bool = False) -> int:
         lock.close()
 
 
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    return compile_job(argv[0], wait="--wait" in argv[1:])
+
+
 if __name__ == "__main__":
-    sys.exit(compile_job(sys.argv[1], wait="--wait" in sys.argv[2:]))
+    sys.exit(main())

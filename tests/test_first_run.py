@@ -130,7 +130,9 @@ def test_start_hands_the_scene_to_one_detached_child(monkeypatch, tmp_path):
     scene = rz.load_scene(SCENE)
     assert background_compile.start(scene, aovs=("depth",), prune=False) == "started"
     (argv, kw), = started
-    assert argv[:3] == [sys.executable, "-m", "rasterizer.background_compile"]
+    assert argv[:2] == [sys.executable, "-c"]
+    # The child imports this same package first, whatever its working directory holds.
+    assert repr(str(Path(rz.__file__).resolve().parents[1])) in argv[2]
     assert kw["start_new_session"] is True and kw["stdin"] == subprocess.DEVNULL
     job = Path(argv[3])
     try:
@@ -182,3 +184,16 @@ def test_the_command_line_asks_for_a_compile_only_when_told(monkeypatch, tmp_pat
     monkeypatch.setattr(warmup, "warm_encode", lambda first_run="compile": seen.append(("encode", first_run)) or 0.0)
     assert main(["render", str(SCENE), "-q", "--size", "8x6", "-o", str(tmp_path / "o.png"), *flags]) == 0
     assert seen == [first_run, ("encode", first_run)]
+
+
+def test_the_child_imports_this_package_whatever_its_working_directory_holds(tmp_path):
+    # A checkout (or any `rasterizer/` directory) in the working directory must not shadow the
+    # package whose Numba cache the next run reads: the child runs this one.
+    decoy = tmp_path / "rasterizer"
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("raise SystemExit(42)\n")
+    missing_job = tmp_path / "no-such-job.pickle"
+    run = subprocess.run(background_compile._child_argv(str(missing_job), "--wait"), cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode not in (0, 42)
+    assert "FileNotFoundError" in run.stderr and "no-such-job.pickle" in run.stderr
