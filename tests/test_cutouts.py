@@ -238,3 +238,31 @@ def test_mtl_map_d_is_the_opacity_map_and_a_missing_one_is_a_counted_warning(tmp
     assert all(m.opacity_map is None for m in scene.materials.values())
     with pytest.raises(SceneError, match=r"q\.mtl:3: map_d 'gone\.png': file not found"):
         scene_from_dict({"objects": [{"file": "q.obj", "strict": True}]}, base_dir=tmp_path)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_a_translucent_material_multiplies_its_opacity_by_the_map(tmp_path, backend):
+    """Unlit red quad of opacity 0.8 with a grey ramp map (luminance = u) over
+    an opaque blue backdrop, pixel-aligned: red = 0.8 ramp(u), blue = 1 - red,
+    except where the ramp is below the cutoff (0.25): the backdrop alone."""
+    size = 64
+    ramp = np.tile(np.round(255 * (np.arange(size) + 0.5) / size).astype(np.uint8), (size, 1))
+    Image.fromarray(ramp, "L").save(tmp_path / "ramp.png")
+    quad = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    scene = scene_from_dict({
+        "render": {"width": size, "height": size, "background": [0, 0, 0]},
+        "camera": {"projection": "orthographic", "height": 2.0, "position": [0, 0, 3], "look_at": [0, 0, 0],
+                   "near": 1.0, "far": 10.0},
+        "materials": {"m": {"model": "unlit", "diffuse": [1, 0, 0], "opacity": 0.8, "opacity_map": "ramp.png",
+                            "texture_filter": "nearest", "alpha_cutoff": 0.25},
+                      "back": {"model": "unlit", "diffuse": [0, 0, 1]}},
+        "objects": [{"material": "m", "mesh": {"positions": quad, "faces": [[0, 1, 2, 3]], "uvs": UV01}},
+                    {"material": "back", "mesh": {"positions": BACKDROP, "faces": [[0, 1, 2, 3]]}}],
+    }, base_dir=tmp_path)
+    assert make_plan(scene).visibility == "abuffer"
+    rgb = rz.render(scene, backend=backend).rgb
+    opacity = (ramp[0] / 255.0).astype(np.float32).astype(np.float64)  # maps are held as float32
+    alpha = np.where(opacity >= 0.25, 0.8 * opacity, 0.0)
+    np.testing.assert_allclose(rgb[..., 0], np.tile(alpha, (size, 1)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rgb[..., 2], np.tile(1.0 - alpha, (size, 1)), rtol=0, atol=1e-12)
+    assert (alpha == 0).sum() > 0 and (alpha > 0.7).sum() > 0

@@ -64,7 +64,7 @@ class ABufferPass(VisibilityPass):
         frame.inputs = frame_shading_inputs(frame)
         frame.rgb, frame.depth, nearest, frame.shade_stats, frame.terms = shade_lists(
             frame.visible, frame.screen, frame.inputs, frame.packed.materials, frame.settings.shading, frame.backend,
-            terms, rows)
+            terms, rows, cutouts=frame_cutouts(frame))
         frame.face = frame.packed.faces_of(nearest)
 
     def resolve(self, frame) -> None:

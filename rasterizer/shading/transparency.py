@@ -63,15 +63,37 @@ def fragment_opacity(source: np.ndarray, bary: np.ndarray, inputs: ShadingInputs
     return alpha
 
 
+def map_opacity(alpha, cutouts, screen: ScreenTriangles, t, col, row, source, inputs: ShadingInputs,
+                materials) -> np.ndarray:
+    """`alpha` of fragments of screen triangles `t` at pixel centres (col,
+    row), times their opacity map there where the material is translucent
+    (MTL `d` times `map_d`, as the map's alpha scales the dissolve). An opaque
+    material's map only cuts out (`visibility.cutout`): its kept fragments
+    stay opaque, so an opaque scene never needs the A-buffer."""
+    from rasterizer.visibility.cutout import opacity_numpy
+    from rasterizer.visibility.zbuffer import pixel_edges
+
+    translucent = np.array([not is_opaque(m) for m in materials])[inputs.triangle_material[source]]
+    sel = np.flatnonzero(translucent & (cutouts.texture[t] >= 0))
+    if not len(sel):
+        return alpha
+    e0, e1, e2 = pixel_edges(screen, t[sel], col[sel], row[sel])
+    alpha = alpha.copy()
+    alpha[sel] = alpha[sel] * opacity_numpy(cutouts, screen.inv_w, t[sel], e0, e1, e2)
+    return alpha
+
+
 def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingInputs, materials,
-                mode: str, backend: str, terms=(), light_rows=None):
+                mode: str, backend: str, terms=(), light_rows=None, cutouts=None):
     """Shade every stored fragment once and composite: (rgb, depth, triangle, stats, term images).
 
     `depth` and `triangle` describe the nearest fragment of each pixel
     (stored layer 0, else the opaque cut). `terms`: lighting-term AOVs to
     compute (`shading.terms`; `light_rows` maps scene lights to light-table
     rows), each composited with the colour's weights, so their sum is the
-    composited colour: {name: (H, W, 3)}, empty when none is asked."""
+    composited colour: {name: (H, W, 3)}, empty when none is asked.
+    `cutouts` (`visibility.cutout.Cutouts`): a translucent material's opacity
+    is also multiplied by its opacity map at the fragment (`map_opacity`)."""
     height, width, layers = lists.tri.shape
     row, col, k = np.nonzero(np.arange(layers)[None, None, :] < lists.count[:, :, None])
     crow, ccol = np.nonzero(lists.cut_tri >= 0)
@@ -84,6 +106,8 @@ def shade_lists(lists: FragmentLists, screen: ScreenTriangles, inputs: ShadingIn
     rgb, stats = shade(frags, inputs, mode, backend)
     rgb = rgb[:, 0, :]
     alpha = fragment_opacity(source, bary, inputs, materials)
+    if cutouts is not None:
+        alpha = map_opacity(alpha, cutouts, screen, t, all_col, all_row, source, inputs, materials)
 
     n_layer = len(row)
     layer_rgb = np.zeros((height, width, layers, 3))

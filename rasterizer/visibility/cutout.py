@@ -188,20 +188,30 @@ def screen_cutouts(materials, triangle_material: np.ndarray, triangles: np.ndarr
                    transform.reshape(-1, 4), cutoff, np.ascontiguousarray(np.concatenate(chunks), dtype=np.float32))
 
 
+def opacity_numpy(cut: Cutouts, inv_w: np.ndarray, t: np.ndarray, e0: np.ndarray, e1: np.ndarray,
+                  e2: np.ndarray) -> np.ndarray:
+    """Opacity at points of screen triangles `t` with edge functions (e0, e1,
+    e2), 1 where a triangle has no map: `fragment_opacity` run on the points
+    of one map at a time (a scalar map id per call, as the Numba fills have)."""
+    from rasterizer.jit import python_function
+
+    opacity = python_function(fragment_opacity)
+    out = np.ones(len(t))
+    k_of = cut.texture[t]
+    for k in np.unique(k_of[k_of >= 0]):
+        sel = np.nonzero(k_of == k)[0]
+        out[sel] = opacity(cut, inv_w, t[sel], int(k), e0[sel], e1[sel], e2[sel])
+    return out
+
+
 def cut_out_numpy(cut: Cutouts, inv_w: np.ndarray, t: np.ndarray, e0: np.ndarray, e1: np.ndarray,
                   e2: np.ndarray) -> np.ndarray:
     """Which points of screen triangles `t`, with edge functions (e0, e1, e2),
     their opacity maps cut out (False where a triangle has none): the NumPy
-    fills' test, `fragment_opacity` run on the candidates of one map at a time."""
-    from rasterizer.jit import python_function
-
-    opacity = python_function(fragment_opacity)
-    out = np.zeros(len(t), dtype=bool)
-    k_of = cut.texture[t]
-    for k in np.unique(k_of[k_of >= 0]):
-        sel = np.nonzero(k_of == k)[0]
-        out[sel] = opacity(cut, inv_w, t[sel], int(k), e0[sel], e1[sel], e2[sel]) < cut.cutoff[k]
-    return out
+    fills' test, the same comparison as the Numba fills'."""
+    has = cut.texture[t] >= 0
+    cutoff = cut.cutoff[np.maximum(cut.texture[t], 0)]
+    return has & (opacity_numpy(cut, inv_w, t, e0, e1, e2) < cutoff)
 
 
 def tiny_cutouts(n_triangles: int) -> Cutouts:
