@@ -402,7 +402,7 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         visibility, reason = "abuffer", f"translucent material(s): {names}"
     elif any(getattr(m, "opacity_map", None) is not None for m in materials):
         names = ", ".join(m.name for m in materials if getattr(m, "opacity_map", None) is not None)
-        visibility, reason = "zbuffer", f"cut-out material(s): {names} (the z-buffer's fill discards their fragments; the scanline's does not)"
+        visibility, reason = "zbuffer", f"cut-out material(s): {names} (the z-buffer's fill discards their fragments)"
     else:
         if screen is None:
             from rasterizer.frontend.screen import scene_screen_triangles
@@ -572,9 +572,9 @@ def texture_warnings(scene: Scene) -> list[str]:
         out.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
                    "texture coordinates): textured materials show their kd alone")
     cut = sorted({obj.material for obj in mapped if has_map(obj, "opacity_map")})
-    if cut and scene.render.visibility in ("scanline", "raycast"):
-        out.append(f"cut-outs (opacity maps of {', '.join(map(repr, cut))}) are applied by the z-buffer and the "
-                   f'A-buffer only: visibility "{scene.render.visibility}" draws those surfaces whole')
+    if cut and scene.render.visibility == "raycast":
+        out.append(f"the ray cast (visibility = \"raycast\") does not apply cut-outs (opacity maps of "
+                   f"{', '.join(map(repr, cut))}): it draws those surfaces whole")
     for obj in mapped:
         mesh = obj.mesh
         if mesh.kind == "inline":

@@ -159,20 +159,22 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     return time.perf_counter() - start
 
 
-def warm_shadow_maps() -> float:
+def warm_shadow_maps(cutouts: bool = False) -> float:
     """Seconds to compile or load the shadow passes' kernels
     (`passes.light_depth_pass.KERNELS`: the z-buffer fill, which a scanline
-    or A-buffer render does not load otherwise); 0 once loaded."""
-    if "shadow maps" in _done:
+    or A-buffer render does not load otherwise; with `cutouts`, also its
+    twin with cut-outs, `CUTOUT_KERNELS`); 0 once loaded."""
+    key = "shadow maps with cut-outs" if cutouts else "shadow maps"
+    if key in _done:
         return 0.0
-    from rasterizer.passes.light_depth_pass import KERNELS
+    from rasterizer.passes.light_depth_pass import CUTOUT_KERNELS, KERNELS
 
     start = time.perf_counter()
     warm_front_end()
     with _loading():
-        for kernel in KERNELS:
+        for kernel in KERNELS + (CUTOUT_KERNELS if cutouts else ()):
             kernel.load()
-    _done.add("shadow maps")
+    _done.update({key, "shadow maps"})
     return time.perf_counter() - start
 
 

@@ -161,14 +161,24 @@ def test_a_scene_without_opacity_maps_runs_no_cut_out_kernel(tmp_path):
     assert "A-buffer fill with cut-outs and compositing" in names
 
 
-def test_other_visibility_paths_warn_that_they_draw_the_surface_whole(tmp_path):
-    for visibility in ("scanline", "raycast"):
+def test_the_ray_cast_warns_that_it_draws_the_surface_whole(tmp_path):
+    warnings = make_plan(cutout_scene(tmp_path, {}, visibility="raycast")).warnings
+    assert any("does not apply cut-outs" in w for w in warnings), warnings
+    for visibility in ("zbuffer", "scanline", "abuffer", "auto"):
         scene = cutout_scene(tmp_path, {}, visibility=visibility)
-        warnings = make_plan(scene).warnings
-        assert any("applied by the z-buffer and the A-buffer only" in w and visibility in w for w in warnings)
-    for visibility in ("zbuffer", "abuffer", "auto"):
-        scene = cutout_scene(tmp_path, {}, visibility=visibility)
-        assert not any("A-buffer only" in w for w in make_plan(scene).warnings)
+        assert not any("cut-outs" in w for w in make_plan(scene).warnings)
+
+
+@pytest.mark.parametrize("backend,aovs", [("numba", ()), ("numba", ("normal",)), ("numpy", ())])
+def test_scanline_equals_the_zbuffer_with_cut_outs(tmp_path, backend, aovs):
+    z = rz.render(cutout_scene(tmp_path, {"texture_filter": "bilinear"}, visibility="zbuffer"), backend=backend,
+                  aovs=aovs)
+    s = rz.render(cutout_scene(tmp_path, {"texture_filter": "bilinear"}, visibility="scanline"), backend=backend,
+                  aovs=aovs)
+    np.testing.assert_array_equal(s.face, z.face)
+    np.testing.assert_array_equal(s.rgb, z.rgb)
+    assert s.stats["cut_out_pixels"] > 100  # the hole was re-decided, pixel by pixel
+    assert (s.rgb[..., 2] > 0.5).sum() > 100
 
 
 def test_the_abuffer_with_one_sample_cuts_out_as_the_zbuffer_does(tmp_path):
@@ -266,3 +276,40 @@ def test_a_translucent_material_multiplies_its_opacity_by_the_map(tmp_path, back
     np.testing.assert_allclose(rgb[..., 0], np.tile(alpha, (size, 1)), rtol=0, atol=1e-12)
     np.testing.assert_allclose(rgb[..., 2], np.tile(1.0 - alpha, (size, 1)), rtol=0, atol=1e-12)
     assert (alpha == 0).sum() > 0 and (alpha > 0.7).sum() > 0
+
+
+@pytest.mark.parametrize("visibility", ["zbuffer", "abuffer"])
+def test_the_shadow_map_cuts_out_too_so_light_passes_the_hole(tmp_path, visibility):
+    """A horizontal quad with a round hole above a floor, lit and seen from
+    straight above: through the hole the floor is lit as if nothing cast a
+    shadow (the light's depth map discards the hole too)."""
+    hole_image(tmp_path / "hole.png", mode="L")
+
+    def scene(shadows):
+        return scene_from_dict({
+            "render": {"width": 64, "height": 64, "background": [0, 0, 0], "visibility": visibility},
+            "camera": {"position": [0, 6, 0.001], "look_at": [0, 0, 0], "fov": 40, "near": 1, "far": 20},
+            "lights": [{"type": "spot", "position": [0, 8, 0], "direction": [0, -1, 0], "cutoff": 40,
+                        "color": [1, 1, 1], "shadows": shadows}],
+            "materials": {"roof": {"model": "lambert", "diffuse": [0.2, 0.2, 0.2], "opacity_map": "hole.png",
+                                   "texture_filter": "nearest"},
+                          "floor": {"model": "lambert", "diffuse": [0.8, 0.8, 0.8]}},
+            "objects": [
+                {"material": "roof", "mesh": {"positions": [[-1, 1, 1], [1, 1, 1], [1, 1, -1], [-1, 1, -1]],
+                                              "faces": [[0, 1, 2, 3]], "uvs": UV01}},
+                {"material": "floor", "mesh": {"positions": [[-4, 0, 4], [4, 0, 4], [4, 0, -4], [-4, 0, -4]],
+                                               "faces": [[0, 1, 2, 3]]}}],
+        }, base_dir=tmp_path)
+
+    lit = rz.render(scene(True), backend="numba")
+    unshadowed = rz.render(scene(False), backend="numba")
+    floor = lit.face == 1
+    centre = floor[28:36, 28:36]
+    assert centre.all()  # the floor shows through the hole
+    np.testing.assert_array_equal(lit.rgb[28:36, 28:36], unshadowed.rgb[28:36, 28:36])
+    # The hole's rim: the camera (lower, nearer) sees the floor through the hole out to radius
+    # 0.6 * 6 / 5 = 0.72, the light lights it through the hole out to 0.6 * 8 / 7 = 0.686 only;
+    # the ring between is seen but in the roof's shadow, so the roof still casts one.
+    shadowed = floor & (lit.rgb[..., 0] < 0.5 * unshadowed.rgb[..., 0])
+    assert shadowed.sum() > 20 and not shadowed[28:36, 28:36].any()
+    np.testing.assert_array_equal(lit.rgb, rz.render(scene(True), backend="numpy").rgb)

@@ -80,6 +80,8 @@ class LightMaps:
 
 
 KERNELS = (Kernel("z-buffer fill (shadow maps)", zbuffer.load_fill_kernel),)
+#: With opacity maps (the CUTOUT bit): the fill with cut-outs, so cut-out surfaces cast their shape.
+CUTOUT_KERNELS = (Kernel("z-buffer fill with cut-outs (shadow maps)", zbuffer.load_cutout_fill_kernel),)
 
 
 def kernels(render_plan, backend: str) -> tuple[Kernel, ...]:
@@ -87,7 +89,9 @@ def kernels(render_plan, backend: str) -> tuple[Kernel, ...]:
     every rasterizing render loads): listed so the warm-up loads them first."""
     if backend != "numba" or not render_plan.shadows or render_plan.visibility == "raycast":
         return ()
-    return KERNELS
+    from rasterizer.shading.variants import CUTOUT
+
+    return KERNELS + CUTOUT_KERNELS if render_plan.variant & CUTOUT else KERNELS
 
 
 def run(frame) -> None:
@@ -101,13 +105,15 @@ def run(frame) -> None:
     packed = frame.packed
     out, stats = [], []
     groups = object_vertex_groups(frame.scene, packed) if any(sp.area for sp in render_plan.shadows) else None
+    cut = any(getattr(m, "opacity_map", None) is not None for m in packed.materials)
     for sp in render_plan.shadows:
         light = frame.scene.lights[sp.light]
         cameras = light_cameras(light, sp.projection, sp.size, packed.positions, groups)
         maps = np.empty((len(cameras), sp.size, sp.size))
         rasterized = 0
         for k, camera in enumerate(cameras):
-            rasterized += depth_from(camera, packed.positions, packed.triangles, sp.size, frame.backend, maps[k])[1]
+            rasterized += depth_from(camera, packed.positions, packed.triangles, sp.size, frame.backend, maps[k],
+                                     cutouts_of=packed if cut else None)[1]
         out.append(LightMaps(sp.light, tuple(cameras), maps))
         stats.append({"light": sp.light, "projection": sp.projection, "views": len(cameras), "size": sp.size,
                       "triangles_rasterized": rasterized})
@@ -118,12 +124,21 @@ def run(frame) -> None:
 
 
 def depth_from(camera: Camera, positions: np.ndarray, triangles: np.ndarray, size: int, backend: str,
-               out: np.ndarray | None = None):
+               out: np.ndarray | None = None, cutouts_of=None):
     """(light depth per texel (size, size), triangles rasterized) of the scene
-    seen by `camera`; the depths are written into `out` when given."""
+    seen by `camera`; the depths are written into `out` when given.
+    `cutouts_of`: the packed scene, when a material has an opacity map: its
+    cut-outs are discarded from the light's view too (`visibility.cutout`),
+    so a cut-out surface casts the shadow of its shape."""
     matrices = camera_matrices(camera, 1.0)
     screen = screen_triangles(positions, triangles, None, matrices.clip_from_world, Viewport(size, size), backend)
-    _, window, _ = zbuffer.zbuffer_visible(screen, backend)
+    cutouts = None
+    if cutouts_of is not None:
+        from rasterizer.visibility.cutout import screen_cutouts
+
+        p = cutouts_of
+        cutouts = screen_cutouts(p.materials, p.triangle_material, triangles, p.vertex_uvs, screen.source, screen.bary)
+    _, window, _ = zbuffer.zbuffer_visible(screen, backend, cutouts)
     return light_depth(window, camera, out), len(screen)
 
 

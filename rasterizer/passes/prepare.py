@@ -11,6 +11,7 @@ from rasterizer.pack import packed_scene
 from rasterizer.passes.registry import VISIBILITY_PASSES
 from rasterizer.plan import plan
 from rasterizer.scene.errors import SceneError
+from rasterizer.shading.variants import CUTOUT
 
 
 def pack(frame) -> None:
@@ -72,7 +73,8 @@ def load_kernels(frame) -> None:
     from rasterizer.passes import light_depth_pass
 
     if light_depth_pass.kernels(frame.plan, frame.backend):  # the shadow passes' fill, when the plan lists any
-        frame.stats["time"]["compile"] = frame.stats["time"].get("compile", 0.0) + warmup.warm_shadow_maps()
+        cut = bool(frame.plan.variant & CUTOUT)  # cut-out surfaces cast their shape (`visibility.cutout`)
+        frame.stats["time"]["compile"] = frame.stats["time"].get("compile", 0.0) + warmup.warm_shadow_maps(cut)
     chosen, settings = frame.visibility_pass, frame.settings
     fused = chosen.fuses(frame.backend, frame.aovs)
     if frame.backend != "numba" or not chosen.kernels(settings.shading, frame.plan.variant, fused,

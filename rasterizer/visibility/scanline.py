@@ -40,19 +40,21 @@ def tables_from_screen(screen: ScreenTriangles) -> tuple[EdgeTable, PolygonTable
     return et, pt
 
 
-def scanline(screen: ScreenTriangles, backend: str = "numba") -> Fragments:
+def scanline(screen: ScreenTriangles, backend: str = "numba", cutouts=None) -> Fragments:
     from rasterizer.visibility.zbuffer import resolve
 
-    tri, stats = scanline_visible(screen, backend)
+    tri, stats = scanline_visible(screen, backend, cutouts)
     frags = resolve(screen, tri, backend, reuse=(tri, np.empty(tri.shape)))
     frags.stats.update(stats)
     frags.stats["fragments"] = int(frags.covered.sum())
     return frags
 
 
-def scanline_visible(screen: ScreenTriangles, backend: str = "numba"):
+def scanline_visible(screen: ScreenTriangles, backend: str = "numba", cutouts=None):
     """The ET/AET walk alone: (screen-triangle id per pixel, -1 where empty;
-    stats), for a resolve or a fused resolve-and-shade."""
+    stats), for a resolve or a fused resolve-and-shade. With `cutouts`
+    (`visibility.cutout.Cutouts`), `redecide_cut_out` then fixes the pixels
+    whose kept polygon is cut out there."""
     from rasterizer.visibility import scanline_kernels as k
 
     et, pt = tables_from_screen(screen)
@@ -74,7 +76,34 @@ def scanline_visible(screen: ScreenTriangles, backend: str = "numba"):
     totals[k.S_AET_MAX] = stats[:, k.S_AET_MAX].max()
     stats = {name: int(v) for name, v in zip(STAT_NAMES, totals)}
     stats.update({"edges": len(et), "triangles": len(screen)})
+    if cutouts is not None:
+        stats["cut_out_pixels"] = redecide_cut_out(screen, tri, backend, cutouts)
     return tri, stats
+
+
+def redecide_cut_out(screen: ScreenTriangles, tri: np.ndarray, backend: str, cutouts) -> int:
+    """Cut-outs after the walk: the span walk keeps the nearest polygon of
+    each pixel; where that polygon's opacity map cuts it out at the pixel
+    centre, the pixel shows the nearest polygon behind it that is not cut
+    out, which spans cannot tell (the answer changes pixel by pixel inside
+    a span). Those pixels alone take the z-buffer's answer with cut-outs
+    (`zbuffer.zbuffer_visible`), so the scanline's image equals the
+    z-buffer's; a frame with no cut-out winner runs no second fill.
+    Returns the number of pixels re-decided (`tri` is updated in place)."""
+    from rasterizer.visibility.cutout import cut_out_numpy
+    from rasterizer.visibility.zbuffer import pixel_edges, zbuffer_visible
+
+    row, col = np.nonzero(tri >= 0)
+    t = tri[row, col]
+    mapped = cutouts.texture[t] >= 0
+    row, col, t = row[mapped], col[mapped], t[mapped]
+    e0, e1, e2 = pixel_edges(screen, t, col, row)
+    cut = cut_out_numpy(cutouts, screen.inv_w, t, e0, e1, e2)
+    if not cut.any():
+        return 0
+    ids, _, _ = zbuffer_visible(screen, backend, cutouts)
+    tri[row[cut], col[cut]] = ids[row[cut], col[cut]]
+    return int(cut.sum())
 
 
 def aet_capacity(et: EdgeTable, height: int) -> int:
