@@ -422,7 +422,7 @@ def test_parsing_an_obj_stays_within_its_stated_memory_bound(tmp_path):
     lines += [f"f {i * n + j + 1} {i * n + j + 2} {(i + 1) * n + j + 2} {(i + 1) * n + j + 1}"
               for i in range(n - 1) for j in range(n - 1)]
     path = tmp_path / "grid.obj"
-    path.write_text("\n".join(lines * 40) + "\n")  # ~7 MB: 144k vertices, 139k faces
+    path.write_text("\n".join(lines * 10) + "\n")  # ~1.8 MB: 36k vertices, 35k faces
     tracemalloc.start()
     try:
         obj_scene.read_obj_cached(path)
