@@ -231,8 +231,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-prune", action="store_true", help="run every lighting term and light (for comparison)")
     r.add_argument("--first-run", choices=("numpy", "compile"), default="numpy",
                    help="when a kernel this render needs is not compiled yet: render with the NumPy path (the same "
-                   "pixels, in seconds) and compile in the background for later runs (numpy, the default), or "
-                   "compile now and wait (compile; also what --backend numba does)")
+                   "PNG bytes, in seconds) and compile in the background for later runs (numpy, the default, for "
+                   "PNG outputs), or compile now and wait (compile; also what --backend numba and raw float "
+                   "outputs, .npy, .pfm and lighting-term AOVs, do)")
     r.add_argument("--reference", metavar="REF", type=Path,
                    help="compare with a reference image (.png, .npy, .pfm): print RMSE and PSNR")
     r.add_argument("--metadata", metavar="WHAT", choices=("timings",),
@@ -742,9 +743,13 @@ def cmd_render(args) -> int:
     from rasterizer import warmup
 
     say_compiling = _compiling_notice(args.quiet, progress)
-    # Asking for Numba by name (--backend numba) is asking to wait for its compile.
-    first_run = "compile" if args.backend == "numba" else args.first_run
     png = out.suffix.lower() == ".png"
+    # Asking for Numba by name (--backend numba) is asking to wait for its compile. So is writing
+    # raw floats (.npy, .pfm, the lighting terms): the NumPy path's colours can differ from Numba's
+    # in the last bit (supersampled scenes, docs/performance.md "First run"), which quantized PNG
+    # bytes never show, but float files would.
+    raw_floats = not png or any(_LIGHT_TERM.fullmatch(a) or a in TERM_CHOICES for a in aovs)
+    first_run = "compile" if args.backend == "numba" or raw_floats else args.first_run
 
     def render_and_warm_encode(run_first=first_run):
         with warmup.compile_notice(say_compiling):

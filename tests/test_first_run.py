@@ -165,9 +165,14 @@ def test_the_child_renders_once_with_numba_and_removes_its_job(monkeypatch, tmp_
     assert not job.exists()
 
 
-@pytest.mark.parametrize("flags, first_run", [([], "numpy"), (["--first-run", "compile"], "compile"),
-                                              (["--backend", "numba"], "compile"), (["--backend", "numpy"], "numpy")])
-def test_the_command_line_asks_for_a_compile_only_when_told(monkeypatch, tmp_path, flags, first_run):
+@pytest.mark.parametrize("flags, first_run, out", [
+    ([], "numpy", "o.png"), (["--first-run", "compile"], "compile", "o.png"),
+    (["--backend", "numba"], "compile", "o.png"), (["--backend", "numpy"], "numpy", "o.png"),
+    (["--aov", "depth,normal"], "numpy", "o.png"),
+    # Raw floats would show the last-bit differences that quantized PNG bytes do not.
+    ([], "compile", "o.pfm"), ([], "compile", "o.npy"), (["--aov", "diffuse"], "compile", "o.png"),
+    (["--aov", "specular@0"], "compile", "o.png")])
+def test_the_command_line_asks_for_a_compile_only_when_told(monkeypatch, tmp_path, flags, first_run, out):
     import rasterizer.pipeline
     from rasterizer import warmup
     from rasterizer.cli import main
@@ -177,13 +182,16 @@ def test_the_command_line_asks_for_a_compile_only_when_told(monkeypatch, tmp_pat
     def fake_render(scene, **kw):
         seen.append(kw["first_run"])
         h, w = scene.render.height, scene.render.width
+        terms = {name: np.zeros((h, w, 3)) for name in kw["aovs"] if name not in ("depth", "normal", "face")}
         return rz.Result(rgb=np.zeros((h, w, 3)), depth=np.zeros((h, w)), face=np.full((h, w), -1),
-                         stats={"time": {"render": 0.0}}, output=scene.render.output)
+                         stats={"time": {"render": 0.0}}, output=scene.render.output,
+                         normal=np.zeros((h, w, 3)), terms=terms)
 
     monkeypatch.setattr(rasterizer.pipeline, "render", fake_render)
     monkeypatch.setattr(warmup, "warm_encode", lambda first_run="compile": seen.append(("encode", first_run)) or 0.0)
-    assert main(["render", str(SCENE), "-q", "--size", "8x6", "-o", str(tmp_path / "o.png"), *flags]) == 0
-    assert seen == [first_run, ("encode", first_run)]
+    assert main(["render", str(SCENE), "-q", "--size", "8x6", "-o", str(tmp_path / out), *flags]) == 0
+    assert seen[0] == first_run
+    assert seen[1:] == ([("encode", first_run)] if out.endswith(".png") else [])
 
 
 def test_the_child_imports_this_package_whatever_its_working_directory_holds(tmp_path):
