@@ -52,12 +52,12 @@ from rasterizer.jit import jit
 from rasterizer.shading.bundles import FRAME_COLUMNS
 from rasterizer.shading.illumination import facing
 from rasterizer.shading.lighting_kernels import B_CB, B_CG, B_CR
+from rasterizer.visibility.cutout import WRAP_CLAMP, WRAP_REPEAT, wrap_coordinate, wrap_index
 from rasterizer.visibility.edges import mix3
 
 #: `Textures.texture_info` columns: first row of `texture_levels`, level count, wrap, filter.
 I_FIRST, I_LEVELS, I_WRAP, I_FILTER = range(4)
 #: Wrap modes and filters as stored (the order of scene.textures.WRAPS and FILTERS).
-WRAP_REPEAT, WRAP_CLAMP = 0, 1
 FILTER_NEAREST, FILTER_BILINEAR, FILTER_TRILINEAR = 0, 1, 2
 #: `uv_frames` columns: d(u, v)/dx numerators and q_x, the same for y, corner clip w.
 F_UX, F_VX, F_QX, F_UY, F_VY, F_QY, F_W0, F_W1, F_W2 = range(FRAME_COLUMNS)
@@ -66,23 +66,6 @@ _RHO2_FLOOR = 1e-300
 
 
 # -- leaves (scalars in Numba, arrays in the NumPy path) ---------------------------------------
-
-
-@jit
-def wrap_coordinate(u, wrap):
-    """u in [0, 1): its fractional part (repeat), or u clamped into [0, 1] (clamp).
-    Taken before scaling by the level's size, so no texel index can overflow."""
-    if wrap == WRAP_CLAMP:
-        return np.minimum(np.maximum(u, 0.0), 1.0)
-    return u - np.floor(u)
-
-
-@jit
-def wrap_index(i, n, wrap):
-    """Texel index i (int64) of a level n texels wide, wrapped into [0, n)."""
-    if wrap == WRAP_CLAMP:
-        return np.minimum(np.maximum(i, 0), n - 1)
-    return i % n  # floor modulo (Python's and Numba's), never negative
 
 
 @jit
