@@ -53,16 +53,28 @@ def enabled() -> bool:
     return os.environ.get(ENV_SWITCH, "1").strip() != "0"
 
 
-def _cache_key() -> str:
-    """What identifies one Numba cache: NUMBA_CACHE_DIR if set, else the
-    package's own directory (Numba caches beside the sources)."""
-    where = os.environ.get("NUMBA_CACHE_DIR") or str(Path(__file__).resolve().parent)
-    return hashlib.sha256(where.encode()).hexdigest()[:16]
+def state_dir() -> Path:
+    """Where the lock, the log and the job files live: beside the Numba cache
+    they are about (NUMBA_CACHE_DIR if set, else the package's __pycache__,
+    where Numba caches), so they go where the cache goes; the temporary
+    directory only where that cannot be written."""
+    where = os.environ.get("NUMBA_CACHE_DIR")
+    folder = Path(where) if where else Path(__file__).resolve().parent / "__pycache__"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if os.access(folder, os.W_OK):
+            return folder
+    except OSError:
+        pass
+    key = hashlib.sha256(str(folder).encode()).hexdigest()[:16]
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    fallback = Path(tempfile.gettempdir()) / f"rasterizer-compile-{uid}-{key}"
+    fallback.mkdir(mode=0o700, exist_ok=True)
+    return fallback
 
 
 def lock_path() -> Path:
-    uid = os.getuid() if hasattr(os, "getuid") else 0
-    return Path(tempfile.gettempdir()) / f"rasterizer-compile-{uid}-{_cache_key()}.lock"
+    return state_dir() / "rasterizer-compile.lock"
 
 
 def log_path() -> Path:
@@ -104,7 +116,7 @@ def _child_argv(job_path: str, *flags: str) -> list[str]:
 
 
 def _write_job(spec: dict) -> str:
-    fd, path = tempfile.mkstemp(prefix="rasterizer-compile-job-", suffix=".pickle")
+    fd, path = tempfile.mkstemp(prefix="rasterizer-compile-job-", suffix=".pickle", dir=lock_path().parent)
     with os.fdopen(fd, "wb") as f:
         pickle.dump(spec, f, protocol=pickle.HIGHEST_PROTOCOL)
     return path
@@ -160,7 +172,7 @@ def run(spec: dict, progress=None) -> int:
     except OSError:
         os.unlink(path)
         return -1
-    _running.append(child)
+    _running.append((child, path))
     try:
         if _stopped[0]:  # stopped between the check above and now: `stop_running` may have missed it
             child.kill()
@@ -173,7 +185,7 @@ def run(spec: dict, progress=None) -> int:
             raise Stopped()
         return code
     finally:
-        _running.remove(child)
+        _running.remove((child, path))
         Path(path).unlink(missing_ok=True)
 
 
@@ -182,11 +194,14 @@ def stop_running() -> None:
     from the main thread while the waiting thread still blocks on them,
     which then raises `Stopped` instead of going on."""
     _stopped[0] = True
-    for child in list(_running):
+    for child, job in list(_running):
         try:
             child.kill()
-        except OSError:
+        except OSError:  # it has exited already
             pass
+        # The command may exit before the waiting thread's cleanup runs, and
+        # a child killed before it read its job leaves the file: no temporary file may stay.
+        Path(job).unlink(missing_ok=True)
 
 
 def _say_progress(name: str, done: int, total: int) -> None:

@@ -273,6 +273,7 @@ def test_a_signal_while_kernels_compile_on_a_cold_cache_exits_cleanly(tmp_path, 
     assert (tmp_path / "out.png").read_bytes() == b"the previous image"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["numba-cache", "out.png", "slow.toml", "stderr.txt"]
     assert _compiler_gone(tmp_path)
+    assert not list((tmp_path / "numba-cache").glob("rasterizer-compile-job-*"))  # the child's job file
 
 
 def test_sigterm_while_warmup_compiles_exits_at_once(tmp_path):
@@ -281,6 +282,7 @@ def test_sigterm_while_warmup_compiles_exits_at_once(tmp_path):
     assert lines[-1] == "rasterizer: interrupted by SIGTERM; the kernels compiled so far are cached"
     assert answered < 1.0, f"took {answered:.2f} s to answer SIGTERM"
     assert _compiler_gone(tmp_path)
+    assert not list((tmp_path / "numba-cache").glob("rasterizer-compile-job-*"))
 
 
 def test_an_unwritable_output_fails_before_the_render(tmp_path):
