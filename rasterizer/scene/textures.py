@@ -75,20 +75,36 @@ def checked_texture(path: Path, *, root: Path | None = None, allow_outside: bool
     return resolved
 
 
+def _cached(kind: str, path: Path, shown: str):
+    """(key, the decoded image or None): a decode of `kind` is cached by the
+    file's path, size and modification time, so an edited image is read again."""
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise TextureError(shown, f"cannot read: {exc.strerror or exc}") from None
+    key = (kind, str(path), st.st_size, st.st_mtime_ns)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+    return key, hit
+
+
+def _keep(key, image: np.ndarray) -> np.ndarray:
+    """Cache `image` under `key`, dropping the least recently used beyond `_CACHE_SIZE`."""
+    _CACHE[key] = image
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return image
+
+
 def decode_texture(path: Path, *, shown: str | None = None) -> np.ndarray:
     """The image at `path` (already through the file gate) as a read-only
     (H, W, 4) float32 array: linear RGB decoded from sRGB, and alpha (1 where
     the image has none), row 0 the image's bottom row. TextureError when
     Pillow cannot decode it or it is too large."""
     shown = str(path) if shown is None else shown
-    try:
-        st = os.stat(path)
-    except OSError as exc:
-        raise TextureError(shown, f"cannot read: {exc.strerror or exc}") from None
-    key = (str(path), st.st_size, st.st_mtime_ns)
-    hit = _CACHE.get(key)
+    key, hit = _cached("colour", path, shown)
     if hit is not None:
-        _CACHE.move_to_end(key)
         return hit
     from PIL import Image, UnidentifiedImageError
 
@@ -110,10 +126,7 @@ def decode_texture(path: Path, *, shown: str | None = None) -> np.ndarray:
     out[..., 3] = rgba[..., 3] / 255.0
     out = np.ascontiguousarray(out[::-1])  # row 0: the bottom row (v = 0)
     out.flags.writeable = False
-    _CACHE[key] = out
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return out
+    return _keep(key, out)
 
 
 def decode_opacity(path, *, shown: str | None = None) -> np.ndarray:
@@ -125,14 +138,8 @@ def decode_opacity(path, *, shown: str | None = None) -> np.ndarray:
     data, so no sRGB decoding). Cached like `decode_texture`."""
     path = Path(path)
     shown = str(path) if shown is None else shown
-    try:
-        st = os.stat(path)
-    except OSError as exc:
-        raise TextureError(shown, f"cannot read: {exc.strerror or exc}") from None
-    key = ("opacity", str(path), st.st_size, st.st_mtime_ns)
-    hit = _CACHE.get(key)
+    key, hit = _cached("opacity", path, shown)
     if hit is not None:
-        _CACHE.move_to_end(key)
         return hit
     from PIL import Image
 
@@ -146,10 +153,7 @@ def decode_opacity(path, *, shown: str | None = None) -> np.ndarray:
         raise TextureError(shown, f"not an image Pillow can decode ({type(exc).__name__}: {exc})") from None
     out = np.ascontiguousarray((values / 255.0).astype(np.float32)[::-1])
     out.flags.writeable = False
-    _CACHE[key] = out
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return out
+    return _keep(key, out)
 
 
 def mip_pyramid(image: np.ndarray) -> list[np.ndarray]:

@@ -52,7 +52,7 @@ from rasterizer.jit import jit
 from rasterizer.shading.bundles import FRAME_COLUMNS
 from rasterizer.shading.illumination import facing
 from rasterizer.shading.lighting_kernels import B_CB, B_CG, B_CR
-from rasterizer.visibility.cutout import WRAP_CLAMP, WRAP_REPEAT, wrap_coordinate, wrap_index
+from rasterizer.visibility.cutout import WRAP_CLAMP, WRAP_REPEAT, bilinear_footprint, wrap_coordinate, wrap_index
 from rasterizer.visibility.edges import mix3
 
 #: `Textures.texture_info` columns: first row of `texture_levels`, level count, wrap, filter.
@@ -87,18 +87,7 @@ def nearest(texels, first, width, height, u, v, wrap):
 def bilinear(texels, first, width, height, u, v, wrap):
     """GL_LINEAR on one level: the 4 texels around (u w - 1/2, v h - 1/2), by
     the fractional parts; u, v wrapped already."""
-    x = u * width - 0.5
-    y = v * height - 0.5
-    fx = np.floor(x)
-    fy = np.floor(y)
-    ax = x - fx
-    ay = y - fy
-    x0 = np.int64(fx)
-    y0 = np.int64(fy)
-    x1 = wrap_index(x0 + 1, width, wrap)
-    y1 = wrap_index(y0 + 1, height, wrap)
-    x0 = wrap_index(x0, width, wrap)
-    y0 = wrap_index(y0, height, wrap)
+    x0, y0, x1, y1, ax, ay = bilinear_footprint(u, v, width, height, wrap)
     r00, g00, b00 = texel(texels, first, width, x0, y0)
     r10, g10, b10 = texel(texels, first, width, x1, y0)
     r01, g01, b01 = texel(texels, first, width, x0, y1)

@@ -75,6 +75,26 @@ def wrap_index(i, n, wrap):
 
 
 @jit
+def bilinear_footprint(u, v, width, height, wrap):
+    """GL_LINEAR's 4 texels of a level width x height: the columns x0, x1 and
+    rows y0, y1 around (u w - 1/2, v h - 1/2), wrapped, and the weights ax, ay
+    of x1 and y1 (u, v wrapped already). The colour and opacity samplers share it."""
+    x = u * width - 0.5
+    y = v * height - 0.5
+    fx = np.floor(x)
+    fy = np.floor(y)
+    ax = x - fx
+    ay = y - fy
+    x0 = np.int64(fx)
+    y0 = np.int64(fy)
+    x1 = wrap_index(x0 + 1, width, wrap)
+    y1 = wrap_index(y0 + 1, height, wrap)
+    x0 = wrap_index(x0, width, wrap)
+    y0 = wrap_index(y0, height, wrap)
+    return x0, y0, x1, y1, ax, ay
+
+
+@jit
 def opacity_at(cut, k, u, v):
     """Opacity of map k at texture coordinates (u, v): GL_NEAREST or GL_LINEAR
     on its finest level (module docstring), float64."""
@@ -90,18 +110,7 @@ def opacity_at(cut, k, u, v):
         ix = wrap_index(np.int64(np.floor(u * width)), width, wrap)
         iy = wrap_index(np.int64(np.floor(v * height)), height, wrap)
         return np.float64(texels[first + iy * width + ix])
-    x = u * width - 0.5
-    y = v * height - 0.5
-    fx = np.floor(x)
-    fy = np.floor(y)
-    ax = x - fx
-    ay = y - fy
-    x0 = np.int64(fx)
-    y0 = np.int64(fy)
-    x1 = wrap_index(x0 + 1, width, wrap)
-    y1 = wrap_index(y0 + 1, height, wrap)
-    x0 = wrap_index(x0, width, wrap)
-    y0 = wrap_index(y0, height, wrap)
+    x0, y0, x1, y1, ax, ay = bilinear_footprint(u, v, width, height, wrap)
     a00 = np.float64(texels[first + y0 * width + x0])
     a10 = np.float64(texels[first + y0 * width + x1])
     a01 = np.float64(texels[first + y1 * width + x0])
