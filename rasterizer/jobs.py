@@ -227,8 +227,28 @@ def local_pool(workers: int | None = None) -> Executor:
 
     n = max(1, int(workers) if workers else cores())
     threads = max(1, cores() // n)
+    _quiet_resource_tracker()
     return ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_worker_start, initargs=(threads,))
+
+
+def _quiet_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker (the spawn pool's semaphores
+    register with it) with its stderr on the null device. When a sweep is
+    interrupted the command exits at once, and the tracker, releasing the
+    pool's semaphores as it should, warned about each on the terminal after
+    the command's one line (seen in a clean-clone CI run)."""
+    from multiprocessing import resource_tracker
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    saved = os.dup(2)
+    try:
+        os.dup2(devnull, 2)  # the tracker inherits fd 2 as its stderr
+        resource_tracker.ensure_running()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
 
 
 # --------------------------------------------------------------------------
