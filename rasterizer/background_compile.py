@@ -34,6 +34,7 @@ import pickle
 import subprocess
 import sys
 import tempfile
+import threading
 import types
 from pathlib import Path
 
@@ -150,6 +151,9 @@ def scene_job(scene, aovs=(), prune: bool = True) -> dict:
 #: The foreground children running now (`run`), for `stop_running`.
 _running: list = []
 _stopped = [False]
+#: Held while `run` registers a job and its child, and by `stop_running`
+#: (re-entrant: a signal handler may run on the thread that holds it).
+_guard = threading.RLock()
 
 
 class Stopped(Exception):
@@ -161,18 +165,22 @@ def run(spec: dict, progress=None) -> int:
     {"kind": "all"} (every kernel, `warmup.warm_all`). `progress(name,
     done, total)` gets the child's progress. Returns the child's exit code
     (0: the kernels are in the cache)."""
-    if _stopped[0]:
-        raise Stopped()
-    path = _write_job(spec)
-    try:
-        # Its own session: a Ctrl-C at the terminal reaches the command, which stops the child itself.
-        child = subprocess.Popen(_child_argv(path, "--wait"),
-                                 stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                 close_fds=True, start_new_session=True, text=True)
-    except OSError:
-        os.unlink(path)
-        return -1
-    _running.append((child, path))
+    # Under the guard, `stop_running` finds either no job file yet (and this
+    # call then raises) or the job file and its child registered: a signal
+    # between writing the file and starting the child left the file behind.
+    with _guard:
+        if _stopped[0]:
+            raise Stopped()
+        path = _write_job(spec)
+        try:
+            # Its own session: a Ctrl-C at the terminal reaches the command, which stops the child itself.
+            child = subprocess.Popen(_child_argv(path, "--wait"),
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                     close_fds=True, start_new_session=True, text=True)
+        except OSError:
+            os.unlink(path)
+            return -1
+        _running.append((child, path))
     try:
         if _stopped[0]:  # stopped between the check above and now: `stop_running` may have missed it
             child.kill()
@@ -193,15 +201,16 @@ def stop_running() -> None:
     """SIGKILL the foreground children (the command was interrupted); called
     from the main thread while the waiting thread still blocks on them,
     which then raises `Stopped` instead of going on."""
-    _stopped[0] = True
-    for child, job in list(_running):
-        try:
-            child.kill()
-        except OSError:  # it has exited already
-            pass
-        # The command may exit before the waiting thread's cleanup runs, and
-        # a child killed before it read its job leaves the file: no temporary file may stay.
-        Path(job).unlink(missing_ok=True)
+    with _guard:
+        _stopped[0] = True
+        for child, job in list(_running):
+            try:
+                child.kill()
+            except OSError:  # it has exited already
+                pass
+            # The command may exit before the waiting thread's cleanup runs, and
+            # a child killed before it read its job leaves the file: no temporary file may stay.
+            Path(job).unlink(missing_ok=True)
 
 
 def _say_progress(name: str, done: int, total: int) -> None:
