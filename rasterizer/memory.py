@@ -274,6 +274,12 @@ def vertex_color_bytes(scene: Scene) -> int:
 #: temporaries, the texture coordinates of its (up to 3) vertices in the mesh, the packed
 #: scene and the shading inputs, and the colour factors of 1 the texture multiplies.
 TEXTURE_TRIANGLE_BYTES = 512
+#: Normal maps, per triangle: the tangent frames of its (up to 3) vertices (4 float64, world and
+#: view space) and `geometry.tangents`' per-triangle temporaries (about ten (T, 3) float64 arrays).
+TANGENT_TRIANGLE_BYTES = 3 * 2 * 32 + 10 * 24
+#: The surface maps' fields and how each is decoded (one pyramid per image and decoding).
+SURFACE_MAP_DECODINGS = (("specular_map", "colour"), ("shininess_map", "grey"), ("ambient_map", "colour"),
+                         ("normal_map", "vector"))
 #: Cut-outs per screen triangle: its opacity map id and the texture coordinates at its corners.
 CUTOUT_TRIANGLE_BYTES = 8 + 3 * 2 * 8
 
@@ -284,8 +290,14 @@ def texture_bytes(scene: Scene) -> int:
     (`scene.textures.texture_bytes`, its size read from the file's header)
     and TEXTURE_TRIANGLE_BYTES per triangle."""
     used = {o.material for o in scene.objects} | {getattr(o, "back_material", None) for o in scene.objects}
-    maps = {m.diffuse_map for name, m in scene.materials.items()
+    # Colour maps, and each surface map once per decoding (`shading.texture_sample.SURFACE_FIELDS`).
+    maps = {(m.diffuse_map, "colour") for name, m in scene.materials.items()
             if name in used and getattr(m, "diffuse_map", None) is not None}
+    for field, decoding in SURFACE_MAP_DECODINGS:
+        maps |= {(getattr(m, field), decoding) for name, m in scene.materials.items()
+                 if name in used and getattr(m, field, None) is not None}
+    normal_maps = any(getattr(m, "normal_map", None) is not None for name, m in scene.materials.items() if name in used)
+    maps = [path for path, _ in maps]  # one pyramid per (image, decoding)
     # Opacity maps (cut-outs, `visibility.cutout`): one float32 per texel of the finest level.
     opacity = {m.opacity_map for name, m in scene.materials.items()
                if name in used and getattr(m, "opacity_map", None) is not None}
@@ -303,7 +315,8 @@ def texture_bytes(scene: Scene) -> int:
         except Exception:  # reported by validation; a file changed since is the render's error
             continue
         total += bytes_of(width, height)
-    per_triangle = (TEXTURE_TRIANGLE_BYTES if maps else 0) + (CUTOUT_TRIANGLE_BYTES if opacity else 0)
+    per_triangle = ((TEXTURE_TRIANGLE_BYTES if maps else 0) + (CUTOUT_TRIANGLE_BYTES if opacity else 0)
+                    + (TANGENT_TRIANGLE_BYTES if normal_maps else 0))
     return total + sum(triangle_count(o.mesh) for o in scene.objects) * per_triangle
 
 

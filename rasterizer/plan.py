@@ -451,7 +451,20 @@ def plan(scene: Scene, *, prune: bool = True, screen=None, spheres=None) -> Rend
         plan = dataclass_replace(plan, variant=plan.variant | vr.TEXTURE)
     if any(getattr(m, "opacity_map", None) is not None for m in materials):
         plan = dataclass_replace(plan, variant=plan.variant | vr.CUTOUT)
+    if any(surface_map_fields(m) for m in materials):
+        # An input too: the Phong drivers read the maps' factors and bent normals.
+        plan = dataclass_replace(plan, variant=plan.variant | vr.SURFACE_MAPS)
     return plan
+
+
+#: The surface maps (`shading.surface_maps`), as `MaterialPlan.maps` and the warnings name them.
+SURFACE_MAP_NAMES = {"specular_map": "specular", "shininess_map": "shininess", "ambient_map": "ambient",
+                     "normal_map": "normal"}
+
+
+def surface_map_fields(m: Material) -> tuple[str, ...]:
+    """The surface-map fields `m` sets (specular_map, shininess_map, ambient_map, normal_map)."""
+    return tuple(f for f in SURFACE_MAP_NAMES if getattr(m, f, None) is not None)
 
 
 def shadow_projection(light: Light) -> tuple[str, int]:
@@ -567,10 +580,12 @@ def texture_warnings(scene: Scene) -> list[str]:
     def has_map(obj, field):
         return getattr(scene.materials.get(obj.material), field, None) is not None
 
-    mapped = [obj for obj in scene.objects if has_map(obj, "diffuse_map") or has_map(obj, "opacity_map")]
+    mapped = [obj for obj in scene.objects if has_map(obj, "diffuse_map") or has_map(obj, "opacity_map")
+              or surface_map_fields(scene.materials.get(obj.material, Material(name="")))]
     if any(has_map(obj, "diffuse_map") for obj in mapped) and scene.render.visibility == "raycast":
         out.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
                    "texture coordinates): textured materials show their kd alone")
+    out.extend(surface_map_warnings(scene, sorted({obj.material for obj in mapped})))
     cut = sorted({obj.material for obj in mapped if has_map(obj, "opacity_map")})
     if cut and scene.render.visibility == "raycast":
         out.append(f"the ray cast (visibility = \"raycast\") does not apply cut-outs (opacity maps of "
@@ -594,6 +609,54 @@ def texture_warnings(scene: Scene) -> list[str]:
     return out
 
 
+def surface_map_warnings(scene: Scene, names) -> list[str]:
+    """What the surface maps of the materials `names` (used by objects)
+    cannot do here: shininess and normal maps need Phong shading (Gouraud and
+    flat shading light vertices and faces), a shininess map does not change
+    Cook-Torrance's roughness, a grey bump map is a height field (only RGB
+    normal maps are applied), and the ray cast applies none. One warning per
+    kind, naming the materials."""
+    out = []
+    materials = [scene.materials[n] for n in names if n in scene.materials]
+
+    def having(field, extra=lambda m: True):
+        return [m.name for m in materials if getattr(m, field, None) is not None and extra(m)]
+
+    def shown(found):
+        return ", ".join(map(repr, found))
+
+    if scene.render.visibility == "raycast":
+        found = [m.name for m in materials if surface_map_fields(m)]
+        if found:
+            out.append(f'the ray cast (visibility = "raycast") does not apply specular, shininess, ambient or normal '
+                       f"maps (materials {shown(found)}): it shades with the materials' own values")
+        return out
+    if scene.render.shading != "phong":
+        for field, what in (("shininess_map", "shininess"), ("normal_map", "normal")):
+            found = having(field)
+            if found:
+                out.append(f"{what} maps need Phong shading (shading = {scene.render.shading!r} lights vertices or "
+                           f"faces, not pixels): the {what} maps of {shown(found)} are ignored")
+    found = having("shininess_map", lambda m: m.model == "cook-torrance")
+    if found:
+        out.append(f"a shininess map does not change Cook-Torrance's roughness (materials {shown(found)}): "
+                   "it is ignored there; set roughness instead")
+    from rasterizer.scene.textures import TextureError, is_grey
+
+    grey = []
+    for m in materials:
+        if m.normal_map is not None:
+            try:
+                if is_grey(m.normal_map):
+                    grey.append(m.name)
+            except TextureError:  # reported by validation
+                pass
+    if grey:
+        out.append(f"the bump maps of {shown(grey)} are grey (height fields): only RGB tangent-space normal maps "
+                   "are applied, so they are ignored")
+    return out
+
+
 def _material_maps(m: Material) -> tuple[str, ...]:
     """What `MaterialPlan.maps` lists: each texture map of `m` with its file, filter and wrap."""
     out = []
@@ -602,4 +665,7 @@ def _material_maps(m: Material) -> tuple[str, ...]:
     if getattr(m, "opacity_map", None) is not None:
         filt = "nearest" if m.texture_filter == "nearest" else "bilinear"
         out.append(f"opacity {m.opacity_map.name} (cut-out below {m.alpha_cutoff:g}; {filt}, {m.texture_wrap})")
+    for field in surface_map_fields(m):
+        extra = f", x and y times {m.bump_scale:g}" if field == "normal_map" and m.bump_scale != 1.0 else ""
+        out.append(f"{SURFACE_MAP_NAMES[field]} {getattr(m, field).name} ({m.texture_filter}, {m.texture_wrap}{extra})")
     return tuple(out)

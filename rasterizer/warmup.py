@@ -20,7 +20,7 @@ import contextlib
 import threading
 import time
 
-from rasterizer.shading.variants import ALL, CUTOUT, TEXTURE
+from rasterizer.shading.variants import ALL, CUTOUT, SURFACE_MAPS, TEXTURE
 
 _done: set = set()
 
@@ -133,8 +133,9 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     pass or not (`fused`) and lighting in `precision` (`shading.float32`);
     0 when this process already has them."""
     # The variant is a run-time argument of the shading kernels: one compile serves them all,
-    # except that textures add kernels of their own (Gouraud's and flat shading's textured share).
-    key = (method, mode, fused, precision, bool(variant & TEXTURE))
+    # except that textures add kernels of their own (Gouraud's and flat shading's textured share,
+    # which their specular and ambient maps use too).
+    key = (method, mode, fused, precision, bool(variant & (TEXTURE | SURFACE_MAPS)))
     if variant & CUTOUT:
         key += ("cut-out",)  # the z-buffer's fill with cut-outs (`visibility.cutout`) too
     if key in _done:
@@ -154,7 +155,7 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     _done.add(key)
     if variant & CUTOUT:
         _done.add(key[:5])  # the cut-out kernel set includes the one without
-    if variant & TEXTURE:
+    if variant & (TEXTURE | SURFACE_MAPS):
         _done.add(key[:4] + (False,))  # the textured kernel set includes the untextured one
     return time.perf_counter() - start
 

@@ -167,10 +167,12 @@ map_Kd c.png
     data = parse_mtl(text, "m.mtl")
     assert set(data.materials) == {"a", "b"}
     notes = {w.split(": ", 1)[1].split(" ignored")[0]: w for w in data.warnings}
-    # map_Kd is read (the diffuse map, relative to the MTL file; a second one replaces the first);
-    # the other maps are still notes.
-    assert set(notes) == {"map_Ka", "bump", "Tf", "sharpness", "refl", "Pr"}
-    assert notes["map_Ka"] == "m.mtl:4: map_Ka ignored: texture maps are not supported"
+    # map_Kd is read (the diffuse map, relative to the MTL file; a second one replaces the first),
+    # and so are map_Ka (the ambient map) and bump (a normal map, with its -bm multiplier);
+    # refl is still a note.
+    assert set(notes) == {"Tf", "sharpness", "refl", "Pr"}
+    assert data.materials["a"].ambient_map == Path("a.png")
+    assert data.materials["a"].normal_map == Path("n.png") and data.materials["a"].bump_scale == 0.5
     assert data.materials["a"].diffuse_map == Path("a.png")
     assert data.materials["b"].diffuse_map == Path("c.png")
     assert notes["Tf"].startswith("m.mtl:6: Tf ignored: ")

@@ -18,9 +18,10 @@ from rasterizer import warmup
 import rasterizer.visibility.abuffer_kernels, rasterizer.visibility.raster_kernels, rasterizer.visibility.scanline_kernels
 import rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels
 import rasterizer.shading.texture_sample, rasterizer.visibility.cutout_kernels, rasterizer.visibility.cutout
+import rasterizer.shading.surface_maps
 modules = [rasterizer.visibility.cutout_kernels, rasterizer.visibility.cutout, rasterizer.visibility.abuffer_kernels, rasterizer.visibility.raster_kernels, rasterizer.visibility.scanline_kernels,
            rasterizer.frontend.setup_kernels, rasterizer.frontend.view_space, rasterizer.shading.shade_kernels,
-           rasterizer.shading.texture_sample]
+           rasterizer.shading.texture_sample, rasterizer.shading.surface_maps]
 
 from rasterizer.shading import float32
 
@@ -70,6 +71,8 @@ CASES += [["transparency", "abuffer", "phong", precision] for precision in ("flo
 CASES += [["shadows", vis, mode, "float64"] for vis in ("zbuffer", "scanline") for mode in ("phong", "gouraud")]
 # Textures (the Gouraud and flat passes add the textured diffuse share per pixel, `shading.texture_sample`).
 CASES += [["textured_plane", vis, mode, "float64"] for vis in ("zbuffer", "abuffer") for mode in ("phong", "gouraud", "flat")]
+# Surface maps (Gouraud and flat shading add the specular and ambient maps' shares per pixel, as the diffuse map's).
+CASES += [["textured_maps", vis, mode, "float64"] for vis in ("zbuffer", "scanline") for mode in ("phong", "gouraud", "flat")]
 # Cut-outs (the fills with cut-outs, `visibility.cutout_kernels`, also in the shadow maps of every path).
 CASES += [["cutout_leaves", vis, mode, "float64"] for vis, mode in (("zbuffer", "phong"), ("zbuffer", "gouraud"),
                                                                      ("abuffer", "phong"), ("scanline", "phong"))]

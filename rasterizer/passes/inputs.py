@@ -12,7 +12,7 @@ from rasterizer.frontend.view_space import view_space
 from rasterizer.scene.schema import Scene
 from rasterizer.shading.shade import ShadingInputs
 from rasterizer.shading.tables import back_material_rows, environment_table, light_table, material_table
-from rasterizer.shading.variants import TEXTURE, VERTEX_COLOR
+from rasterizer.shading.variants import SURFACE_MAPS, TEXTURE, VERTEX_COLOR
 
 
 def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> ShadingInputs:
@@ -50,7 +50,7 @@ def shading_inputs(scene: Scene, packed, view: np.ndarray, render_plan) -> Shadi
         variant=render_plan.variant | (VERTEX_COLOR if colored else 0) | (TEXTURE if packed.textured else 0),
         vertex_colors=vertex_colors,
         face_colors=face_colors,
-        textures=frame_textures(scene, packed, view) if packed.textured else None,
+        textures=frame_textures(scene, packed, view) if packed.textured or surface_mapped(render_plan) else None,
     )
     if settings.shading_precision != "float64":
         inputs = inputs.in_precision(settings.shading_precision)
@@ -71,7 +71,32 @@ def frame_textures(scene: Scene, packed, view: np.ndarray):
     projection = clip_from_view(scene.camera, settings.width / settings.height)
     frames = uv_frames(apply_points(view, packed.positions), packed.triangles, uv, projection,
                        settings.width * settings.samples, settings.height * settings.samples)
-    return Textures(np.ascontiguousarray(uv, dtype=np.float64), frames, *texture_tables(packed.materials))
+    tables = texture_tables(packed.materials)
+    return Textures(np.ascontiguousarray(uv, dtype=np.float64), frames, *tables,
+                    view_tangents(packed, uv, view, tables[5]))
+
+
+def surface_mapped(render_plan) -> bool:
+    """Whether the plan keeps a material with a specular, shininess, ambient or normal map."""
+    return bool(render_plan.variant & SURFACE_MAPS)
+
+
+def view_tangents(packed, uv: np.ndarray, view: np.ndarray, surface_maps: np.ndarray) -> np.ndarray:
+    """The packed vertices' tangent frames (`geometry.tangents`) in view
+    space, (V, 4) float64; (0, 4) when no material has a normal map."""
+    from rasterizer.shading.bundles import S_NORMAL
+
+    if not (surface_maps[:, S_NORMAL] >= 0).any():
+        return np.zeros((0, 4))
+    from rasterizer.geometry.tangents import vertex_tangents
+    from rasterizer.geometry.transforms import apply_directions
+
+    world = vertex_tangents(packed.positions, packed.triangles, uv, packed.normals)
+    out = np.empty_like(world)
+    # A tangent is a direction along the surface: it moves with the view's rotation.
+    out[:, :3] = apply_directions(view[:3, :3], world[:, :3])
+    out[:, 3] = world[:, 3]
+    return np.ascontiguousarray(out)
 
 
 def planned_materials(materials, render_plan):

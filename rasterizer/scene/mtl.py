@@ -28,14 +28,18 @@ what they ask beyond that is named in a warning. Without `illum` a material
 is illum 2 (with Ks absent that is plain Lambert anyway).
 
 `map_Kd [options] file` is the diffuse colour map and `map_d [options] file`
-the opacity map of cut-outs (docs/scene-format.md, "Textures", "Cut-outs"): the file resolves relative to the MTL file (`MtlData.map_lines`
+the opacity map of cut-outs (docs/scene-format.md, "Textures", "Cut-outs");
+`map_Ks` (times Ks), `map_Ka` (times Ka), `map_Ns` (times Ns) and the
+tangent-space normal map `map_Bump` / `bump` / `norm` are the surface maps
+("Specular, shininess, ambient and normal maps"). The file resolves relative to the MTL file (`MtlData.map_lines`
 keeps its line, so the OBJ import can name it when the image cannot be
 used). Of its options, `-clamp on` selects clamping (else repeat) and `-s u
 [v [w]]` and `-o u [v [w]]` scale and offset the texture coordinates (u' =
-s u + o, as Blender's importer applies them); the others (`-blendu`,
-`-blendv`, `-bm`, `-boost`, `-cc`, `-imfchan`, `-mm`, `-t`, `-texres`,
-`-type`) are read past with one note each. The other texture maps, `Tf`,
-`sharpness`, `bump`, `refl`, the PBR extension (`Pr`, `Pm`, ...) are
+s u + o, as Blender's importer applies them), and a normal map's `-bm m`
+scales its tangent-space x and y; the others (`-blendu`,
+`-blendv`, `-boost`, `-cc`, `-imfchan`, `-mm`, `-t`, `-texres`,
+`-type`) are read past with one note each. The other texture maps (`disp`,
+`decal`, `refl`), `Tf`, `sharpness` and the PBR extension (`Pr`, `Pm`, ...) are
 tolerated and ignored, one note per statement kind collected into the
 warnings.
 
@@ -61,7 +65,7 @@ from rasterizer.scene.schema import Material
 from rasterizer.scene.files import QUOTE_CHARS, excerpt
 from rasterizer.scene.wavefront import MAX_LINE_BYTES, OVERLONG, Problem, Tally, read_lines, statements
 
-__all__ = ["MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "PROBLEMS", "SHININESS_MIN",
+__all__ = ["MAP_KEYWORDS", "MtlData", "parse_mtl", "read_mtl", "ILLUM_MODELS", "MAX_ERRORS", "PROBLEMS", "SHININESS_MIN",
            "SHININESS_MAX"]
 
 MAX_ERRORS = 20
@@ -99,11 +103,9 @@ _COLOURS = {"Ka": "ambient", "Kd": "diffuse", "Ks": "specular", "Ke": "emission"
 _IGNORED = {
     "Tf": "transmission filter colour needs ray tracing",
     "sharpness": "reflection-map sharpness needs reflection maps",
-    "bump": "texture maps are not supported",
     "disp": "texture maps are not supported",
     "decal": "texture maps are not supported",
     "refl": "reflection maps are not supported",
-    "norm": "texture maps are not supported",
     "Pr": "the PBR extension is not supported",
     "Pm": "the PBR extension is not supported",
     "Ps": "the PBR extension is not supported",
@@ -133,10 +135,20 @@ class MtlData:
 MAP_OPTIONS = {"-blendu": (1, 1), "-blendv": (1, 1), "-bm": (1, 1), "-boost": (1, 1), "-cc": (1, 1),
                "-clamp": (1, 1), "-imfchan": (1, 1), "-mm": (1, 2), "-o": (1, 3), "-s": (1, 3), "-t": (1, 3),
                "-texres": (1, 1), "-type": (1, 1)}
-#: The options `map_Kd` honours; the rest are read past with a note.
+#: The options every texture map honours; the rest are read past with a note.
 _USED_MAP_OPTIONS = ("-clamp", "-o", "-s")
-#: The texture maps applied, and the Material field each sets.
-_USED_MAPS = {"map_Kd": "diffuse_map", "map_d": "opacity_map"}
+#: The texture maps applied, and the Material field each sets. `map_Bump`, `bump` and `norm`
+#: are all read as a tangent-space normal map (docs/scene-format.md, "Specular, shininess,
+#: ambient and normal maps").
+_USED_MAPS = {"map_Kd": "diffuse_map", "map_d": "opacity_map", "map_Ks": "specular_map",
+              "map_Ns": "shininess_map", "map_Ka": "ambient_map", "map_Bump": "normal_map",
+              "map_bump": "normal_map", "bump": "normal_map", "norm": "normal_map"}
+#: The normal-map statements, which honour `-bm` (the bump multiplier) too.
+_NORMAL_MAPS = ("map_Bump", "map_bump", "bump", "norm")
+#: Every texture map statement applied -> the Material field it sets.
+MAP_KEYWORDS = _USED_MAPS
+#: The order maps are read in (the last one's -clamp, -s and -o win).
+_MAP_ORDER = ("norm", "map_Bump", "map_bump", "bump", "map_Ka", "map_Ns", "map_Ks", "map_d", "map_Kd")
 
 
 def _map_statement(args: list[str], keyword: str) -> tuple[str, dict[str, list[str]]]:
@@ -283,8 +295,9 @@ def _material(p: _Pending, source: str, warnings: list[str]) -> Material:
             f"{source}: material {excerpt(p.name)}: illum {illum} asks for {spec.dropped}, "
             f"which needs {spec.needs}; rendered without it"
         )
-    # map_d first: where both give options, map_Kd's win (one set per material).
-    for keyword in ("map_d", "map_Kd"):
+    # The wrap, scale and offset are one set per material: where several maps give
+    # options, map_Kd's win (it is read last), then map_Ks's, and so on.
+    for keyword in _MAP_ORDER:
         if keyword in v:
             _texture_map(v[keyword], keyword, source, p.name, kw, warnings)
     return Material(name=p.name, **kw)  # type: ignore[arg-type]
@@ -295,7 +308,23 @@ def _texture_map(statement, keyword: str, source: str, material: str, kw: dict, 
     import checks and decodes it, `scene.obj_scene`) and its honoured options."""
     name, options, line = statement
     path = Path(name.replace("\\", "/"))
-    kw[_USED_MAPS[keyword]] = path if path.is_absolute() else Path(source).parent / path
+    field = _USED_MAPS[keyword]
+    if field in kw:
+        # Two statements for one map (bump and norm): the later one in _MAP_ORDER is kept.
+        warnings.append(f"{source}:{line}: material {excerpt(material)}: {keyword} names a second "
+                        f"{field.replace('_', ' ')}; the first is kept")
+        return
+    kw[field] = path if path.is_absolute() else Path(source).parent / path
+    if keyword in _NORMAL_MAPS and "-bm" in options:
+        try:
+            bm = float(options["-bm"][0])
+        except ValueError:
+            bm = math.nan
+        if math.isfinite(bm):
+            kw["bump_scale"] = bm
+        else:
+            warnings.append(f"{source}:{line}: material {excerpt(material)}: {keyword} -bm "
+                            f"{_shown(options['-bm'][0])}: expected a finite number; ignored")
     clamp = options.get("-clamp")
     if clamp is not None:
         kw["texture_wrap"] = "clamp" if clamp[0].lower() == "on" else "repeat"
@@ -380,7 +409,7 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
             elif keyword in _USED_MAPS:
                 name, options = _map_statement(args, keyword)
                 for opt in options:
-                    if opt not in _USED_MAP_OPTIONS:
+                    if opt not in _USED_MAP_OPTIONS and not (opt == "-bm" and keyword in _NORMAL_MAPS):
                         ignore(f"{keyword} {opt}", start, "this texture option is not supported")
                 current.set(keyword, (name, options, start))
             elif keyword == "Ns":
@@ -428,8 +457,10 @@ def parse_mtl(text: str | Iterable[list], source: str = "<mtl>", *, strict: bool
     materials = {p.name: _material(p, source, warnings) for p in pending}
     map_lines = {}
     for p in pending:
-        for keyword in _USED_MAPS:
-            if keyword in p.values:
+        kept = set()
+        for keyword in _MAP_ORDER:  # the statement each map field keeps (`_texture_map`)
+            if keyword in p.values and _USED_MAPS[keyword] not in kept:
+                kept.add(_USED_MAPS[keyword])
                 name, _, line = p.values[keyword]
                 map_lines[(p.name, keyword)] = (line, name)
     skipped = [skip.warning(source) for skip in tally.skips(PROBLEMS)]

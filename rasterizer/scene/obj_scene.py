@@ -46,7 +46,7 @@ import numpy as np
 from rasterizer.conventions import MAX_COORDINATE
 from rasterizer.scene.errors import ErrorCollector, SceneError
 from rasterizer.scene.files import checked_input, excerpt, read_blocks
-from rasterizer.scene.mtl import read_mtl
+from rasterizer.scene.mtl import MAP_KEYWORDS, read_mtl
 from rasterizer.scene.obj import ObjData, parse_obj
 from rasterizer.scene.schema import Material, MeshSpec, Scene, SceneObject
 from rasterizer.scene.wavefront import read_lines
@@ -281,10 +281,13 @@ class ObjImport:
         out: dict[str, Material] = {}
         failed: list[tuple[int, str]] = []
         for name, material in mtl.materials.items():
-            for keyword, field in (("map_Kd", "diffuse_map"), ("map_d", "opacity_map")):
+            for field in dict.fromkeys(MAP_KEYWORDS.values()):
                 image = getattr(material, field)
                 if image is None:
                     continue
+                # The statement the map came from (one per field: `mtl.map_lines`).
+                keyword = next((k for k, f in MAP_KEYWORDS.items() if f == field and (name, k) in mtl.map_lines),
+                               field)
                 line, written = mtl.map_lines.get((name, keyword), (0, str(image)))
                 shown = f"{mtl_path}:{line}: {keyword} {excerpt(written)}"
                 try:

@@ -181,6 +181,18 @@ class Material:
     # `alpha_cutoff` is discarded by the visibility pass, so what is behind shows through.
     opacity_map: Path | None = None
     alpha_cutoff: float = 0.5
+    # Surface maps (docs/scene-format.md, "Specular, shininess, ambient and normal maps";
+    # shading.surface_maps), read with the same wrap, filter, scale and offset: a colour map
+    # (sRGB-decoded) whose colour multiplies ks (`specular_map`, MTL `map_Ks`) or ka
+    # (`ambient_map`, `map_Ka`); a grey map (linear) whose value multiplies the shininess
+    # (`shininess_map`, `map_Ns`); a tangent-space normal map (`normal_map`, MTL `norm`,
+    # `map_Bump`, `bump`; linear RGB in [0, 1] -> [-1, 1]) whose x and y are scaled by
+    # `bump_scale` (MTL `-bm`).
+    specular_map: Path | None = None
+    shininess_map: Path | None = None
+    ambient_map: Path | None = None
+    normal_map: Path | None = None
+    bump_scale: float = 1.0
 
 
 #: The material an object gets when it names none.

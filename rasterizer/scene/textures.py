@@ -8,7 +8,9 @@ unless allowed outside, a regular file, at most MAX_BYTES["texture"]), with
 at most MAX_TEXTURE_PIXELS texels. Colour maps store display colours, so
 they are decoded from sRGB to linear RGB (`scene.vertex_colors.srgb_to_linear`,
 the same curve as vertex colours) before anything is filtered: averaging
-encoded values would darken every mip level.
+encoded values would darken every mip level. Data maps are not colours:
+a shininess map is read as grey luminance and a normal map as its stored
+RGB, both linear (`decode_map`).
 
 Orientation: texture coordinate (0, 0) is the image's bottom-left corner and
 (1, 1) its top-right (OpenGL's and OBJ's convention), so the decoded array's
@@ -36,8 +38,8 @@ import numpy as np
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import InputRefused, checked_input
 
-__all__ = ["WRAPS", "FILTERS", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "decode_opacity", "checked_texture",
-           "mip_pyramid", "texture_bytes"]
+__all__ = ["WRAPS", "FILTERS", "DECODINGS", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "decode_opacity",
+           "decode_map", "is_grey", "checked_texture", "mip_pyramid", "texture_bytes"]
 
 #: How texture coordinates outside [0, 1] read the image (`texture_wrap`).
 WRAPS = ("repeat", "clamp")
@@ -154,6 +156,49 @@ def decode_opacity(path, *, shown: str | None = None) -> np.ndarray:
     out = np.ascontiguousarray((values / 255.0).astype(np.float32)[::-1])
     out.flags.writeable = False
     return _keep(key, out)
+
+
+#: How each kind of map's texels are decoded (`decode_map`): a colour map from sRGB
+#: (`decode_texture`), a grey map's luminance and a normal map's RGB as stored (data, linear).
+DECODINGS = ("colour", "grey", "vector")
+
+
+def decode_map(path, decoding: str, *, shown: str | None = None) -> np.ndarray:
+    """The map at `path` as a read-only (H, W, 4) float32 array, row 0 the
+    image's bottom row, decoded as `decoding` says: "colour" (`decode_texture`:
+    sRGB to linear), "grey" (Pillow's "L" luminance of the stored values / 255
+    in r, g and b: a shininess map is data, not a colour), or "vector" (the
+    stored RGB / 255: a normal map's components, not sRGB-decoded). Alpha is
+    1 in the data decodings. Cached like `decode_texture`."""
+    path = Path(path)
+    if decoding == "colour":
+        return decode_texture(path, shown=shown)
+    shown = str(path) if shown is None else shown
+    key, hit = _cached(decoding, path, shown)
+    if hit is not None:
+        return hit
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            if decoding == "grey":
+                values = np.repeat(np.asarray(img.convert("L"), dtype=np.uint8)[..., None], 3, axis=2)
+            else:
+                values = np.asarray(img.convert("RGB"), dtype=np.uint8)
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise TextureError(shown, f"not an image Pillow can decode ({type(exc).__name__}: {exc})") from None
+    out = np.ones(values.shape[:2] + (4,), dtype=np.float32)
+    out[..., :3] = values / 255.0
+    out = np.ascontiguousarray(out[::-1])
+    out.flags.writeable = False
+    return _keep(key, out)
+
+
+def is_grey(path, *, shown: str | None = None) -> bool:
+    """Whether the image at `path` stores one value per texel (r = g = b
+    everywhere): a bump map that is a height field, not a normal map."""
+    rgb = decode_map(path, "vector", shown=shown)[..., :3]
+    return bool((rgb[..., 0] == rgb[..., 1]).all() and (rgb[..., 1] == rgb[..., 2]).all())
 
 
 def mip_pyramid(image: np.ndarray) -> list[np.ndarray]:

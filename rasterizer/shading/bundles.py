@@ -64,6 +64,13 @@ class Textures(NamedTuple):
     texture_transform: np.ndarray  # (N, 4) float64 per texture: u scale, v scale, u offset, v offset
     texture_levels: np.ndarray  # (L, 3) int64 per mip level: first texel row, width, height
     texels: np.ndarray  # (texels, 4) float32 linear RGBA, every level of every texture
+    # The surface maps (`shading.surface_maps`; SURFACE_MAPS bit): per material row the
+    # texture of its specular, shininess, ambient and normal map (S_* columns, -1 for none),
+    # its normal map's multiplier, and per vertex the view-space tangent and handedness
+    # (`geometry.tangents`; (0, 4) without normal maps).
+    surface_maps: np.ndarray  # (M, SURFACE_COLUMNS) int64
+    bump_scale: np.ndarray  # (M,) float64
+    tangent: np.ndarray  # (V, 4) float64: tangent x, y, z and the bitangent's sign w
 
 
 class Vertices(NamedTuple):
@@ -78,6 +85,9 @@ class Vertices(NamedTuple):
     texture_transform: np.ndarray
     texture_levels: np.ndarray
     texels: np.ndarray
+    surface_maps: np.ndarray
+    bump_scale: np.ndarray
+    tangent: np.ndarray
 
 
 class Lighting(NamedTuple):
@@ -98,13 +108,17 @@ class Options(NamedTuple):
 
 #: Columns of `Textures.uv_frame` (`texture_sample.uv_frames`).
 FRAME_COLUMNS = 9
+#: Columns of `Textures.surface_maps`: the specular, shininess, ambient and normal map.
+S_SPECULAR, S_SHININESS, S_AMBIENT, S_NORMAL = range(4)
+SURFACE_COLUMNS = 4
 
 
 def no_textures() -> Textures:
     """`Vertices.maps` of a scene without textures: empty arrays of the real types."""
     return Textures(np.zeros((0, 2)), np.zeros((0, FRAME_COLUMNS)), np.full(1, -1, dtype=np.int64),
                     np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4)), np.zeros((0, 3), dtype=np.int64),
-                    np.zeros((0, 4), dtype=np.float32))
+                    np.zeros((0, 4), dtype=np.float32), np.full((1, SURFACE_COLUMNS), -1, dtype=np.int64),
+                    np.ones(1), np.zeros((0, 4)))
 
 
 def no_shadows(dtype) -> tuple[np.ndarray, np.ndarray]:

@@ -90,7 +90,7 @@ def shade_point(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b):
 
 @jit
 def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, variant=vr.ALL, shadow=None,
-               color=None):
+               color=None, surface=None):
     """Linear RGB radiance leaving view-space point p with normal n toward the
     eye, with the scene-wide options of `env` (`tables.environment_table`).
 
@@ -104,7 +104,10 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
     `color`: None, or with the VERTEX_COLOR bit the point's (r, g, b)
     factors of the material's kd (numbers or arrays beside the points): a
     vertex colour, which replaces kd (`pack` gives its material kd = 1;
-    docs/scene-format.md, "Vertex colours")."""
+    docs/scene-format.md, "Vertex colours"). `surface`: None, or with the
+    SURFACE_MAPS bit the point's factors of ka (r, g, b), of ks (r, g, b;
+    of F0 for Cook-Torrance) and of the shininess, seven numbers or arrays
+    (`shading.surface_maps`: a material's maps at the point, 1 without)."""
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
@@ -113,6 +116,16 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
     if color is not None:
         if variant & vr.VERTEX_COLOR:
             kd_r, kd_g, kd_b = kd_r * color[0], kd_g * color[1], kd_b * color[2]
+    f0_r, f0_g, f0_b = mats[m, tb.M_F0], mats[m, tb.M_F0 + 1], mats[m, tb.M_F0 + 2]
+    per_point_shininess = False
+    if surface is not None:
+        if variant & vr.SURFACE_MAPS:
+            # The maps' factors, in `lighting_kernels.light_points`' order.
+            ka_r, ka_g, ka_b = ka_r * surface[0], ka_g * surface[1], ka_b * surface[2]
+            ks_r, ks_g, ks_b = ks_r * surface[3], ks_g * surface[4], ks_b * surface[5]
+            f0_r, f0_g, f0_b = f0_r * surface[3], f0_g * surface[4], f0_b * surface[5]
+            shininess = shininess * surface[6]
+            per_point_shininess = True
     if variant & vr.EMISSION:
         r = mats[m, tb.M_EMISSION] + px * 0.0
         g = mats[m, tb.M_EMISSION + 1] + px * 0.0
@@ -162,7 +175,6 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
     alpha = mats[m, tb.M_ROUGHNESS]
     beckmann = mats[m, tb.M_DISTRIBUTION] == md.BECKMANN
     fresnel_weight = mats[m, tb.M_SPECULAR_WEIGHT] == md.WEIGHT_FRESNEL
-    f0_r, f0_g, f0_b = mats[m, tb.M_F0], mats[m, tb.M_F0 + 1], mats[m, tb.M_F0 + 2]
 
     for i in range(lights.shape[0]):
         kind = lights[i, tb.L_TYPE]
@@ -211,9 +223,15 @@ def illuminate(px, py, pz, nx, ny, nz, mats, m, lights, ga_r, ga_g, ga_b, env, v
                 shadowed = True
                 sh = shadow[i]
         if variant & vr.SPECULAR:
-            if model == md.PHONG or model == md.PHONG_NORMALIZED:
+            phong = model == md.PHONG or model == md.PHONG_NORMALIZED
+            blinn = model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED
+            if phong and per_point_shininess:
+                spec = md.phong_specular_each(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
+            elif phong:
                 spec = md.phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
-            elif model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED:
+            elif blinn and per_point_shininess:
+                spec = md.blinn_phong_specular_each(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
+            elif blinn:
                 spec = md.blinn_phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess)
             else:
                 spec = px * 0.0

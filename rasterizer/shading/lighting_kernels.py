@@ -48,7 +48,11 @@ CHUNK = 128
 # the interpolated vertex colour, 1 off coloured objects), unread without.
 B_PX, B_PY, B_PZ, B_NX, B_NY, B_NZ, B_R, B_G, B_B = range(9)
 B_CR, B_CG, B_CB = range(9, 12)
-BATCH_ROWS = 12
+# With the SURFACE_MAPS bit (`shading.surface_maps`), the point's factors of
+# ka and ks (of F0 for Cook-Torrance) and of the shininess: a material's
+# maps at the point, 1 where it has none; unread without.
+B_KAR, B_KAG, B_KAB, B_KSR, B_KSG, B_KSB, B_NS = range(12, 19)
+BATCH_ROWS = 19
 # Scratch rows: unit normal, unit V, N.V, fog factor and depth cue; the
 # current light's unit L, its distance, attenuation, N.L and Lambert term;
 # the specular lobe (its base, then the lobe itself), the halfway vector,
@@ -125,6 +129,9 @@ def light_points(n, batch, m, lighting, variant, scratch):
     out_r, out_g, out_b = batch[B_R], batch[B_G], batch[B_B]
     colored = variant & vr.VERTEX_COLOR
     c_r, c_g, c_b = batch[B_CR], batch[B_CG], batch[B_CB]
+    mapped = variant & vr.SURFACE_MAPS
+    fa_r, fa_g, fa_b = batch[B_KAR], batch[B_KAG], batch[B_KAB]
+    fs_r, fs_g, fs_b = batch[B_KSR], batch[B_KSG], batch[B_KSB]
     model = mats[m, tb.M_MODEL]
     ka_r, ka_g, ka_b = mats[m, tb.M_AMBIENT], mats[m, tb.M_AMBIENT + 1], mats[m, tb.M_AMBIENT + 2]
     kd_r, kd_g, kd_b = mats[m, tb.M_DIFFUSE], mats[m, tb.M_DIFFUSE + 1], mats[m, tb.M_DIFFUSE + 2]
@@ -167,7 +174,13 @@ def light_points(n, batch, m, lighting, variant, scratch):
         if blend:
             _blend_pass(n, out_r, out_g, out_b, s[FOG], fog_r, fog_g, fog_b)
         return
-    if variant & vr.AMBIENT:
+    if variant & vr.AMBIENT and mapped:
+        ga_r, ga_g, ga_b = ga[0], ga[1], ga[2]
+        for k in range(n):
+            out_r[k] = out_r[k] + (ka_r * fa_r[k]) * ga_r
+            out_g[k] = out_g[k] + (ka_g * fa_g[k]) * ga_g
+            out_b[k] = out_b[k] + (ka_b * fa_b[k]) * ga_b
+    elif variant & vr.AMBIENT:
         ga_r, ga_g, ga_b = ga[0], ga[1], ga[2]
         for k in range(n):
             out_r[k] = out_r[k] + ka_r * ga_r
@@ -193,6 +206,12 @@ def light_points(n, batch, m, lighting, variant, scratch):
     beckmann = mats[m, tb.M_DISTRIBUTION] == md.BECKMANN
     fresnel_weight = mats[m, tb.M_SPECULAR_WEIGHT] == md.WEIGHT_FRESNEL
     f0_r, f0_g, f0_b = mats[m, tb.M_F0], mats[m, tb.M_F0 + 1], mats[m, tb.M_F0 + 2]
+    # A shininess per point only where the batch's factors are not all 1.
+    shininess_varies = False
+    if mapped:
+        for k in range(n):
+            if batch[B_NS, k] != 1.0:
+                shininess_varies = True
 
     for i in range(lights.shape[0]):
         _light_pass(n, px, py, pz, lights, i, variant, s)
@@ -202,7 +221,9 @@ def light_points(n, batch, m, lighting, variant, scratch):
             s[DIFF, k] = md.lambert(ndl)
         specular = variant & vr.SPECULAR
         cook_torrance = variant & vr.COOK_TORRANCE and model == md.COOK_TORRANCE
-        if specular and not cook_torrance:
+        if specular and not cook_torrance and shininess_varies:
+            _phong_family_points_pass(n, model, shininess, batch[B_NS], variant, s)
+        elif specular and not cook_torrance:
             _phong_family_pass(n, model, shininess, variant, s)
         if specular and cook_torrance:
             _cook_torrance_pass(n, alpha, beckmann, s)
@@ -236,24 +257,48 @@ def light_points(n, batch, m, lighting, variant, scratch):
                 s[SUM_R, k] = cue * (kd_r * diff * d_r)
                 s[SUM_G, k] = cue * (kd_g * diff * d_g)
                 s[SUM_B, k] = cue * (kd_b * diff * d_b)
-        if variant & vr.AMBIENT:
+        if variant & vr.AMBIENT and mapped:
+            for k in range(n):
+                s[SUM_R, k] = (ka_r * fa_r[k]) * a_r + s[SUM_R, k]
+                s[SUM_G, k] = (ka_g * fa_g[k]) * a_g + s[SUM_G, k]
+                s[SUM_B, k] = (ka_b * fa_b[k]) * a_b + s[SUM_B, k]
+        elif variant & vr.AMBIENT:
             for k in range(n):
                 s[SUM_R, k] = ka_r * a_r + s[SUM_R, k]
                 s[SUM_G, k] = ka_g * a_g + s[SUM_G, k]
                 s[SUM_B, k] = ka_b * a_b + s[SUM_B, k]
-        if specular and cook_torrance:
+        if specular and cook_torrance and mapped:
+            for k in range(n):
+                cue, spec, w = s[CUE, k], s[SPEC, k], s[BASE, k]
+                g_r, g_g, g_b = f0_r * fs_r[k], f0_g * fs_g[k], f0_b * fs_b[k]
+                s[SUM_R, k] = s[SUM_R, k] + cue * (((g_r + (1.0 - g_r) * w) * spec) * s_r)
+                s[SUM_G, k] = s[SUM_G, k] + cue * (((g_g + (1.0 - g_g) * w) * spec) * s_g)
+                s[SUM_B, k] = s[SUM_B, k] + cue * (((g_b + (1.0 - g_b) * w) * spec) * s_b)
+        elif specular and cook_torrance:
             # SPEC holds the lobe, BASE Schlick's weight of V.H.
             for k in range(n):
                 cue, spec, w = s[CUE, k], s[SPEC, k], s[BASE, k]
                 s[SUM_R, k] = s[SUM_R, k] + cue * (((f0_r + (1.0 - f0_r) * w) * spec) * s_r)
                 s[SUM_G, k] = s[SUM_G, k] + cue * (((f0_g + (1.0 - f0_g) * w) * spec) * s_g)
                 s[SUM_B, k] = s[SUM_B, k] + cue * (((f0_b + (1.0 - f0_b) * w) * spec) * s_b)
+        elif specular and fresnel and mapped:
+            for k in range(n):
+                cue, spec, ndl = s[CUE, k], s[SPEC, k], s[NDL, k]
+                s[SUM_R, k] = s[SUM_R, k] + cue * ((md.specular_weight_fresnel(ks_r * fs_r[k], ndl) * spec) * s_r)
+                s[SUM_G, k] = s[SUM_G, k] + cue * ((md.specular_weight_fresnel(ks_g * fs_g[k], ndl) * spec) * s_g)
+                s[SUM_B, k] = s[SUM_B, k] + cue * ((md.specular_weight_fresnel(ks_b * fs_b[k], ndl) * spec) * s_b)
         elif specular and fresnel:
             for k in range(n):
                 cue, spec, ndl = s[CUE, k], s[SPEC, k], s[NDL, k]
                 s[SUM_R, k] = s[SUM_R, k] + cue * ((md.specular_weight_fresnel(ks_r, ndl) * spec) * s_r)
                 s[SUM_G, k] = s[SUM_G, k] + cue * ((md.specular_weight_fresnel(ks_g, ndl) * spec) * s_g)
                 s[SUM_B, k] = s[SUM_B, k] + cue * ((md.specular_weight_fresnel(ks_b, ndl) * spec) * s_b)
+        elif specular and mapped:
+            for k in range(n):
+                cue, spec = s[CUE, k], s[SPEC, k]
+                s[SUM_R, k] = s[SUM_R, k] + cue * (((ks_r * fs_r[k]) * spec) * s_r)
+                s[SUM_G, k] = s[SUM_G, k] + cue * (((ks_g * fs_g[k]) * spec) * s_g)
+                s[SUM_B, k] = s[SUM_B, k] + cue * (((ks_b * fs_b[k]) * spec) * s_b)
         elif specular:
             for k in range(n):
                 cue, spec = s[CUE, k], s[SPEC, k]
@@ -348,6 +393,41 @@ def _phong_family_pass(n, model, shininess, variant, s):
             factor = md.blinn_phong_normalization(shininess)
             for k in range(n):
                 s[SPEC, k] = s[SPEC, k] * factor * s[DIFF, k]
+
+
+@jit
+def _phong_family_points_pass(n, model, shininess, factor, variant, s):
+    """`_phong_family_pass` with the shininess times `factor[k]` per point
+    (a shininess map): `models.lobe_power_each` and the normalization of each
+    point's own exponent, as `illuminate` computes them."""
+    phong = model == md.PHONG or model == md.PHONG_NORMALIZED
+    blinn = model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED
+    if phong:
+        for k in range(n):
+            ndl = s[NDL, k]
+            rx = 2.0 * ndl * s[NX, k] - s[LX, k]
+            ry = 2.0 * ndl * s[NY, k] - s[LY, k]
+            rz = 2.0 * ndl * s[NZ, k] - s[LZ, k]
+            s[BASE, k] = md.clamp01(rx * s[VX, k] + ry * s[VY, k] + rz * s[VZ, k])
+    elif blinn:
+        for k in range(n):
+            s[HX, k], s[HY, k], s[HZ, k] = s[LX, k] + s[VX, k], s[LY, k] + s[VY, k], s[LZ, k] + s[VZ, k]
+        _unit_pass(n, s[HX], s[HY], s[HZ], s[HX], s[HY], s[HZ], s[SPEC], s)
+        for k in range(n):
+            s[BASE, k] = md.clamp01(s[NX, k] * s[HX, k] + s[NY, k] * s[HY, k] + s[NZ, k] * s[HZ, k])
+    else:
+        for k in range(n):
+            s[SPEC, k] = s[NDL, k] * 0.0
+        return
+    for k in range(n):
+        s[SPEC, k] = md.lobe_power_each(s[BASE, k], shininess * factor[k]) * (s[NDL, k] > 0.0)
+    if variant & vr.NORMALIZED:
+        if model == md.PHONG_NORMALIZED:
+            for k in range(n):
+                s[SPEC, k] = s[SPEC, k] * md.phong_normalization(shininess * factor[k]) * s[DIFF, k]
+        elif model == md.BLINN_PHONG_NORMALIZED:
+            for k in range(n):
+                s[SPEC, k] = s[SPEC, k] * md.blinn_phong_normalization(shininess * factor[k]) * s[DIFF, k]
 
 
 @jit

@@ -69,6 +69,8 @@ ALPHA_MIN = 1e-3
 UNIT_DIRECT_MIN, UNIT_DIRECT_MAX = 2.0**-500, 2.0**500
 #: `lobe_power` squares repeatedly for whole exponents up to this.
 SQUARING_MAX_EXPONENT = 1024
+#: The bits of a whole exponent up to SQUARING_MAX_EXPONENT (`lobe_power_each`).
+SQUARING_BITS = 11
 #: Floors that keep a division by a quantity that may be 0 finite (0 / 0
 #: would be NaN): a tiny denominator, far below anything a scene produces.
 DIVISION_FLOOR = 1e-300
@@ -169,6 +171,36 @@ def lobe_power(x, n):
 
 
 @jit
+def lobe_power_each(x, n):
+    """`lobe_power` with an exponent per element (a shininess map,
+    `shading.surface_maps`): x and n both numbers or both arrays. Branch-free
+    so one body serves both: the whole exponents' repeated squarings run over
+    every bit up to SQUARING_MAX_EXPONENT, each factor selected as base or 1
+    (on * base + (1 - on) is exactly one of them), which multiplies the same
+    values in the same order as `lobe_power`, so a whole n gives its bits;
+    other exponents take pow, selected the same way (pow is finite here: x
+    in [0, 1], n >= 0)."""
+    # Flags as floats (a boolean times a float keeps the float's type, in float32 too).
+    whole = ((n == np.floor(n)) * 1.0) * (n >= 0.0) * (n <= SQUARING_MAX_EXPONENT)
+    k = np.floor(n * whole)
+    result = x * 0.0 + 1.0
+    base = x
+    for _ in range(SQUARING_BITS):
+        half = np.floor(k * 0.5)
+        on = k - 2.0 * half  # the lowest remaining bit, 0.0 or 1.0
+        result = result * (on * base + (1.0 - on))
+        if LOBE_FLOOR > 0.0:
+            # lobe_power's flush after a multiplication (1 where this bit is off).
+            result = result * (1.0 - on * (result < LOBE_FLOOR))
+        k = half
+        base = base * base
+        if LOBE_FLOOR > 0.0:
+            base = base * (base >= LOBE_FLOOR)
+    power = np.power(x, n)
+    return whole * result + (1.0 - whole) * power
+
+
+@jit
 def clamp01(x):
     return np.minimum(np.maximum(x, 0.0), 1.0)
 
@@ -192,6 +224,24 @@ def phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
     rz = 2.0 * n_dot_l * nz - lz
     r_dot_v = rx * vx + ry * vy + rz * vz
     return lobe_power(clamp01(r_dot_v), shininess) * (n_dot_l > 0.0)
+
+
+@jit
+def phong_specular_each(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
+    """`phong_specular` with a shininess per point (`lobe_power_each`)."""
+    rx = 2.0 * n_dot_l * nx - lx
+    ry = 2.0 * n_dot_l * ny - ly
+    rz = 2.0 * n_dot_l * nz - lz
+    r_dot_v = rx * vx + ry * vy + rz * vz
+    return lobe_power_each(clamp01(r_dot_v), shininess) * (n_dot_l > 0.0)
+
+
+@jit
+def blinn_phong_specular_each(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
+    """`blinn_phong_specular` with a shininess per point (`lobe_power_each`)."""
+    hx, hy, hz, _ = unit(lx + vx, ly + vy, lz + vz)
+    n_dot_h = nx * hx + ny * hy + nz * hz
+    return lobe_power_each(clamp01(n_dot_h), shininess) * (n_dot_l > 0.0)
 
 
 @jit

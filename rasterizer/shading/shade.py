@@ -40,6 +40,9 @@ from rasterizer.shading.illumination import facing, illuminate
 from rasterizer.shading.tables import DEFAULT_ENVIRONMENT
 from rasterizer.shading.variants import ALL as ALL_TERMS
 from rasterizer.shading.variants import SHADOWS as SHADOWS_BIT
+from rasterizer.shading.variants import AMBIENT as AMBIENT_BIT
+from rasterizer.shading.variants import SPECULAR as SPECULAR_BIT
+from rasterizer.shading.variants import SURFACE_MAPS as SURFACE_MAPS_BIT
 from rasterizer.shading.variants import TEXTURE as TEXTURE_BIT
 from rasterizer.shading.variants import VERTEX_COLOR
 from rasterizer.visibility.edges import mix3
@@ -106,11 +109,18 @@ class ShadingInputs:
             object.__setattr__(self, "variant", self.variant & ~VERTEX_COLOR)
         if (self.textures is None or not self.variant & VERTEX_COLOR) and self.variant & TEXTURE_BIT:
             object.__setattr__(self, "variant", self.variant & ~TEXTURE_BIT)
+        if self.textures is None and self.variant & SURFACE_MAPS_BIT:
+            object.__setattr__(self, "variant", self.variant & ~SURFACE_MAPS_BIT)
 
     @property
     def textured(self) -> bool:
         """Whether shading samples diffuse maps (the TEXTURE bit)."""
         return bool(self.variant & TEXTURE_BIT)
+
+    @property
+    def surface_mapped(self) -> bool:
+        """Whether shading reads specular, shininess, ambient or normal maps (the SURFACE_MAPS bit)."""
+        return bool(self.variant & SURFACE_MAPS_BIT)
 
     @property
     def colored(self) -> bool:
@@ -150,7 +160,7 @@ class ShadingInputs:
         """The shading kernels' bundles (`shading.bundles`) of these inputs:
         built here only, for renders and the warm-up alike."""
         triangles = Triangles(self.triangles, self.triangle_face, self.triangle_material, self.back_rows("triangle"))
-        maps = self.textures if self.textured else no_textures()
+        maps = self.textures if self.textured or self.surface_mapped else no_textures()
         return triangles, Vertices(self.positions, self.normals, self.colors_of("vertex"), *maps), self.lighting_bundle()
 
     def colors_of(self, which: str) -> np.ndarray:
@@ -215,8 +225,7 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             _phong_numpy(frags, front, tri_back, s, ga, env, bg, out)
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, backend, two_sided)
-        if s.textured:
-            vertex_rgb, vertex_back, diffuse = _textured_share(s, "vertex", backend, two_sided, vertex_rgb, vertex_back)
+        vertex_rgb, vertex_back, shares = _mapped_shares(s, "vertex", backend, two_sided, vertex_rgb, vertex_back)
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
@@ -231,12 +240,11 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             back = (sign < 0)[:, None]
             rgb = [np.where(back, vertex_back[corners[:, c]], vertex_rgb[corners[:, c]]) for c in range(3)]
             out[cov] = _mix3(w[:, 0:1], w[:, 1:2], w[:, 2:3], *rgb)
-        if s.textured:
-            add_textured_diffuse(frags, front, triangles, diffuse, False, s, backend, out)
+        for map_rows, share in shares:
+            add_textured_diffuse(frags, front, triangles, share, False, s, backend, out, map_rows)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, backend, two_sided)
-        if s.textured:
-            face_rgb, face_back, diffuse = _textured_share(s, "face", backend, two_sided, face_rgb, face_back)
+        face_rgb, face_back, shares = _mapped_shares(s, "face", backend, two_sided, face_rgb, face_back)
         if backend == "numba":
             from rasterizer.shading import shade_kernels as k
 
@@ -248,8 +256,8 @@ def shade(frags: Fragments, inputs: ShadingInputs, mode: str, backend: str = "nu
             sign, _ = _numpy_body(facing, "float64")(front[cov], 0, tri_back[t])
             f = s.triangle_face[t]
             out[cov] = np.where((sign < 0)[:, None], face_back[f], face_rgb[f])
-        if s.textured:
-            add_textured_diffuse(frags, front, triangles, diffuse, True, s, backend, out)
+        for map_rows, share in shares:
+            add_textured_diffuse(frags, front, triangles, share, True, s, backend, out, map_rows)
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
     return out, {"points_lit": lit}
@@ -283,25 +291,74 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
         lit = -1  # counted below, from the face ids
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
-        if s.textured:
-            vertex_rgb, vertex_back, diffuse = _textured_share(s, "vertex", "numba", two_sided, vertex_rgb, vertex_back)
+        vertex_rgb, vertex_back, shares = _mapped_shares(s, "vertex", "numba", two_sided, vertex_rgb, vertex_back)
         k.resolve_shade_gouraud(ids, geometry, triangles, (vertex_rgb, vertex_back), options, rgb, depth, face)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, "numba", two_sided)
-        if s.textured:
-            face_rgb, face_back, diffuse = _textured_share(s, "face", "numba", two_sided, face_rgb, face_back)
+        face_rgb, face_back, shares = _mapped_shares(s, "face", "numba", two_sided, face_rgb, face_back)
         k.resolve_shade_flat(ids, geometry, triangles, (face_rgb, face_back), options, rgb, depth, face)
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
-    if mode != "phong" and s.textured:
-        # The textured diffuse share needs each pixel's barycentrics: resolved
-        # here (the same values the fused pass used), then added per pixel.
+    if mode != "phong" and shares:
+        # The mapped shares need each pixel's barycentrics: resolved here (the
+        # same values the fused pass used), then added per pixel.
         from rasterizer.visibility.zbuffer import resolve
 
         frags = resolve(screen, ids, "numba")
-        add_textured_diffuse(frags, frags.front, triangles, diffuse, mode == "flat", s, "numba", rgb)
+        for map_rows, share in shares:
+            add_textured_diffuse(frags, frags.front, triangles, share, mode == "flat", s, "numba", rgb, map_rows)
     covered = int(np.count_nonzero(face >= 0))
     return rgb, depth, face, {"points_lit": covered if lit < 0 else lit, "covered_pixels": covered}
+
+
+def _mapped_shares(s: ShadingInputs, which: str, backend: str, two_sided: bool, front_rgb, back_rgb):
+    """Gouraud's and flat shading's maps (docs/scene-format.md, "Textures" and
+    "Specular, shininess, ambient and normal maps"): (rest front, rest back,
+    [(map rows, (share front, share back)), ...]), where out = rest + the sum
+    of each map times its share per pixel. Without maps: the light as lit and
+    no shares. Diffuse maps alone: `_textured_share` (as before). Specular
+    and ambient maps: their share is the lit term, the full light minus the
+    light lit without the SPECULAR (AMBIENT) bit, where the material has
+    such a map (0 elsewhere), and the rest is the light without it."""
+    if s.textures is None or not (s.textured or s.surface_mapped):
+        return front_rgb, back_rgb, []
+    from rasterizer.shading.bundles import S_AMBIENT, S_SPECULAR
+
+    shares = []
+    if s.textured:
+        front_rgb, back_rgb, diffuse = _textured_share(s, which, backend, two_sided, front_rgb, back_rgb)
+        shares.append((s.textures.map_of_material, diffuse))
+    if not s.surface_mapped:
+        return front_rgb, back_rgb, shares
+    if which == "vertex":
+        p, n, material, colors = s.positions, s.normals, s.vertex_material, s.colors_of("vertex")
+    else:
+        p, n, material, colors = s.face_centroids, s.face_normals, s.face_material, s.colors_of("face")
+    colors = colors if s.colored else None
+    table = s.textures.surface_maps
+    for column, bit in ((S_SPECULAR, SPECULAR_BIT), (S_AMBIENT, AMBIENT_BIT)):
+        map_rows = np.ascontiguousarray(table[:, column])
+        if not (map_rows >= 0).any() or not s.variant & bit:
+            continue
+        without = dataclasses.replace(s, variant=s.variant & ~bit)
+        pair = []
+        rests = []
+        for side, rest in ((0, front_rgb), (1, back_rgb)):
+            if side == 1 and not two_sided:
+                pair.append(pair[0])
+                rests.append(rests[0])
+                continue
+            rows = material if side == 0 else np.where(s.back_rows(which) >= 0, s.back_rows(which), material)
+            mapped = (map_rows[rows] >= 0)[:, None]
+            normals = n if side == 0 else np.ascontiguousarray(-n)
+            full = shade_points(p, normals, rows.astype(np.int64), s, backend, colors=colors)
+            term = np.where(mapped, full - shade_points(p, normals, rows.astype(np.int64), without, backend,
+                                                          colors=colors), 0.0)
+            pair.append(term)
+            rests.append(rest - term)
+        front_rgb, back_rgb = rests
+        shares.append((map_rows, (pair[0], pair[1])))
+    return front_rgb, back_rgb, shares
 
 
 def _textured_share(s: ShadingInputs, which: str, backend: str, two_sided: bool, front_rgb, back_rgb):
@@ -332,20 +389,24 @@ def _textured_share(s: ShadingInputs, which: str, backend: str, two_sided: bool,
 
 
 def add_textured_diffuse(frags: Fragments, front, triangles: Triangles, diffuse, per_face: bool, s: ShadingInputs,
-                         backend: str, out: np.ndarray) -> None:
-    """out += t * D at every covered pixel of a material with a diffuse map
-    (`texture_sample.add_textured_diffuse`; NumPy: the same leaves on arrays)."""
+                         backend: str, out: np.ndarray, map_rows: np.ndarray | None = None) -> None:
+    """out += t * D at every covered pixel of a material with a map
+    (`map_rows`: each material row's texture, -1 for none; None: the diffuse
+    maps) (`texture_sample.add_textured_diffuse`; NumPy: the same leaves on arrays)."""
     from rasterizer.shading import texture_sample as ts
 
     maps = s.textures
+    if map_rows is None:
+        map_rows = maps.map_of_material
+    map_rows = np.ascontiguousarray(map_rows, dtype=np.int64)
     if backend == "numba":
         ts.add_textured_diffuse(frags.triangle, np.ascontiguousarray(front, dtype=np.bool_), frags.bary, triangles,
-                                diffuse, per_face, maps, out)
+                                diffuse, per_face, maps, map_rows, out)
         return
     rows, cols = np.nonzero(frags.covered)
     t = frags.triangle[rows, cols]
     sign, m = _numpy_body(facing, "float64")(front[rows, cols], triangles.material[t], triangles.back_material[t])
-    tex = maps.map_of_material[m]
+    tex = map_rows[m]
     diffuse_texture = python_function(ts.diffuse_texture)
     for k in np.unique(tex[tex >= 0]):
         sel = tex == k
@@ -404,6 +465,8 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
     colored = colors is not None and s.colored
     colors = np.ascontiguousarray(colors if colored else np.zeros((0, 3)), dtype=s.dtype)
     variant = s.variant if colored else s.variant & ~VERTEX_COLOR
+    # Points lit here (vertices, faces, ray hits) carry no per-point map factors.
+    variant &= ~SURFACE_MAPS_BIT
     out = np.empty((len(p), 3), dtype=np.float64)
     ga = s.ambient()
     env = s.env()
@@ -451,14 +514,19 @@ def _phong_numpy(frags: Fragments, front, tri_back, s: ShadingInputs, ga, env, b
     if s.textured:
         # Times each material's diffuse map, as `texture_sample.modulate_diffuse` does.
         col = texture_factors(frags.bary[rows, cols], t, corners, mat, s.textures, col)
+    factors = None
+    if s.surface_mapped:
+        # The surface maps' factors and bent normals, as `surface_maps.modulate_surface` does.
+        factors, nrm = surface_inputs(frags.bary[rows, cols], t, corners, mat, sign, s.textures, nrm)
     _illuminate = _numpy_body(illuminate, s.precision)
     shadow = s.shadow_factors(pos, nrm)
     for m in np.unique(mat):
         sel = mat == m
         q, v = pos[sel], nrm[sel]
         color = None if col is None else (col[sel, 0], col[sel, 1], col[sel, 2])
+        surface = None if factors is None else tuple(factors[sel, c] for c in range(7))
         rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, s.variant,
-                          None if shadow is None else shadow[:, sel], color)
+                          None if shadow is None else shadow[:, sel], color, surface)
         out[rows[sel], cols[sel]] = np.stack(rgb, axis=1)
 
 
@@ -482,6 +550,33 @@ def texture_factors(bary: np.ndarray, t: np.ndarray, corners: np.ndarray, mat: n
     return out
 
 
+def surface_inputs(bary: np.ndarray, t: np.ndarray, corners: np.ndarray, mat: np.ndarray, sign: np.ndarray,
+                   maps: Textures, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The NumPy path's `surface_maps.modulate_surface` for N points (float64
+    barycentrics `bary` of packed triangles `t` with `corners`, lit with
+    material rows `mat` and normal signs `sign`): their (N, 7) factors of ka,
+    ks and the shininess in `normals`' type, and the signed normals (N, 3)
+    bent by the normal maps, one material at a time."""
+    from rasterizer.shading import surface_maps as sm
+    from rasterizer.shading.bundles import S_NORMAL
+
+    factors = np.ones((len(t), 7), dtype=normals.dtype)
+    out = normals.copy()
+    surface_factors = python_function(sm.surface_factors)
+    bent_normal = python_function(sm.bent_normal)
+    for m in np.unique(mat):
+        sel = mat == m
+        b, c = bary[sel], corners[sel]
+        args = (b[:, 0], b[:, 1], b[:, 2], t[sel], c[:, 0], c[:, 1], c[:, 2], int(m), maps)
+        factors[sel] = np.stack(np.broadcast_arrays(*surface_factors(*args)), axis=1)
+        if maps.surface_maps[m, S_NORMAL] >= 0:
+            sg = sign[sel].astype(np.float64)
+            v = normals[sel].astype(np.float64) * sg[:, None]
+            bent = bent_normal(*args, v[:, 0], v[:, 1], v[:, 2])
+            out[sel] = np.stack(bent, axis=1) * sg[:, None]
+    return factors, out
+
+
 def tiny_inputs(variant: int, precision: str) -> ShadingInputs:
     """One triangle's shading inputs, with the array types of a real frame
     (`passes.inputs.shading_inputs`): what the warm-up shades to compile (or
@@ -497,13 +592,21 @@ def tiny_inputs(variant: int, precision: str) -> ShadingInputs:
         materials=np.zeros((1, MATERIAL_COLUMNS)), lights=np.zeros((1, LIGHT_COLUMNS)), global_ambient=np.zeros(3),
         background=np.zeros(3), variant=variant,
     )
-    if variant & TEXTURE_BIT:
-        # One 1 x 1 texture on the one material: the texture code's array types.
+    if variant & (TEXTURE_BIT | SURFACE_MAPS_BIT):
+        # One 1 x 1 texture on the one material (as its diffuse map with the
+        # TEXTURE bit, as all its surface maps with SURFACE_MAPS): the texture
+        # code's array types.
+        from rasterizer.shading.bundles import SURFACE_COLUMNS
+
+        diffuse = 0 if variant & TEXTURE_BIT else -1
+        surface = 0 if variant & SURFACE_MAPS_BIT else -1
         inputs = dataclasses.replace(
             inputs, variant=variant | VERTEX_COLOR, vertex_colors=np.ones((3, 3)), face_colors=np.ones((1, 3)),
-            textures=Textures(np.zeros((3, 2)), np.zeros((1, FRAME_COLUMNS)), np.zeros(1, dtype=np.int64),
+            textures=Textures(np.zeros((3, 2)), np.zeros((1, FRAME_COLUMNS)), np.full(1, diffuse, dtype=np.int64),
                               np.array([[0, 1, 0, 2]], dtype=np.int64), np.array([[1.0, 1.0, 0.0, 0.0]]),
-                              np.array([[0, 1, 1]], dtype=np.int64), np.ones((1, 4), dtype=np.float32)))
+                              np.array([[0, 1, 1]], dtype=np.int64), np.ones((1, 4), dtype=np.float32),
+                              np.full((1, SURFACE_COLUMNS), surface, dtype=np.int64), np.ones(1),
+                              np.tile(np.array([1.0, 0.0, 0.0, 1.0]), (3, 1))))
     return inputs if precision == "float64" else inputs.in_precision(precision)
 
 

@@ -27,8 +27,9 @@ import numpy as np
 from rasterizer.jit import jit
 from rasterizer.shading import variants as vr
 from rasterizer.shading.illumination import facing
-from rasterizer.shading.lighting_kernels import (B_B, B_CB, B_CG, B_CR, B_G, B_NX, B_NY, B_NZ, B_PX, B_PY, B_PZ, B_R,
-                                                 BATCH_ROWS, CHUNK, N_SCRATCH, light_points)
+from rasterizer.shading.lighting_kernels import (B_B, B_CB, B_CG, B_CR, B_G, B_KAR, B_NS, B_NX, B_NY, B_NZ, B_PX, B_PY,
+                                                 B_PZ, B_R, BATCH_ROWS, CHUNK, N_SCRATCH, light_points)
+from rasterizer.shading.surface_maps import modulate_surface
 from rasterizer.shading.texture_sample import modulate_diffuse
 from rasterizer.visibility.edges import mix3, screen_depth
 from rasterizer.visibility.raster_kernels import pixel_edges, run_end, run_geometry, run_pixel
@@ -136,6 +137,9 @@ def shade_pixels_phong(tri, front, bary, triangles, vertices, lighting, backgrou
             if variant & vr.TEXTURE:
                 modulate_diffuse(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t, corners[t, 0],
                                  corners[t, 1], corners[t, 2], m, vertices, batch, count)
+            if variant & vr.SURFACE_MAPS:
+                modulate_surface(bary[row, col, 0], bary[row, col, 1], bary[row, col, 2], t, corners[t, 0],
+                                 corners[t, 1], corners[t, 2], m, sign, vertices, batch, count)
             cols[count] = col
             rows_m[count] = m
             count += 1
@@ -226,6 +230,9 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
                 if variant & vr.TEXTURE:
                     modulate_diffuse(b0, b1, b2, s, corners[s, 0], corners[s, 1], corners[s, 2], m, vertices,
                                      batch, count)
+                if variant & vr.SURFACE_MAPS:
+                    modulate_surface(b0, b1, b2, s, corners[s, 0], corners[s, 1], corners[s, 2], m, sign, vertices,
+                                     batch, count)
                 cols[count] = c
                 rows_m[count] = m
                 count += 1
@@ -278,6 +285,9 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, lighting, va
                     group[q, taken] = batch[q, k]
                 if variant & vr.VERTEX_COLOR:
                     for q in range(B_CR, B_CB + 1):
+                        group[q, taken] = batch[q, k]
+                if variant & vr.SURFACE_MAPS:
+                    for q in range(B_KAR, B_NS + 1):
                         group[q, taken] = batch[q, k]
                 picked[taken] = k
                 rows_m[k] = -1

@@ -103,8 +103,9 @@ def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
         if term != "diffuse":
             mats[:, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
     # Vertex colours are factors of the table's kd (`pack`): zeroed with it
-    # above, read as the render read them where kd stays.
-    variant |= inputs.variant & vr.VERTEX_COLOR
+    # above, read as the render read them where kd stays; so are the surface
+    # maps' factors of ka, ks and the shininess (`shading.surface_maps`).
+    variant |= inputs.variant & (vr.VERTEX_COLOR | vr.SURFACE_MAPS)
     if light is not None:
         # An unlit colour is no light's: zero for every light's term.
         mats[mats[:, tb.M_MODEL] == UNLIT, tb.M_DIFFUSE:tb.M_DIFFUSE + 3] = 0.0
@@ -115,14 +116,17 @@ def _switched_off(inputs, term: str, light: int | None, rows: dict[int, int]):
 
 
 def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, names, rows: dict[int, int],
-                colors: np.ndarray | None = None, shadow: np.ndarray | None = None) -> dict:
+                colors: np.ndarray | None = None, shadow: np.ndarray | None = None,
+                surface: np.ndarray | None = None) -> dict:
     """{name: (N, 3) float64} of the point terms `names` (not "background")
     at N view-space points with normals `n` (as `illuminate` takes them) and
     material rows `material`, lit in `inputs.precision`, CHUNK_POINTS at a
     time (the NumPy temporaries of `illuminate` stay a few MiB). `colors`:
     the points' kd factors (N, 3) (vertex colours), or None. `shadow`: per
     light the share of it reaching each point (L, N), given by the caller
-    (the ray cast's shadow rays); None: from the inputs' shadow maps."""
+    (the ray cast's shadow rays); None: from the inputs' shadow maps.
+    `surface`: the points' (N, 7) factors of ka, ks and the shininess
+    (`shade.surface_inputs`, Phong shading's surface maps), or None."""
     p = np.ascontiguousarray(p, dtype=inputs.dtype)
     n = np.ascontiguousarray(n, dtype=inputs.dtype)
     material = np.asarray(material, dtype=np.int64)
@@ -135,13 +139,14 @@ def point_terms(p: np.ndarray, n: np.ndarray, material: np.ndarray, inputs, name
         part = slice(start, start + CHUNK_POINTS)
         values = _chunk_terms(p[part], n[part], material[part], inputs, names, rows, switched,
                               None if colors is None else colors[part],
-                              None if shadow is None else np.ascontiguousarray(shadow[:, part], dtype=inputs.dtype))
+                              None if shadow is None else np.ascontiguousarray(shadow[:, part], dtype=inputs.dtype),
+                              None if surface is None else surface[part])
         for name in names:
             out[name][part] = values[name]
     return out
 
 
-def _chunk_terms(p, n, material, inputs, names, rows, switched, colors=None, shadow=None) -> dict:
+def _chunk_terms(p, n, material, inputs, names, rows, switched, colors=None, shadow=None, surface=None) -> dict:
     body = python_function(for_precision(illuminate, inputs.precision))
     groups = [(int(m), material == m) for m in np.unique(material)]
     # Per light the share of it that reaches each point, where lights cast
@@ -162,10 +167,11 @@ def _chunk_terms(p, n, material, inputs, names, rows, switched, colors=None, sha
             q, v = p[sel], n[sel]
             args = (q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], mats, m, lights, *ga, env, variant)
             color = None if colors is None else (colors[sel, 0], colors[sel, 1], colors[sel, 2])
+            factors = None if surface is None else tuple(surface[sel, c] for c in range(7))
             if light_shadow is None:
-                r, g, b = body(*args, color=color)
+                r, g, b = body(*args, color=color, surface=factors)
             else:
-                r, g, b = body(*args, shadow=light_shadow[:, sel], color=color)
+                r, g, b = body(*args, shadow=light_shadow[:, sel], color=color, surface=factors)
             rgb[sel, 0], rgb[sel, 1], rgb[sel, 2] = r, g, b
         out[name] = rgb
     return out
@@ -235,7 +241,14 @@ def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> d
             from rasterizer.shading.shade import texture_factors
 
             colors = texture_factors(frags.bary.reshape(-1, 3)[pixels], t, corners, mat, s.textures, colors)
-        return point_terms(pos, nrm * sign[:, None], mat, s, names, rows, colors)
+        nrm = nrm * sign[:, None]
+        surface = None
+        if getattr(s, "surface_mapped", False):
+            # The surface maps' factors and bent normals (`shade.surface_inputs`).
+            from rasterizer.shading.shade import surface_inputs
+
+            surface, nrm = surface_inputs(frags.bary.reshape(-1, 3)[pixels], t, corners, mat, sign, s.textures, nrm)
+        return point_terms(pos, nrm, mat, s, names, rows, colors, surface=surface)
     sign, _ = python_function(facing)(front, 0, tri_back[t])
     back = (sign < 0)[:, None]
     front_terms, back_terms = sides
@@ -257,6 +270,18 @@ def _pixel_terms(frags, pixels, s, mode: str, names, rows, tri_back, sides) -> d
         for nm in names:
             if split_term(nm)[0] == "diffuse":
                 out[nm] = out[nm] * factor
+    if getattr(s, "surface_mapped", False):
+        # The specular and ambient maps scale their terms per pixel (`shade._mapped_shares`).
+        from rasterizer.shading.shade import surface_inputs
+
+        _, mat = python_function(facing)(front, s.triangle_material[t], tri_back[t])
+        factors, _ = surface_inputs(w, t, s.triangles[t], mat, np.ones(len(t)), s.textures, np.zeros((len(t), 3)))
+        for nm in names:
+            kind = split_term(nm)[0]
+            if kind == "ambient":
+                out[nm] = out[nm] * factors[:, 0:3]
+            elif kind == "specular":
+                out[nm] = out[nm] * factors[:, 3:6]
     return out
 
 

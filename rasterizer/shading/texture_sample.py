@@ -1,5 +1,8 @@
 """Texture sampling: a material's diffuse map read at a surface point, as a factor of kd.
 
+(The same sampling reads the surface maps, `shading.surface_maps`: `texture_tables`
+builds one table of every map, each image decoded as its kind asks.)
+
 The texture colour is one more per-point factor of the diffuse colour kd,
 on the same road as vertex colours (`pack`, `shading.variants`
 VERTEX_COLOR): with the TEXTURE bit, the Phong drivers multiply the lighting
@@ -49,7 +52,7 @@ import numba
 import numpy as np
 
 from rasterizer.jit import jit
-from rasterizer.shading.bundles import FRAME_COLUMNS
+from rasterizer.shading.bundles import FRAME_COLUMNS, SURFACE_COLUMNS
 from rasterizer.shading.illumination import facing
 from rasterizer.shading.lighting_kernels import B_CB, B_CG, B_CR
 from rasterizer.visibility.cutout import WRAP_CLAMP, WRAP_REPEAT, bilinear_footprint, wrap_coordinate, wrap_index
@@ -182,10 +185,12 @@ def modulate_diffuse(b0, b1, b2, s, i0, i1, i2, m, maps, batch, k):
 
 
 @jit(parallel=True)
-def add_textured_diffuse(tri, front, bary, triangles, diffuse, per_face, maps, out):
+def add_textured_diffuse(tri, front, bary, triangles, diffuse, per_face, maps, map_rows, out):
     """Gouraud and flat shading with textures: out += t * D per covered pixel
-    of a material with a diffuse map, where t is the map at the pixel and D
-    the diffuse light its vertices (interpolated) or its face carried
+    of a material with a map (`map_rows[m]`: the texture of material row m,
+    -1 for none: its diffuse map, `maps.map_of_material`, or a specular or
+    ambient map, `shading.surface_maps`), where t is the map at the pixel and D
+    the light of that term its vertices (interpolated) or its face carried
     (`diffuse`: front and back colours per vertex, or per polygon when
     `per_face`). `out` holds the rest of the light already."""
     height, width = tri.shape
@@ -197,7 +202,7 @@ def add_textured_diffuse(tri, front, bary, triangles, diffuse, per_face, maps, o
                 continue
             sign, m = facing(front[row, col], triangles.material[t], triangles.back_material[t])
             lit = diffuse[1] if sign < 0 else diffuse[0]
-            tex = maps.map_of_material[m]
+            tex = map_rows[m]
             if tex < 0:
                 continue
             w0, w1, w2 = bary[row, col, 0], bary[row, col, 1], bary[row, col, 2]
@@ -265,49 +270,73 @@ _TABLE_CACHE: list = []
 _TABLE_CACHE_SIZE = 2
 
 
-def material_texture_key(material) -> tuple | None:
-    """What a material's diffuse map is sampled with, or None without one."""
-    if material.diffuse_map is None:
+def material_texture_key(material, field: str = "diffuse_map", decoding: str = "colour") -> tuple | None:
+    """What a material's map `field` is sampled with, or None without one.
+    A grey normal map (a height field, `scene.textures.is_grey`) is None: only
+    RGB normal maps are applied (`plan.texture_warnings` says so)."""
+    path = getattr(material, field, None)
+    if path is None:
         return None
-    return (str(material.diffuse_map), material.texture_wrap, material.texture_filter,
-            tuple(material.texture_scale), tuple(material.texture_offset))
+    if field == "normal_map":
+        from rasterizer.scene.textures import is_grey
+
+        if is_grey(path):
+            return None
+    return (str(path), material.texture_wrap, material.texture_filter,
+            tuple(material.texture_scale), tuple(material.texture_offset), decoding)
 
 
-def texture_tables(materials) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(material_map, info, transform, levels, texels) of the material rows
-    `materials` (`Textures`): each distinct (image, wrap, filter, scale,
-    offset) once, every image's pyramid built once (`scene.textures`)."""
-    keys = tuple(material_texture_key(m) for m in materials)
+#: The surface maps' Material fields and decodings, in the order of `bundles.S_*` columns.
+SURFACE_FIELDS = (("specular_map", "colour"), ("shininess_map", "grey"), ("ambient_map", "colour"),
+                  ("normal_map", "vector"))
+
+
+def texture_tables(materials) -> tuple[np.ndarray, ...]:
+    """(material_map, info, transform, levels, texels, surface_maps, bump_scale)
+    of the material rows `materials` (`Textures`): each distinct (image, wrap,
+    filter, scale, offset, decoding) once, every image's pyramid built once per
+    decoding (`scene.textures`); `surface_maps` (M, SURFACE_COLUMNS) the
+    texture of each row's specular, shininess, ambient and normal map (-1 for
+    none) and `bump_scale` (M,) each row's normal-map multiplier."""
+    diffuse = tuple(material_texture_key(m) for m in materials)
+    surface = tuple(tuple(material_texture_key(m, f, d) for f, d in SURFACE_FIELDS) for m in materials)
+    bump = tuple(float(getattr(m, "bump_scale", 1.0)) for m in materials)
+    cache_key = (diffuse, surface, bump)
     for cached_keys, tables in _TABLE_CACHE:
-        if cached_keys == keys:
+        if cached_keys == cache_key:
             return tables
-    from rasterizer.scene.textures import decode_texture, mip_pyramid
+    from rasterizer.scene.textures import decode_map, mip_pyramid
 
-    distinct = list(dict.fromkeys(k for k in keys if k is not None))
-    pyramids: dict[str, list[np.ndarray]] = {}
+    everything = list(diffuse) + [k for row in surface for k in row]
+    distinct = list(dict.fromkeys(k for k in everything if k is not None))
+    pyramids: dict[tuple, list[np.ndarray]] = {}
     for key in distinct:
-        if key[0] not in pyramids:
-            pyramids[key[0]] = mip_pyramid(decode_texture(Path(key[0])))
+        image = (key[0], key[5])
+        if image not in pyramids:
+            pyramids[image] = mip_pyramid(decode_map(Path(key[0]), key[5]))
     # Each image's levels once, in first-use order.
-    level_rows: dict[str, int] = {}
+    level_rows: dict[tuple, int] = {}
     levels, chunks, texel_count = [], [], 0
-    for path, pyramid in pyramids.items():
-        level_rows[path] = len(levels)
+    for image, pyramid in pyramids.items():
+        level_rows[image] = len(levels)
         for level in pyramid:
             h, w = level.shape[:2]
             levels.append((texel_count, w, h))
             chunks.append(level.reshape(-1, 4))
             texel_count += w * h
-    info = np.array([(level_rows[k[0]], len(pyramids[k[0]]), _WRAP_CODES[k[1]], _FILTER_CODES[k[2]])
+    info = np.array([(level_rows[(k[0], k[5])], len(pyramids[(k[0], k[5])]), _WRAP_CODES[k[1]], _FILTER_CODES[k[2]])
                      for k in distinct], dtype=np.int64).reshape(len(distinct), 4)
     transform = np.array([(k[3][0], k[3][1], k[4][0], k[4][1]) for k in distinct],
                          dtype=np.float64).reshape(len(distinct), 4)
     index = {k: i for i, k in enumerate(distinct)}
-    material_map = np.array([-1 if k is None else index[k] for k in keys], dtype=np.int64)
+    material_map = np.array([-1 if k is None else index[k] for k in diffuse], dtype=np.int64)
+    surface_maps = np.array([[-1 if k is None else index[k] for k in row] for row in surface],
+                            dtype=np.int64).reshape(len(surface), SURFACE_COLUMNS)
+    bump_scale = np.array(bump, dtype=np.float64)
     level_table = np.array(levels, dtype=np.int64).reshape(len(levels), 3)
     texels = (np.ascontiguousarray(np.concatenate(chunks), dtype=np.float32) if chunks
               else np.zeros((0, 4), dtype=np.float32))
-    tables = (material_map, info, transform, level_table, texels)
-    _TABLE_CACHE.append((keys, tables))
+    tables = (material_map, info, transform, level_table, texels, surface_maps, bump_scale)
+    _TABLE_CACHE.append((cache_key, tables))
     del _TABLE_CACHE[:-_TABLE_CACHE_SIZE]
     return tables

@@ -25,6 +25,15 @@ TEXTURE is an input too: set by the plan when a material it keeps has a
 diffuse map (`shading.texture_sample`), always together with VERTEX_COLOR
 (the texture multiplies the per-point colour factor, which is 1 where an
 object has no vertex colours). Without it no texture code runs.
+
+SURFACE_MAPS is an input too: set by the plan when a material it keeps has
+a specular, shininess, ambient or normal map (`shading.surface_maps`). With
+it the Phong drivers fill the lighting batch's factor rows of ks and ka and
+of the shininess (B_KSR .. B_NS, 1 where a material has no such map) and
+bend the batch's normal by a normal map, and `light_points` reads those
+rows; the per-vertex and per-face lighting of Gouraud and flat shading runs
+without it (their maps are applied per pixel to the lit terms,
+`shade._mapped_shares`). Without it the kernels run exactly as before.
 """
 
 from __future__ import annotations
@@ -44,6 +53,7 @@ ALL = (1 << 11) - 1
 VERTEX_COLOR = 1 << 11  # kd times a per-point colour (not a term: outside ALL)
 TEXTURE = 1 << 12  # kd times a material's diffuse map at the point (an input: outside ALL)
 CUTOUT = 1 << 13  # some material's opacity map cuts fragments out (visibility.cutout; no shading kernel reads it)
+SURFACE_MAPS = 1 << 14  # ks, ka, the shininess or the normal per point from a material's maps (an input)
 
 NAMES = {
     EMISSION: "emission",
@@ -60,6 +70,7 @@ NAMES = {
     VERTEX_COLOR: "vertex-colour",
     TEXTURE: "texture",
     CUTOUT: "cut-out",
+    SURFACE_MAPS: "surface-maps",
 }
 
 

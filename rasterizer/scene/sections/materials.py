@@ -45,7 +45,16 @@ MATERIAL_KEYS = (
     "texture_offset",
     "opacity_map",
     "alpha_cutoff",
+    "specular_map",
+    "shininess_map",
+    "ambient_map",
+    "normal_map",
+    "bump_scale",
 )
+
+#: The surface maps a material may name (docs/scene-format.md, "Specular, shininess, ambient
+#: and normal maps"), each an image file like `diffuse_map`.
+SURFACE_MAP_KEYS = ("specular_map", "shininess_map", "ambient_map", "normal_map")
 
 #: With `color` alone, ka and kd default so that color = [1, 1, 1] gives
 #: exactly OpenGL's default material (ambient 0.2, diffuse 0.8).
@@ -189,17 +198,24 @@ def _transparency(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> 
 
 
 def _textures(v: Validator, t: Mapping, path: tuple, kw: dict[str, Any]) -> None:
-    """`diffuse_map` and `opacity_map` (image files, relative to the scene file, through the
+    """`diffuse_map`, `opacity_map` and the surface maps (image files, relative to the scene file, through the
     file gate and decoded now, so `check` reports a broken one) and the
     texture options `texture_wrap`, `texture_filter`, `texture_scale`,
-    `texture_offset`, and the cut-out threshold `alpha_cutoff` (docs/scene-format.md,
-    "Textures" and "Cut-outs")."""
+    `texture_offset`, the cut-out threshold `alpha_cutoff` and the normal map's
+    `bump_scale` (docs/scene-format.md, "Textures", "Cut-outs" and "Specular, shininess,
+    ambient and normal maps")."""
     from rasterizer.scene.textures import FILTERS, WRAPS
 
     if "diffuse_map" in t:
         kw["diffuse_map"] = _texture_file(v, t["diffuse_map"], path + ("diffuse_map",))
     if "opacity_map" in t:
         kw["opacity_map"] = _texture_file(v, t["opacity_map"], path + ("opacity_map",))
+    # The surface maps (shading.surface_maps): the same file gate and decode check.
+    for key in SURFACE_MAP_KEYS:
+        if key in t:
+            kw[key] = _texture_file(v, t[key], path + (key,))
+    if "bump_scale" in t:
+        kw["bump_scale"] = v.number(t["bump_scale"], path + ("bump_scale",))
     if "alpha_cutoff" in t:
         cutoff = t["alpha_cutoff"]
         if not is_number(cutoff) or not 0.0 <= float(cutoff) <= 1.0:
