@@ -572,7 +572,8 @@ def _material_plan(m: Material, scene: Scene, lights: list[Light], prune: bool) 
 
 def texture_warnings(scene: Scene) -> list[str]:
     """Texture maps the image will not show as asked (part of `view_warnings`):
-    a ray-cast scene with maps (the ray cast does not apply them), and one
+    the surface maps a shading mode or the ray cast cannot apply
+    (`surface_map_warnings`), and one
     warning per object whose material has a map but whose mesh has no
     texture coordinates (the map is read at (0, 0) all over it)."""
     out = []
@@ -582,14 +583,8 @@ def texture_warnings(scene: Scene) -> list[str]:
 
     mapped = [obj for obj in scene.objects if has_map(obj, "diffuse_map") or has_map(obj, "opacity_map")
               or surface_map_fields(scene.materials.get(obj.material, Material(name="")))]
-    if any(has_map(obj, "diffuse_map") for obj in mapped) and scene.render.visibility == "raycast":
-        out.append('the ray cast (visibility = "raycast") does not apply texture maps (its hits carry no '
-                   "texture coordinates): textured materials show their kd alone")
+    # The ray cast applies diffuse and opacity maps (at level 0, `passes.raycast_pass`), not the surface maps.
     out.extend(surface_map_warnings(scene, sorted({obj.material for obj in mapped})))
-    cut = sorted({obj.material for obj in mapped if has_map(obj, "opacity_map")})
-    if cut and scene.render.visibility == "raycast":
-        out.append(f"the ray cast (visibility = \"raycast\") does not apply cut-outs (opacity maps of "
-                   f"{', '.join(map(repr, cut))}): it draws those surfaces whole")
     for obj in mapped:
         mesh = obj.mesh
         if mesh.kind == "inline":

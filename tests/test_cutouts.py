@@ -161,12 +161,22 @@ def test_a_scene_without_opacity_maps_runs_no_cut_out_kernel(tmp_path):
     assert "A-buffer fill with cut-outs and compositing" in names
 
 
-def test_the_ray_cast_warns_that_it_draws_the_surface_whole(tmp_path):
-    warnings = make_plan(cutout_scene(tmp_path, {}, visibility="raycast")).warnings
-    assert any("does not apply cut-outs" in w for w in warnings), warnings
-    for visibility in ("zbuffer", "scanline", "abuffer", "auto"):
-        scene = cutout_scene(tmp_path, {}, visibility=visibility)
-        assert not any("cut-outs" in w for w in make_plan(scene).warnings)
+@pytest.mark.parametrize("mode,filt", [("RGBA", "bilinear"), ("L", "nearest")])
+def test_the_ray_cast_cuts_the_analytic_hole(tmp_path, mode, filt):
+    """The ray cast tests each pixel centre's hit against the map at the hit's
+    texture coordinates: the analytic circle, within a pixel of its outline."""
+    scene = cutout_scene(tmp_path, {"texture_filter": filt}, mode=mode, visibility="raycast")
+    assert not any("cut-outs" in w for w in make_plan(scene).warnings)
+    result = rz.render(scene)
+    red = result.rgb[..., 0] > 0.5
+    assert (red | (result.rgb[..., 2] > 0.5)).all()
+    want = analytic_front()
+    wrong = red != want
+    assert not (wrong & ~outline(want)).any(), np.argwhere(wrong & ~outline(want))[:5]
+    # Where both decide the same way away from the outline, the ray cast and the z-buffer agree.
+    z = rz.render(scene, visibility="zbuffer").rgb[..., 0] > 0.5
+    assert not ((z != red) & ~outline(want)).any()
+    assert (~want & ~outline(want) & ~red).sum() > 100  # the hole is there
 
 
 @pytest.mark.parametrize("backend,aovs", [("numba", ()), ("numba", ("normal",)), ("numpy", ())])
@@ -278,7 +288,7 @@ def test_a_translucent_material_multiplies_its_opacity_by_the_map(tmp_path, back
     assert (alpha == 0).sum() > 0 and (alpha > 0.7).sum() > 0
 
 
-@pytest.mark.parametrize("visibility", ["zbuffer", "abuffer"])
+@pytest.mark.parametrize("visibility", ["zbuffer", "abuffer", "raycast"])
 def test_the_shadow_map_cuts_out_too_so_light_passes_the_hole(tmp_path, visibility):
     """A horizontal quad with a round hole above a floor, lit and seen from
     straight above: through the hole the floor is lit as if nothing cast a

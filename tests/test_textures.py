@@ -429,15 +429,41 @@ def test_a_textured_material_on_a_mesh_without_uvs_is_a_warning(tmp_path):
     assert [w.split("'")[1] for w in warned] == ["ball", "quad"]
 
 
-def test_the_ray_cast_warns_that_it_applies_no_maps(tmp_path):
+@pytest.mark.parametrize("filt", ["bilinear", "nearest"])
+def test_the_ray_cast_reads_the_diffuse_map_at_the_hit(tmp_path, filt):
+    """The ray cast's analytic check of texturing: its hits' texture coordinates
+    (the exact ray-plane point's barycentrics) read the map at level 0, as the
+    rasterizer's bilinear (or nearest) filter does at its perspective-correct
+    coordinates. They agree to rounding wherever both draw the plane, except,
+    for nearest filtering, at texel edges, where rounding may pick the neighbour."""
     from rasterizer.plan import plan
 
-    scene = receding_plane(tmp_path, checker_png(tmp_path))
-    message = 'the ray cast (visibility = "raycast") does not apply texture maps'
-    assert not any(message in w for w in plan(scene).warnings)
-    raycast = rz.scene_from_dict({**_dict_of_receding_plane(tmp_path), "render": {
-        "width": 96, "height": 64, "visibility": "raycast"}}, base_dir=tmp_path)
-    assert any(message in w for w in plan(raycast).warnings)
+    path, _ = random_texture(tmp_path, 16, seed=5)
+    scene = ortho_quad(tmp_path, 40, {"diffuse_map": path.name, "texture_filter": filt},
+                       uvs=[[-0.3, -0.2], [1.7, -0.2], [1.7, 1.3], [-0.3, 1.3]])
+    raycast = rz.render(scene, visibility="raycast")
+    zbuffer = rz.render(scene, visibility="zbuffer")
+    assert not any("ray cast" in w for w in plan(scene).warnings)
+    both = (raycast.face >= 0) & (zbuffer.face >= 0)
+    assert both.all()
+    diff = np.abs(raycast.rgb - zbuffer.rgb).max(axis=2)
+    if filt == "bilinear":
+        assert diff.max() < 1e-9
+    else:
+        assert (diff > 1e-9).mean() < 0.01
+    assert raycast.rgb.std() > 0.1  # the texture shows
+    # In perspective, on the receding plane's near rows: the rasterizer's corners are snapped to
+    # 1/256 pixel, which moves its texture coordinates a little against the exact rays', so the two
+    # agree only as far as the checker's bilinear slope times that shift (measured: 4e-4 at most),
+    # far closer than to the plane without its map.
+    scene = receding_plane(tmp_path, checker_png(tmp_path), texture_filter="bilinear")
+    near, ray = rz.render(scene), rz.render(scene, visibility="raycast")
+    plain = rz.render(scene_without_map(scene), visibility="raycast")
+    rows = slice(56, 64)
+    covered = (near.face[rows] >= 0) & (ray.face[rows] >= 0)
+    assert covered.sum() > 300
+    assert np.abs(near.rgb[rows] - ray.rgb[rows]).max(axis=2)[covered].max() < 1e-3
+    assert np.abs(plain.rgb[rows] - ray.rgb[rows]).max(axis=2)[covered].max() > 0.1
 
 
 def _dict_of_receding_plane(tmp_path):

@@ -4,7 +4,11 @@ One ray per sample, intersected with the exact shapes the primitives
 approximate (`visibility.raycast`), lit with the same lighting equation
 (`shading.shade.shade_points`, NumPy). Opaque surfaces only; faces are
 reported per object, and the normal AOV is the exact surface normal. It needs no screen triangles, so the front end does
-not run for it."""
+not run for it. Diffuse maps multiply kd at each hit's texture coordinates
+(`hit_colors`, level 0 of the map: nearest, or bilinear for the bilinear and
+trilinear filters, since a ray has no footprint here); opacity maps cut hits
+out in `visibility.raycast` itself. Vertex colours and the surface maps
+(specular, shininess, ambient, normal) are not applied (`plan` warns)."""
 
 from __future__ import annotations
 
@@ -38,10 +42,11 @@ class RaycastPass(VisibilityPass):
         rgb[:] = inputs.background
         # One shadow ray per hit point and casting light, for the colour and the terms alike.
         shadow = _shadow_rays(frame, hits.p_view[hit]) if hit.any() else None
+        colors = hit_colors(inputs, rows[hits.obj[hit]], hits.uv[hit]) if hit.any() else None
         if hit.any():
             rgb[hit] = shade_points(
                 np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(hits.n_view[hit]),
-                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy", shadow=shadow,
+                np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy", shadow=shadow, colors=colors,
             )
         frame.rgb = rgb
         from rasterizer.shading.aov import term_names
@@ -53,7 +58,7 @@ class RaycastPass(VisibilityPass):
             # The terms at the same hit points, lit the same way; the background where nothing is hit.
             point_names = [n for n in names if n != "background"]
             values = point_terms(hits.p_view[hit], hits.n_view[hit], rows[hits.obj[hit]], inputs, point_names,
-                                 light_rows(frame.plan.kept_lights), shadow=shadow)
+                                 light_rows(frame.plan.kept_lights), colors=colors, shadow=shadow)
             for name in names:
                 image = np.zeros((len(hits.obj), 3))
                 if name == "background":
@@ -82,6 +87,27 @@ class RaycastPass(VisibilityPass):
         settings, hits = frame.settings, frame.visible
         return {"visibility": "raycast", "rays": int(len(hits.obj)), "points_lit": int((hits.obj >= 0).sum()),
                 "pixels": settings.width * settings.height, "samples_per_pixel": settings.samples ** 2}
+
+
+def hit_colors(inputs, material: np.ndarray, uv: np.ndarray) -> np.ndarray | None:
+    """The kd factors (N, 3) of N hits of material rows `material` at texture
+    coordinates `uv`: each diffuse map's colour there (`texture_sample.sample`
+    with no footprint: level 0), 1 for materials without one; None when the
+    shading reads no colour factors (no diffuse map is kept)."""
+    if not inputs.textured:
+        return None
+    from rasterizer.jit import python_function
+    from rasterizer.shading.texture_sample import sample
+
+    maps = inputs.textures
+    out = np.ones((len(material), 3))
+    tex = maps.map_of_material[material]
+    read = python_function(sample)
+    for k in np.unique(tex[tex >= 0]):
+        sel = tex == k
+        zero = np.zeros(int(sel.sum()))
+        out[sel] = np.stack(read(maps, int(k), uv[sel, 0], uv[sel, 1], zero, zero, zero, zero), axis=1)
+    return out
 
 
 def _shadow_rays(frame, p_view):

@@ -163,6 +163,25 @@ def screen_cutouts(materials, triangle_material: np.ndarray, triangles: np.ndarr
     material with an opacity map. `materials` are the packed material rows,
     `triangle_material` (T_packed,) and `triangles` (T_packed, 3) the packed
     triangles, `uv` the packed texture coordinates (None: all (0, 0))."""
+    tables = opacity_tables(materials)
+    if tables is None:
+        return None
+    map_of_material, info, transform, cutoff, texels = tables
+    texture = map_of_material[triangle_material[source]] if len(source) else np.zeros(0, dtype=np.int64)
+    if not (texture >= 0).any():
+        return None
+    if uv is None:
+        uv = np.zeros((int(triangles.max(initial=-1)) + 1, 2))
+    # Coordinates at each screen corner: the source corners' mixed by the corner barycentrics.
+    source_uv = uv[triangles[source]]  # (T, 3 source corners, 2)
+    corner_uv = np.einsum("tkj,tjc->tkc", corner_bary, source_uv)
+    return Cutouts(texture, np.ascontiguousarray(corner_uv, dtype=np.float64), info, transform, cutoff, texels)
+
+
+def opacity_tables(materials):
+    """(map of each material row (-1 for none), info, transform, cutoff,
+    texels) of the opacity maps of `materials` (`Cutouts`' per-map tables),
+    or None when none has one. The ray cast reads them per hit (`opacity_at`)."""
     from rasterizer.scene.textures import decode_opacity
 
     keys = [None if getattr(m, "opacity_map", None) is None else
@@ -173,9 +192,6 @@ def screen_cutouts(materials, triangle_material: np.ndarray, triangles: np.ndarr
     distinct = list(dict.fromkeys(k for k in keys if k is not None))
     index = {k: i for i, k in enumerate(distinct)}
     map_of_material = np.array([-1 if k is None else index[k] for k in keys], dtype=np.int64)
-    texture = map_of_material[triangle_material[source]] if len(source) else np.zeros(0, dtype=np.int64)
-    if not (texture >= 0).any():
-        return None
     images: dict[str, tuple[int, np.ndarray]] = {}
     chunks, count = [], 0
     for key in distinct:
@@ -188,13 +204,8 @@ def screen_cutouts(materials, triangle_material: np.ndarray, triangles: np.ndarr
                       0 if k[1] == "repeat" else WRAP_CLAMP, int(k[2])) for k in distinct], dtype=np.int64)
     transform = np.array([(k[3][0], k[3][1], k[4][0], k[4][1]) for k in distinct], dtype=np.float64)
     cutoff = np.array([k[5] for k in distinct], dtype=np.float64)
-    if uv is None:
-        uv = np.zeros((int(triangles.max(initial=-1)) + 1, 2))
-    # Coordinates at each screen corner: the source corners' mixed by the corner barycentrics.
-    source_uv = uv[triangles[source]]  # (T, 3 source corners, 2)
-    corner_uv = np.einsum("tkj,tjc->tkc", corner_bary, source_uv)
-    return Cutouts(texture, np.ascontiguousarray(corner_uv, dtype=np.float64), info.reshape(-1, 5),
-                   transform.reshape(-1, 4), cutoff, np.ascontiguousarray(np.concatenate(chunks), dtype=np.float32))
+    return (map_of_material, info.reshape(-1, 5), transform.reshape(-1, 4), cutoff,
+            np.ascontiguousarray(np.concatenate(chunks), dtype=np.float32))
 
 
 def opacity_numpy(cut: Cutouts, inv_w: np.ndarray, t: np.ndarray, e0: np.ndarray, e1: np.ndarray,

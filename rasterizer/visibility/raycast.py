@@ -16,6 +16,16 @@ moving the ray instead of the surface:
 An object with `cull = true` shows only the outside of its surface, as when
 rasterizing: a ray that would first meet the inside passes through.
 
+Texture maps: a mesh hit carries the texture coordinates of its point (the
+vertices' uvs mixed by the hit's barycentrics, which for a triangle are the
+rasterizer's perspective-correct weights), an analytic shape (0, 0), as a
+primitive's mesh has none. Cut-outs apply as in the fills: a hit whose
+material's opacity map (`visibility.cutout.opacity_at`, level 0, nearest or
+bilinear as the fills read it) is below the cutoff there is not a hit, for
+camera and shadow rays alike; the shading pass reads the diffuse map at the
+hit (`passes.raycast_pass`, level 0: a ray has no footprint here, so
+trilinear filtering reads bilinear on the full-size image).
+
 Everything is float64 NumPy; the cost is O(objects x pixels) for analytic
 shapes and O(triangles x pixels) for meshes, fine for reference images.
 Nearest hit ties go to the earlier object (and triangle), as in the
@@ -46,6 +56,7 @@ class RayHits:
     n_view: np.ndarray  # (N, 3) unit normals in view space
     obj: np.ndarray  # (N,) int64 object index, -1 where none
     z_view: np.ndarray  # (N,) view-space z of the hit
+    uv: np.ndarray | None = None  # (N, 2) texture coordinates of the hit ((0, 0): none)
 
 
 def camera_rays(scene: Scene, width: int, height: int, samples: int = 1):
@@ -124,14 +135,17 @@ def _plane(o, d, half, cull=False):
     return t, n
 
 
-def _mesh(o, d, mesh, cull=False):
-    """Moller-Trumbore over every triangle; the nearest hit per ray.
+def _mesh(o, d, mesh, cull=False, keep=None):
+    """Moller-Trumbore over every triangle; the nearest hit per ray, its
+    interpolated normal and texture coordinates ((0, 0) without uvs).
+    `keep(uv)`: which candidate hits a cut-out keeps (None: all).
 
     det = e1 . (d x e2) = -d . (e1 x e2) is positive where the ray meets the
     counter-clockwise (front) side, so culling keeps det > 0 only."""
     best_t = np.full(len(o), np.inf)
     best_n = np.zeros_like(o)
-    p, nrm = mesh.positions, mesh.normals
+    best_uv = np.zeros((len(o), 2))
+    p, nrm, uvs = mesh.positions, mesh.normals, mesh.uvs
     for tri in mesh.triangles:
         a, b, c = p[tri[0]], p[tri[1]], p[tri[2]]
         e1, e2 = b - a, c - a
@@ -145,40 +159,80 @@ def _mesh(o, d, mesh, cull=False):
             v = np.einsum("ij,ij->i", d, qv) * inv
             t = (qv @ e2) * inv
         hit = ((det > 0) if cull else (det != 0)) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < best_t)
+        if hit.any() and (uvs is not None or keep is not None):
+            w1, w2 = u[hit][:, None], v[hit][:, None]
+            uv = (_mix3(1.0 - w1 - w2, w1, w2, uvs[tri[0]], uvs[tri[1]], uvs[tri[2]]) if uvs is not None
+                  else np.zeros((len(w1), 2)))
+            if keep is not None:
+                kept = keep(uv)
+                hit[np.flatnonzero(hit)[~kept]] = False
+                uv = uv[kept]
+            best_uv[hit] = uv
         if hit.any():
             best_t[hit] = t[hit]
             # The rasterizer's interpolation (exact for equal corner normals).
             w1, w2 = u[hit][:, None], v[hit][:, None]
             best_n[hit] = _mix3(1.0 - w1 - w2, w1, w2, nrm[tri[0]], nrm[tri[1]], nrm[tri[2]])
-    return best_t, best_n
+    return best_t, best_n, best_uv
+
+
+def _object_hits(oo, dd, obj, cull: bool, keep):
+    """(t, object-space normal, uv) of one object's nearest hits along rays (oo, dd) in its object space."""
+    from rasterizer.geometry.build import mesh_from_spec
+
+    spec = obj.mesh
+    kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
+    if kind is None:
+        return _mesh(oo, dd, mesh_from_spec(spec), cull, keep)
+    if kind in ("sphere", "uv-sphere"):
+        t, n_obj = _sphere(oo, dd, float(spec.params.get("radius", 1.0)), cull)
+    elif kind == "cube":
+        t, n_obj = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0, cull)
+    else:
+        t, n_obj = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0, cull)
+    uv = np.zeros((len(oo), 2))
+    if keep is not None and not keep(np.zeros((1, 2)))[0]:
+        # A primitive has no texture coordinates: its map's texel at (0, 0) cuts all of it or none.
+        t = np.full_like(t, np.inf)
+    return t, n_obj, uv
+
+
+def cut_out_tests(scene: Scene):
+    """Per object, `keep(uv)` (which hits its material's opacity map keeps,
+    `visibility.cutout.opacity_at` against its cutoff) or None without a map."""
+    from rasterizer.scene.schema import DEFAULT_MATERIAL
+    from rasterizer.visibility.cutout import Cutouts, opacity_at, opacity_tables
+
+    materials = [scene.materials.get(obj.material, DEFAULT_MATERIAL) for obj in scene.objects]
+    tables = opacity_tables(materials)
+    if tables is None:
+        return [None] * len(scene.objects)
+    map_of_object, info, transform, cutoff, texels = tables
+    cut = Cutouts(np.zeros(0, dtype=np.int64), np.zeros((0, 3, 2)), info, transform, cutoff, texels)
+    opacity = python_function(opacity_at)
+
+    def test(k):
+        return lambda uv: opacity(cut, k, uv[:, 0], uv[:, 1]) >= cutoff[k]
+
+    return [None if k < 0 else test(int(k)) for k in map_of_object]
 
 
 def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, samples: int = 1) -> RayHits:
     """Nearest analytic hit per sample ray, in view space."""
-    from rasterizer.geometry.build import mesh_from_spec
-
     o, d = camera_rays(scene, width, height, samples)
     n_rays = len(o)
     best_t = np.full(n_rays, np.inf)
     best_n = np.zeros((n_rays, 3))
+    best_uv = np.zeros((n_rays, 2))
     best_obj = np.full(n_rays, -1, dtype=np.int64)
+    keeps = cut_out_tests(scene)
     for index, obj in enumerate(scene.objects):
         m = view_from_world @ world_from_object(obj.transform)
         oo, dd = _to_object(m, o, d)
-        spec = obj.mesh
         # Facing is decided in object space: pack keeps faces counter-clockwise
         # seen from outside under mirrors too, so the object-space side is the
         # side the rasterizer culls.
-        cull = obj.cull_backfaces
-        kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
-        if kind in ("sphere", "uv-sphere"):
-            t, n_obj = _sphere(oo, dd, float(spec.params.get("radius", 1.0)), cull)
-        elif kind == "cube":
-            t, n_obj = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0, cull)
-        elif kind == "plane":
-            t, n_obj = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0, cull)
-        else:
-            t, n_obj = _mesh(oo, dd, mesh_from_spec(spec), cull)
+        t, n_obj, uv = _object_hits(oo, dd, obj, obj.cull_backfaces, keeps[index])
         # t is the same parameter in object and view space (the ray is mapped
         # linearly), so hits of different objects compare directly.
         nearer = t < best_t
@@ -188,6 +242,7 @@ def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, 
             length = np.linalg.norm(n_view, axis=1, keepdims=True)
             best_n[nearer] = np.divide(n_view, length, out=np.zeros_like(n_view), where=length > 0)
             best_t[nearer] = t[nearer]
+            best_uv[nearer] = uv[nearer]
             best_obj[nearer] = index
     p_view = o + np.where(np.isfinite(best_t), best_t, 0.0)[:, None] * d
     z = p_view[:, 2]
@@ -196,7 +251,7 @@ def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, 
     visible = np.isfinite(best_t) & (-z >= cam.near) & (-z <= cam.far)
     best_obj[~visible] = -1
     best_t[~visible] = np.inf
-    return RayHits(best_t, p_view, best_n, best_obj, z)
+    return RayHits(best_t, p_view, best_n, best_obj, z, best_uv)
 
 
 def window_depth(z_view: np.ndarray, scene: Scene) -> np.ndarray:
@@ -228,7 +283,6 @@ def light_reaches(scene: Scene, view_from_world: np.ndarray, p_view: np.ndarray,
     leaves does not shadow itself; a point whose ray first goes into its own
     object (it faces away from the light) is shadowed, which its N.L <= 0
     makes dark anyway. The ground truth the shadow maps are checked against."""
-    from rasterizer.geometry.build import mesh_from_spec
 
     p = np.ascontiguousarray(p_view, dtype=np.float64)
     if light.type == "directional":
@@ -242,18 +296,10 @@ def light_reaches(scene: Scene, view_from_world: np.ndarray, p_view: np.ndarray,
         t_max = 1.0
     o = p + SHADOW_RAY_OFFSET * d
     blocked = np.zeros(len(p), dtype=bool)
-    for obj in scene.objects:
+    keeps = cut_out_tests(scene)  # a cut-out casts the shadow of its shape, as in the shadow maps
+    for index, obj in enumerate(scene.objects):
         m = view_from_world @ world_from_object(obj.transform)
         oo, dd = _to_object(m, o, d)
-        spec = obj.mesh
-        kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
-        if kind in ("sphere", "uv-sphere"):
-            t, _ = _sphere(oo, dd, float(spec.params.get("radius", 1.0)))
-        elif kind == "cube":
-            t, _ = _box(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
-        elif kind == "plane":
-            t, _ = _plane(oo, dd, float(spec.params.get("size", 1.0)) / 2.0)
-        else:
-            t, _ = _mesh(oo, dd, mesh_from_spec(spec))
+        t, _, _ = _object_hits(oo, dd, obj, False, keeps[index])
         blocked |= np.isfinite(t) & (t < t_max * (1.0 - SHADOW_RAY_OFFSET))
     return 1.0 - blocked
