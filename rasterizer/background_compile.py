@@ -38,6 +38,8 @@ import threading
 import types
 from pathlib import Path
 
+from rasterizer.file_locks import exclusive
+
 #: Environment variable that turns the background compile off ("0").
 ENV_SWITCH = "RASTERIZER_BACKGROUND_COMPILE"
 
@@ -82,23 +84,9 @@ def log_path() -> Path:
     return lock_path().with_suffix(".log")
 
 
-def _try_lock(path: Path, wait: bool = False):
-    """An open file holding an exclusive lock on `path`, or None if another
-    process holds it (with `wait`, once it lets go)."""
-    import fcntl
-
-    handle = open(path, "a+")
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        handle.close()
-        return None
-    return handle
-
-
 def busy() -> bool:
     """Whether a background compile for this cache is running now."""
-    handle = _try_lock(lock_path())
+    handle = exclusive(lock_path())
     if handle is None:
         return True
     handle.close()
@@ -223,7 +211,7 @@ def compile_job(job_path: str, wait: bool = False) -> int:
     (and delete it) and compile: render a scene once with the Numba backend,
     or warm every kernel."""
     job = Path(job_path)
-    lock = _try_lock(lock_path(), wait=wait)
+    lock = exclusive(lock_path(), wait=wait)
     if lock is None:  # another child got there first; it compiles the same kernels or others, later runs retry
         job.unlink(missing_ok=True)
         return 0

@@ -17,9 +17,12 @@ tests/test_warmup_coverage.py checks that none does.
 from __future__ import annotations
 
 import contextlib
+import functools
 import threading
 import time
+from pathlib import Path
 
+from rasterizer.file_locks import exclusive
 from rasterizer.shading.variants import ALL, CUTOUT, SURFACE_MAPS, TEXTURE
 
 _done: set = set()
@@ -223,25 +226,50 @@ def every_plan() -> list[tuple[str, str, bool, str]]:
     return plans
 
 
-def warm_all(progress=None) -> float:
+def warm_all(progress=None, lock_dir=None) -> float:
     """Compile (or load) every kernel any render can use, and the 8-bit
     encode: what `rasterizer warmup` runs. `progress(name, done, total)`
-    is called before each step. Returns the seconds spent."""
-    plans = every_plan()
-    total = len(plans) + 2
-    start = time.perf_counter()
-    if progress:
-        progress("front end", 0, total)
-    warm_front_end()
-    for i, (method, mode, fused, precision) in enumerate(plans, start=1):
-        if progress:
-            progress(f"{method} {mode}{' fused' if fused else ''} {precision}", i, total)
+    is called before each step. Returns the seconds spent.
+
+    With `lock_dir`, processes warming the same Numba cache at once share
+    the work: each step is taken under its own lock file there, a step
+    another process holds is passed over and loaded at the end (from the
+    cache, once that process has let go), so no step compiles twice. (The
+    test session's workers do this, `tests/conftest.py`.)"""
+    steps = [("front end", warm_front_end)]
+    for method, mode, fused, precision in every_plan():
         # With the TEXTURE and CUTOUT bits: the textured and cut-out scenes' kernels too
         # (a superset of the others).
-        warm_up(method, mode, ALL | TEXTURE | CUTOUT, fused=fused, precision=precision)
-    if progress:
-        progress("8-bit encode", total - 1, total)
-    warm_encode()
+        steps.append((f"{method} {mode}{' fused' if fused else ''} {precision}",
+                      functools.partial(warm_up, method, mode, ALL | TEXTURE | CUTOUT, fused=fused,
+                                        precision=precision)))
+    steps.append(("8-bit encode", warm_encode))
+    total = len(steps)
+    start = time.perf_counter()
+    done = 0
+    passed_over = []
+    for i, (name, step) in enumerate(steps):
+        held = None
+        if lock_dir is not None:
+            held = exclusive(Path(lock_dir) / f"rasterizer-warm-step-{i}.lock")
+            if held is None:
+                passed_over.append(i)
+                continue
+        try:
+            if progress:
+                progress(name, done, total)
+            step()
+            done += 1
+        finally:
+            if held is not None:
+                held.close()
+    for i in passed_over:
+        name, step = steps[i]
+        with exclusive(Path(lock_dir) / f"rasterizer-warm-step-{i}.lock", wait=True):
+            if progress:
+                progress(name, done, total)
+            step()
+            done += 1
     if progress:
         progress("done", total, total)
     return time.perf_counter() - start

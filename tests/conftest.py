@@ -32,10 +32,22 @@ os.environ.setdefault("RASTERIZER_BACKGROUND_COMPILE", "0")
 
 @pytest.fixture(scope="session", autouse=True)
 def warm_kernels():
-    """Compile (or load) the Numba kernels once, before any timed example."""
-    from rasterizer.warmup import warm_up
+    """Compile (or load) the Numba kernels once, before any timed example.
 
-    warm_up()
+    In a run on several xdist workers (the README's test command), every
+    worker warms every kernel, sharing the steps through lock files beside
+    the cache (`warmup.warm_all(lock_dir=...)`): on a cold cache each kernel
+    is compiled once, by one worker, instead of by whichever workers first
+    need it at the same time. A run on one process warms only the default
+    kernels and compiles the rest where a test needs them."""
+    from rasterizer import warmup
+
+    if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) > 1:
+        from rasterizer.background_compile import state_dir
+
+        warmup.warm_all(lock_dir=state_dir())
+    else:
+        warmup.warm_up()
 
 
 @pytest.fixture(scope="module")

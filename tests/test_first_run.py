@@ -111,7 +111,7 @@ def test_start_does_not_start_a_second_compiler(monkeypatch, tmp_path):
     monkeypatch.delenv(background_compile.ENV_SWITCH, raising=False)
     monkeypatch.setattr(background_compile, "lock_path", lambda: tmp_path / "compile.lock")
     monkeypatch.setattr(subprocess, "Popen", lambda *a, **k: pytest.fail("no child may start"))
-    held = background_compile._try_lock(tmp_path / "compile.lock")
+    held = background_compile.exclusive(tmp_path / "compile.lock")
     try:
         assert background_compile.start(rz.load_scene(SCENE)) == "busy"
     finally:

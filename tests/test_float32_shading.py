@@ -130,7 +130,9 @@ def test_no_value_in_the_lighting_twins_is_float64(tmp_path):
     annotations exist. Every lighting leaf's twin is typed float32
     throughout; the per-pixel driver holds float64 only in the barycentric
     weights it is given (the resolve's), which it converts first."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    # Types are inferred before LLVM optimizes anything: at NUMBA_OPT=0 the
+    # same annotations come out of a much shorter compile.
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), NUMBA_OPT="0")
     proc = subprocess.run([sys.executable, "-c", TYPES_SCRIPT], cwd=ROOT, capture_output=True, text=True, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     report = json.loads(proc.stdout.strip().splitlines()[-1])

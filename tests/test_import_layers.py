@@ -27,6 +27,7 @@ LAYERS = {
     "rasterizer.quoting": 0,  # short, escaped excerpts of user text in messages
     "rasterizer.system_memory": 0,  # how much memory the process may still take (stdlib only)
     "rasterizer.interrupts": 0,  # signals as exceptions, sections they must not split (stdlib only)
+    "rasterizer.file_locks": 0,  # advisory locks between processes sharing a Numba cache (stdlib only)
     # Polygon-mesh math (Mesh, its assembly, Newell normals, triangulation):
     # it imports nothing above the base, and the OBJ import of the scene
     # layer needs whole-mesh normals from it.

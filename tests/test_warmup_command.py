@@ -43,6 +43,36 @@ def test_warmup_command_warms_every_plan_the_front_end_and_the_encode(monkeypatc
     assert calls[1:-1] == warmup.every_plan()
 
 
+def test_warm_all_with_a_lock_dir_passes_over_a_step_another_process_holds_and_loads_it_last(monkeypatch,
+                                                                                             tmp_path):
+    """The test session's workers share `warm_all`'s steps: a step whose lock
+    another process holds is not compiled beside it, but taken once that
+    process lets go, after every free step."""
+    import threading
+
+    from rasterizer.file_locks import exclusive
+
+    calls = []
+    monkeypatch.setattr(warmup, "warm_front_end", lambda: calls.append("front end") or 0.0)
+    monkeypatch.setattr(warmup, "warm_encode", lambda: calls.append("encode") or 0.0)
+    monkeypatch.setattr(warmup, "warm_up", lambda m, s, v, fused, precision: calls.append((m, s, fused, precision)))
+    plans = warmup.every_plan()
+    held = exclusive(tmp_path / "rasterizer-warm-step-1.lock")  # the first plan's step, as another worker would
+    assert held is not None
+    worker = threading.Thread(target=warmup.warm_all, kwargs={"lock_dir": tmp_path})
+    worker.start()
+    deadline = time.monotonic() + 30
+    while len(calls) < len(plans) + 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.05)
+    assert calls == ["front end", *plans[1:], "encode"]  # all but the held step, which waits
+    assert worker.is_alive()
+    held.close()
+    worker.join(30)
+    assert not worker.is_alive()
+    assert calls == ["front end", *plans[1:], "encode", plans[0]]
+
+
 def test_the_warmup_child_warms_every_kernel_and_says_its_progress(monkeypatch, tmp_path, capsys):
     import pickle
 
