@@ -53,29 +53,33 @@ from rasterizer.shading import models as md
 from rasterizer.shading.bundles import S_AMBIENT, S_NORMAL, S_SHININESS, S_SPECULAR
 from rasterizer.shading.lighting_kernels import (B_KAB, B_KAG, B_KAR, B_KSB, B_KSG, B_KSR, B_NS, B_NX, B_NY,
                                                  B_NZ)
-from rasterizer.shading.texture_sample import diffuse_texture
+from rasterizer.shading.texture_sample import point_uv, sample
 from rasterizer.visibility.edges import mix3
 
 
 @jit
-def map_colour(b0, b1, b2, s, i0, i1, i2, tex, maps):
-    """Texture `tex`'s (r, g, b) at the point (`texture_sample.diffuse_texture`),
-    or (1, 1, 1) for tex < 0 (no map: the factor that changes nothing)."""
+def map_colour(tex, maps, at):
+    """Texture `tex`'s (r, g, b) at the point `at` (`texture_sample.point_uv`:
+    its coordinates and their screen derivatives), or (1, 1, 1) for tex < 0
+    (no map: the factor that changes nothing)."""
+    u, v, dudx, dvdx, dudy, dvdy = at
     if tex < 0:
-        one = b0 * 0.0 + 1.0
+        one = u * 0.0 + 1.0
         return one, one, one
-    return diffuse_texture(b0, b1, b2, s, i0, i1, i2, tex, maps)
+    return sample(maps, tex, u, v, dudx, dvdx, dudy, dvdy)
 
 
 @jit
 def surface_factors(b0, b1, b2, s, i0, i1, i2, m, maps):
     """The factors of ka (r, g, b), ks (r, g, b) and the shininess at
     barycentrics (b0, b1, b2) of packed triangle `s` (corners i0, i1, i2)
-    lit with material row m: its maps there, 1 where it has none."""
+    lit with material row m: its maps there, 1 where it has none. The
+    texture coordinates and footprint are found once for all maps."""
     row = maps.surface_maps
-    ar, ag, ab = map_colour(b0, b1, b2, s, i0, i1, i2, row[m, S_AMBIENT], maps)
-    sr, sg, sb = map_colour(b0, b1, b2, s, i0, i1, i2, row[m, S_SPECULAR], maps)
-    ns, _, _ = map_colour(b0, b1, b2, s, i0, i1, i2, row[m, S_SHININESS], maps)
+    at = point_uv(b0, b1, b2, s, i0, i1, i2, maps)
+    ar, ag, ab = map_colour(row[m, S_AMBIENT], maps, at)
+    sr, sg, sb = map_colour(row[m, S_SPECULAR], maps, at)
+    ns, _, _ = map_colour(row[m, S_SHININESS], maps, at)
     return ar, ag, ab, sr, sg, sb, ns
 
 
@@ -87,7 +91,7 @@ def bent_normal(b0, b1, b2, s, i0, i1, i2, m, maps, nx, ny, nz):
     tex = maps.surface_maps[m, S_NORMAL]
     if tex < 0:
         return nx, ny, nz
-    r, g, b = diffuse_texture(b0, b1, b2, s, i0, i1, i2, tex, maps)
+    r, g, b = map_colour(tex, maps, point_uv(b0, b1, b2, s, i0, i1, i2, maps))
     bm = maps.bump_scale[m]
     x = bm * (2.0 * r - 1.0)
     y = bm * (2.0 * g - 1.0)

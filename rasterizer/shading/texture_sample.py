@@ -155,14 +155,24 @@ def footprint(b0, b1, b2, s, u, v, frames):
 
 
 @jit
-def diffuse_texture(b0, b1, b2, s, i0, i1, i2, tex, maps):
-    """The (r, g, b) of texture `tex` at barycentrics (b0, b1, b2) of packed
-    triangle `s` with corners i0, i1, i2 (the resolve's perspective-correct
-    weights, float64)."""
+def point_uv(b0, b1, b2, s, i0, i1, i2, maps):
+    """(u, v, du/dx, dv/dx, du/dy, dv/dy) at barycentrics (b0, b1, b2) of
+    packed triangle `s` with corners i0, i1, i2 (the resolve's
+    perspective-correct weights, float64): the coordinates and footprint
+    every map of the point is sampled with."""
     uv = maps.uv
     u = mix3(b0, b1, b2, uv[i0, 0], uv[i1, 0], uv[i2, 0])
     v = mix3(b0, b1, b2, uv[i0, 1], uv[i1, 1], uv[i2, 1])
     dudx, dvdx, dudy, dvdy = footprint(b0, b1, b2, s, u, v, maps.uv_frame)
+    return u, v, dudx, dvdx, dudy, dvdy
+
+
+@jit
+def diffuse_texture(b0, b1, b2, s, i0, i1, i2, tex, maps):
+    """The (r, g, b) of texture `tex` at barycentrics (b0, b1, b2) of packed
+    triangle `s` with corners i0, i1, i2 (the resolve's perspective-correct
+    weights, float64)."""
+    u, v, dudx, dvdx, dudy, dvdy = point_uv(b0, b1, b2, s, i0, i1, i2, maps)
     return sample(maps, tex, u, v, dudx, dvdx, dudy, dvdy)
 
 
