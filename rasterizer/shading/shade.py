@@ -560,19 +560,23 @@ def surface_inputs(bary: np.ndarray, t: np.ndarray, corners: np.ndarray, mat: np
     from rasterizer.shading import surface_maps as sm
     from rasterizer.shading.bundles import S_NORMAL
 
+    from rasterizer.shading.texture_sample import point_uv
+
     factors = np.ones((len(t), 7), dtype=normals.dtype)
     out = normals.copy()
     surface_factors = python_function(sm.surface_factors)
     bent_normal = python_function(sm.bent_normal)
+    point = python_function(point_uv)
     for m in np.unique(mat):
         sel = mat == m
         b, c = bary[sel], corners[sel]
-        args = (b[:, 0], b[:, 1], b[:, 2], t[sel], c[:, 0], c[:, 1], c[:, 2], int(m), maps)
-        factors[sel] = np.stack(np.broadcast_arrays(*surface_factors(*args)), axis=1)
+        at = point(b[:, 0], b[:, 1], b[:, 2], t[sel], c[:, 0], c[:, 1], c[:, 2], maps)
+        factors[sel] = np.stack(np.broadcast_arrays(*surface_factors(int(m), maps, at)), axis=1)
         if maps.surface_maps[m, S_NORMAL] >= 0:
             sg = sign[sel].astype(np.float64)
             v = normals[sel].astype(np.float64) * sg[:, None]
-            bent = bent_normal(*args, v[:, 0], v[:, 1], v[:, 2])
+            bent = bent_normal(b[:, 0], b[:, 1], b[:, 2], c[:, 0], c[:, 1], c[:, 2], int(m), maps, at,
+                               v[:, 0], v[:, 1], v[:, 2])
             out[sel] = np.stack(bent, axis=1) * sg[:, None]
     return factors, out
 

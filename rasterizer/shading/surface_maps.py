@@ -70,13 +70,11 @@ def map_colour(tex, maps, at):
 
 
 @jit
-def surface_factors(b0, b1, b2, s, i0, i1, i2, m, maps):
-    """The factors of ka (r, g, b), ks (r, g, b) and the shininess at
-    barycentrics (b0, b1, b2) of packed triangle `s` (corners i0, i1, i2)
-    lit with material row m: its maps there, 1 where it has none. The
-    texture coordinates and footprint are found once for all maps."""
+def surface_factors(m, maps, at):
+    """The factors of ka (r, g, b), ks (r, g, b) and the shininess at the
+    point `at` (`texture_sample.point_uv`) lit with material row m: its maps
+    there, 1 where it has none."""
     row = maps.surface_maps
-    at = point_uv(b0, b1, b2, s, i0, i1, i2, maps)
     ar, ag, ab = map_colour(row[m, S_AMBIENT], maps, at)
     sr, sg, sb = map_colour(row[m, S_SPECULAR], maps, at)
     ns, _, _ = map_colour(row[m, S_SHININESS], maps, at)
@@ -84,14 +82,15 @@ def surface_factors(b0, b1, b2, s, i0, i1, i2, m, maps):
 
 
 @jit
-def bent_normal(b0, b1, b2, s, i0, i1, i2, m, maps, nx, ny, nz):
+def bent_normal(b0, b1, b2, i0, i1, i2, m, maps, at, nx, ny, nz):
     """The interpolated normal (nx, ny, nz) (view space, not unit, the
-    front side's) bent by material row m's normal map (module docstring);
-    tex < 0: unchanged. float64."""
+    front side's) at barycentrics (b0, b1, b2) of corners i0, i1, i2 and
+    texture point `at`, bent by material row m's normal map (module
+    docstring); tex < 0: unchanged. float64."""
     tex = maps.surface_maps[m, S_NORMAL]
     if tex < 0:
         return nx, ny, nz
-    r, g, b = map_colour(tex, maps, point_uv(b0, b1, b2, s, i0, i1, i2, maps))
+    r, g, b = map_colour(tex, maps, at)
     bm = maps.bump_scale[m]
     x = bm * (2.0 * r - 1.0)
     y = bm * (2.0 * g - 1.0)
@@ -118,7 +117,9 @@ def modulate_surface(b0, b1, b2, s, i0, i1, i2, m, sign, maps, batch, k):
     """Batch slot k's factor rows (B_KAR .. B_NS) from material row m's maps
     at the point, and its normal (rows B_NX .. B_NZ, signed by
     `surface_point` with `sign`) bent by its normal map."""
-    ar, ag, ab, sr, sg, sb, ns = surface_factors(b0, b1, b2, s, i0, i1, i2, m, maps)
+    # The texture coordinates and footprint, found once for all the maps.
+    at = point_uv(b0, b1, b2, s, i0, i1, i2, maps)
+    ar, ag, ab, sr, sg, sb, ns = surface_factors(m, maps, at)
     batch[B_KAR, k], batch[B_KAG, k], batch[B_KAB, k] = ar, ag, ab
     batch[B_KSR, k], batch[B_KSG, k], batch[B_KSB, k] = sr, sg, sb
     batch[B_NS, k] = ns
@@ -127,5 +128,5 @@ def modulate_surface(b0, b1, b2, s, i0, i1, i2, m, sign, maps, batch, k):
         nx = np.float64(batch[B_NX, k]) * sign
         ny = np.float64(batch[B_NY, k]) * sign
         nz = np.float64(batch[B_NZ, k]) * sign
-        nx, ny, nz = bent_normal(b0, b1, b2, s, i0, i1, i2, m, maps, nx, ny, nz)
+        nx, ny, nz = bent_normal(b0, b1, b2, i0, i1, i2, m, maps, at, nx, ny, nz)
         batch[B_NX, k], batch[B_NY, k], batch[B_NZ, k] = nx * sign, ny * sign, nz * sign
