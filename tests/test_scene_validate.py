@@ -994,3 +994,14 @@ def test_fuzz_one_value_of_a_valid_scene(path, value):
         node = node[part]
     node[path[-1]] = value
     check_never_crashes(d)
+
+
+def test_a_light_type_that_is_an_array_is_a_scene_error_not_a_crash():
+    """Found by test_fuzz_scene_shaped_junk: `kind == "area"` on a NumPy array
+    is an array, whose truth value raised ValueError out of validation."""
+    import numpy as np
+
+    for kind in (np.array([], dtype=float), np.array(["area"]), ["area"]):
+        with pytest.raises(SceneError) as e:
+            scene_from_dict({"lights": [{"type": kind}]}, source="fuzz.toml")
+        assert any("lights[0].type" in line for line in e.value.errors), e.value.errors

@@ -81,6 +81,8 @@ def check_lights(v: Validator, value: object) -> tuple[Light, ...]:
     out = []
     for i, item in enumerate(v.array_of_tables(value, ("lights",), "[[lights]]")):
         kind = item.get("type") if isinstance(item, Mapping) else None
+        if not isinstance(kind, str):
+            kind = None  # `_light` says what is wrong with it (an array compared with == is not a bool)
         if kind == "area":
             out.extend(_area_light(v, item, ("lights", i), i))
             continue
