@@ -620,8 +620,15 @@ class _Context:
                 from rasterizer.shading.shade import texture_factors
 
                 color = texture_factors(bary, np.array([src]), corners[None], mat, s.textures, color[None])[0]
-            point = self.light_point("pixel", pos[0], (nrm * sign[:, None])[0], int(mat[0]), bool(sign[0] < 0),
-                                     color)
+            nrm = nrm * sign[:, None]
+            surface = None
+            if s.surface_mapped:
+                # The surface maps' factors and bent normal there (`shade.surface_inputs`).
+                from rasterizer.shading.shade import surface_inputs
+
+                factors, nrm = surface_inputs(bary, np.array([src]), corners[None], mat, sign, s.textures, nrm)
+                surface = factors[0]
+            point = self.light_point("pixel", pos[0], nrm[0], int(mat[0]), bool(sign[0] < 0), color, surface)
             return SurfaceShading(mode, (point,), weights, point.terms, point.rgb)
         sign, _ = _plain(facing, "float64")(front, 0, back_row)
         back = bool(sign[0] < 0)
@@ -663,10 +670,11 @@ class _Context:
             return self.light_point(f"face {f} centroid", s.face_centroids[f], -s.face_normals[f], m, True, color)
         return self.light_point(f"face {f} centroid", s.face_centroids[f], s.face_normals[f], m, False, color)
 
-    def light_point(self, where: str, p, n, m: int, back: bool, color=None) -> ShadingPoint:
+    def light_point(self, where: str, p, n, m: int, back: bool, color=None, surface=None) -> ShadingPoint:
         """`illuminate` at view-space point p with normal n and material row m,
         and each of its terms alone (the others switched off); `color`: the
-        point's kd factor (vertex colours, `pack`), or None."""
+        point's kd factor (vertex colours, `pack`), or None; `surface`: its 7
+        factors of ka, ks and the shininess (`shading.surface_maps`), or None."""
         from rasterizer.shading import fog as fg
         from rasterizer.shading import models as md
         from rasterizer.shading import tables as tb
@@ -683,6 +691,9 @@ class _Context:
         ca = None if color is None else tuple(np.array([v], dtype=dtype) for v in np.asarray(color, dtype=dtype))
         # Every evaluation reads the vertex colour as the render did (the bit is no term's).
         colour_bit = variant & vr.VERTEX_COLOR if ca is not None else 0
+        # And the surface maps' factors (no term's bit either).
+        sa = None if surface is None else tuple(np.array([v], dtype=dtype) for v in np.asarray(surface, dtype=dtype))
+        colour_bit |= variant & vr.SURFACE_MAPS if sa is not None else 0
         # Per light the share of it that reaches p (L, 1), from the render's
         # shadow maps; None where no light casts shadows. Every evaluation
         # with a light in it is shadowed as the render's was.
@@ -691,7 +702,7 @@ class _Context:
 
         def lit(mat_table, light_table, ambient, bits, light_shadow=shadow) -> Vec3:
             r, g, b = illum(*pa, *na, mat_table, m, light_table, ambient[0], ambient[1], ambient[2], env,
-                            bits | colour_bit | shadow_bit, light_shadow, ca)
+                            bits | colour_bit | shadow_bit, light_shadow, ca, sa)
             return _vec([np.asarray(r).reshape(-1)[0], np.asarray(g).reshape(-1)[0], np.asarray(b).reshape(-1)[0]])
 
         def without(columns, table=mats, row=m, value=0.0):

@@ -443,3 +443,15 @@ def test_term_aovs_with_surface_maps_sum_to_the_image(tmp_path, shading):
     plain = rz.render(lit_quad(tmp_path, {}, shading, size=64, uvs=[[0, 0], [2, 0], [2, 2], [0, 2]]), aovs=names)
     for name in ("ambient", "specular"):
         assert np.abs(plain.aov[name] - result.aov[name]).max() > 0.01
+
+
+def test_explain_follows_the_surface_maps_under_phong_shading(tmp_path):
+    from rasterizer.explain import explain
+
+    scene = all_maps(tmp_path)
+    result = rz.render(scene, backend="numpy")
+    plain = rz.render(lit_quad(tmp_path, {}, size=64, uvs=[[0, 0], [2, 0], [2, 2], [0, 2]]), backend="numpy")
+    for x, y in [(32, 32), (20, 40), (45, 25)]:
+        e = explain(scene, x, y, backend="numpy")
+        np.testing.assert_array_equal(np.array(e.rgb_linear), result.rgb[y, x])
+        assert np.abs(np.array(e.rgb_linear) - plain.rgb[y, x]).max() > 1e-3
