@@ -455,3 +455,32 @@ def test_explain_follows_the_surface_maps_under_phong_shading(tmp_path):
         e = explain(scene, x, y, backend="numpy")
         np.testing.assert_array_equal(np.array(e.rgb_linear), result.rgb[y, x])
         assert np.abs(np.array(e.rgb_linear) - plain.rgb[y, x]).max() > 1e-3
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_the_tangent_frame_turns_with_the_object_and_the_camera(tmp_path, backend):
+    """The quad rotated (object transform) and seen by a camera off the axis:
+    the tangent frame is the rotated (x, y, z), so the shading normal is R n_t
+    and the Lambert value is kd max(R n_t . L, 0) everywhere on it."""
+    path = constant(tmp_path, "tilt.png", (60, 200, 215))
+    angles = (20.0, -35.0, 10.0)  # degrees about x, y, z
+    scene = scene_from_dict({
+        "render": {"width": 48, "height": 48},
+        "camera": {"position": [1.0, 0.8, 3.0], "look_at": [0, 0, 0], "fov": 50},
+        "lights": [DOWN_LIGHT],
+        "materials": {"m": {"model": "lambert", "ambient": [0, 0, 0], "diffuse": [0.6, 0.5, 0.4],
+                            "normal_map": path.name}},
+        "objects": [{"material": "m", "transform": {"rotate": list(angles)},
+                     "mesh": {"positions": QUAD, "faces": [[0, 1, 2, 3]], "uvs": UV01}}],
+    }, base_dir=tmp_path)
+    from rasterizer.geometry.transforms import world_from_object
+
+    rotation = world_from_object(scene.objects[0].transform)[:3, :3]
+    n = decoded_normal(path)
+    normal = rotation @ (n / np.linalg.norm(n))
+    light = -np.array(DOWN_LIGHT["direction"]) / np.linalg.norm(DOWN_LIGHT["direction"])
+    expected = np.array([0.6, 0.5, 0.4]) * max(float(normal @ light), 0.0)
+    result = rz.render(scene, backend=backend)
+    covered = result.face >= 0
+    assert covered.sum() > 300 and expected.min() > 0.01  # lit, not grazing to 0
+    np.testing.assert_allclose(result.rgb[covered], np.broadcast_to(expected, (int(covered.sum()), 3)), rtol=1e-12)
