@@ -79,12 +79,47 @@ def surface_point(w0, w1, w2, a, sign, batch, k):
     float64; lighting starts here, in SHADING_FLOAT (np.float32 in the
     float32 twins, `shading.float32`)."""
     w0, w1, w2 = SHADING_FLOAT(w0), SHADING_FLOAT(w1), SHADING_FLOAT(w2)
-    batch[B_PX, k] = mix3(w0, w1, w2, a[0], a[3], a[6])
-    batch[B_PY, k] = mix3(w0, w1, w2, a[1], a[4], a[7])
-    batch[B_PZ, k] = mix3(w0, w1, w2, a[2], a[5], a[8])
-    batch[B_NX, k] = mix3(w0, w1, w2, a[9], a[12], a[15]) * sign
-    batch[B_NY, k] = mix3(w0, w1, w2, a[10], a[13], a[16]) * sign
-    batch[B_NZ, k] = mix3(w0, w1, w2, a[11], a[14], a[17]) * sign
+    (batch[B_PX, k], batch[B_PY, k], batch[B_PZ, k],
+     batch[B_NX, k], batch[B_NY, k], batch[B_NZ, k]) = surface_values(w0, w1, w2, a, sign)
+
+
+@jit
+def surface_values(w0, w1, w2, a, sign):
+    """`surface_point`'s position and signed normal at weights already in
+    SHADING_FLOAT: (px, py, pz, nx, ny, nz)."""
+    return (mix3(w0, w1, w2, a[0], a[3], a[6]), mix3(w0, w1, w2, a[1], a[4], a[7]),
+            mix3(w0, w1, w2, a[2], a[5], a[8]), mix3(w0, w1, w2, a[9], a[12], a[15]) * sign,
+            mix3(w0, w1, w2, a[10], a[13], a[16]) * sign, mix3(w0, w1, w2, a[11], a[14], a[17]) * sign)
+
+
+@jit
+def resolve_run_into_batch(run, k0, take, a, sign, f, depth_known, batch, count, weights, depth_run, face_run,
+                           cols, rows_m, col, m):
+    """Pixels k0 .. k0 + take - 1 of a run of one triangle (`run_geometry`),
+    whose first is at column `col`, into batch slots count .. count + take - 1:
+    window depth and face id out (`depth_run`, `face_run`: the pixels'
+    slices), the source barycentrics into `weights` (float64, for the colour
+    and map samplers after), the view-space point and signed normal
+    (`surface_point`'s arithmetic), destination column and material row.
+    Every loop runs over slices indexed from 0, so no index can wrap around
+    and LLVM vectorizes them: the same operations on each pixel as resolving
+    it alone (`run_pixel`, `surface_point`), four pixels at a time."""
+    w0s, w1s, w2s = weights[0, count:count + take], weights[1, count:count + take], weights[2, count:count + take]
+    for j in range(take):
+        d, b0, b1, b2 = run_pixel(run, k0 + j)
+        if not depth_known:
+            depth_run[j] = d
+        face_run[j] = f
+        w0s[j], w1s[j], w2s[j] = b0, b1, b2
+    px, py, pz = batch[B_PX, count:count + take], batch[B_PY, count:count + take], batch[B_PZ, count:count + take]
+    nx, ny, nz = batch[B_NX, count:count + take], batch[B_NY, count:count + take], batch[B_NZ, count:count + take]
+    for j in range(take):
+        px[j], py[j], pz[j], nx[j], ny[j], nz[j] = surface_values(
+            SHADING_FLOAT(w0s[j]), SHADING_FLOAT(w1s[j]), SHADING_FLOAT(w2s[j]), a, sign)
+    dest, rows = cols[count:count + take], rows_m[count:count + take]
+    for j in range(take):
+        dest[j] = col + j
+        rows[j] = m
 
 
 @jit
@@ -207,6 +242,7 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
     height, width = ids.shape
     for row in numba.prange(height):
         batch, group, scratch, cols, rows_m, picked = batch_buffers()
+        weights = np.empty((3, CHUNK), dtype=np.float64)  # the resolve's barycentrics of the batch's pixels
         out = rgb[row]
         count = 0
         col, end = next_run(ids, row, 0, background, depth_known, rgb, depth, face)
@@ -218,24 +254,27 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
             a = corner_attributes(vertices, corners[s, 0], corners[s, 1], corners[s, 2])
             sign, m = facing(g.front[t], triangles.material[s], triangles.back_material[s])
             f = triangles.face[s]
-            for c in range(col, end):
-                d, b0, b1, b2 = run_pixel(run, c - col)
-                if not depth_known:
-                    depth[row, c] = d
-                face[row, c] = f
-                surface_point(b0, b1, b2, a, sign, batch, count)
-                if variant & vr.VERTEX_COLOR:
-                    surface_color(b0, b1, b2, vertices.color, corners[s, 0], corners[s, 1], corners[s, 2], batch,
-                                  count)
-                if variant & vr.TEXTURE:
-                    modulate_diffuse(b0, b1, b2, s, corners[s, 0], corners[s, 1], corners[s, 2], m, vertices,
-                                     batch, count)
-                if variant & vr.SURFACE_MAPS:
-                    modulate_surface(b0, b1, b2, s, corners[s, 0], corners[s, 1], corners[s, 2], m, sign, vertices,
-                                     batch, count)
-                cols[count] = c
-                rows_m[count] = m
-                count += 1
+            c = col
+            while c < end:
+                # The run's pixels go into the batch as many at a time as it has room for.
+                take = min(end - c, CHUNK - count)
+                resolve_run_into_batch(run, c - col, take, a, sign, f, depth_known, batch, count, weights,
+                                       depth[row, c:c + take], face[row, c:c + take], cols, rows_m, c, m)
+                if variant & (vr.VERTEX_COLOR | vr.TEXTURE | vr.SURFACE_MAPS):
+                    # The samplers, pixel by pixel, after the point and normal (a normal map turns the latter).
+                    for q in range(count, count + take):
+                        w0, w1, w2 = weights[0, q], weights[1, q], weights[2, q]
+                        if variant & vr.VERTEX_COLOR:
+                            surface_color(w0, w1, w2, vertices.color, corners[s, 0], corners[s, 1], corners[s, 2],
+                                          batch, q)
+                        if variant & vr.TEXTURE:
+                            modulate_diffuse(w0, w1, w2, s, corners[s, 0], corners[s, 1], corners[s, 2], m, vertices,
+                                             batch, q)
+                        if variant & vr.SURFACE_MAPS:
+                            modulate_surface(w0, w1, w2, s, corners[s, 0], corners[s, 1], corners[s, 2], m, sign,
+                                             vertices, batch, q)
+                count += take
+                c += take
                 if count == CHUNK:
                     light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
                     count = 0
