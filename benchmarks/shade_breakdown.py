@@ -9,7 +9,10 @@ specular lobe, without any light (emission and ambient only), and with
 Gouraud shading (the same resolve, colours interpolated). The differences
 of the shade-stage medians split the stage into the resolve, the batching of
 points and each lighting term. Run it with NUMBA_NUM_THREADS=1 to see the
-work rather than the parallel speed-up. Prints a markdown table.
+work rather than the parallel speed-up: the table then also gives each
+render() call's CPU time (`time.process_time`, all of this process's
+threads), which other work on a shared machine disturbs less than the wall
+time of a stage. Prints a markdown table.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import argparse
 import copy
 import statistics
+import time
 
 
 def variants(size: tuple[int, int]) -> dict[str, dict]:
@@ -54,17 +58,21 @@ def main(argv=None) -> None:
     for scene in scenes.values():
         rz.render(scene)  # compile or load, and pack
     times = {name: [] for name in scenes}
+    cpu = {name: [] for name in scenes}
     for _ in range(args.frames):  # interleaved, so a drift of the machine falls on every variant alike
         for name, scene in scenes.items():
+            start = time.process_time()
             times[name].append(rz.render(scene).stats["time"]["shade"])
+            cpu[name].append(time.process_time() - start)
     rows = []
     for name, scene in scenes.items():
         r = rz.render(scene)
         ms = statistics.median(times[name]) * 1e3
-        rows.append([name, r.stats["plan"].get("variant"), f"{ms:.1f}", f"{size[0] * size[1] / ms / 1e3:.0f}"])
+        rows.append([name, r.stats["plan"].get("variant"), f"{ms:.1f}", f"{size[0] * size[1] / ms / 1e3:.0f}",
+                     f"{statistics.median(cpu[name]) * 1e3:.1f}"])
     print(f"Shade stage of a full-screen quad at {size[0]}x{size[1]}, {numba.get_num_threads()} Numba thread(s), "
           f"medians of {args.frames} interleaved frames:\n")
-    print(markdown_table(["what runs", "variant bits", "shade ms", "Mpixel/s"], rows))
+    print(markdown_table(["what runs", "variant bits", "shade ms", "Mpixel/s", "render() CPU ms"], rows))
 
 
 if __name__ == "__main__":
