@@ -89,19 +89,23 @@ def measure(repeats: int) -> list[dict]:
     return rows
 
 
+def batch_table(rows: list[dict]) -> str:
+    from benchmarks.common import markdown_table
+    from rasterizer.shading.lighting_kernels import CHUNK
+
+    return markdown_table(["variant", "bits", f"ns per point, full batch ({CHUNK})", "fixed ns per call",
+                           "ns per point beyond it"],
+                          [[r["variant"], r["bits"], f"{r['ns_per_point_full_batch']:.1f}",
+                            f"{r['ns_fixed_per_call']:.0f}", f"{r['ns_per_point']:.1f}"] for r in rows])
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=20000, help="batches lit per timing (default 20000)")
     args = parser.parse_args(argv)
-    from rasterizer.shading.lighting_kernels import CHUNK
-
     rows = measure(args.repeats)
     print(f"One batch of light_points, 1 thread, CPU time, best of 5 x {args.repeats} batches:\n")
-    print(f"| variant | bits | ns per point, full batch ({CHUNK}) | fixed ns per call | ns per point beyond it |")
-    print("|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['variant']} | {r['bits']} | {r['ns_per_point_full_batch']:.1f} | {r['ns_fixed_per_call']:.0f} "
-              f"| {r['ns_per_point']:.1f} |")
+    print(batch_table(rows))
     return 0
 
 
