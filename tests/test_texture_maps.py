@@ -74,15 +74,17 @@ def scaled(colour, c) -> list[float]:
 # -- constant maps equal scaled materials -------------------------------------------------------
 
 
+#: (model, shading) pairs where a specular map of colour c equals ks (F0) times c. Cook-Torrance's
+#: Schlick term F0 + (1 - F0) w is not linear in F0, so only Phong shading, which scales F0 per
+#: pixel, does so there; per-vertex shading multiplies the lit specular term instead (docs: an
+#: approximation), which `test_per_vertex_shading_scales_the_lit_specular_term_by_the_map` checks.
+SPECULAR_AS_KS = [(model, shading) for model in ("blinn-phong", "phong-normalized", "cook-torrance")
+                  for shading in ("phong", "gouraud", "flat") if model != "cook-torrance" or shading == "phong"]
+
+
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
-@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
-@pytest.mark.parametrize("model", ["blinn-phong", "phong-normalized", "cook-torrance"])
+@pytest.mark.parametrize("model, shading", SPECULAR_AS_KS)
 def test_a_constant_specular_map_is_ks_times_its_colour(tmp_path, backend, shading, model):
-    """Cook-Torrance's Schlick term F0 + (1 - F0) w is not linear in F0, so
-    only Phong shading, which scales F0 per pixel, equals F0 times the map;
-    per-vertex shading multiplies the lit specular term (docs: an approximation there)."""
-    if model == "cook-torrance" and shading != "phong":
-        pytest.skip("per-vertex shading scales the lit specular term, not F0")
     path = constant(tmp_path, "spec.png", (200, 90, 150))
     c = colour_of(path)
     assert len(set(c)) == 3 and (c < 1).all()  # sRGB-decoded, three different factors
@@ -96,6 +98,23 @@ def test_a_constant_specular_map_is_ks_times_its_colour(tmp_path, backend, shadi
         np.testing.assert_array_equal(a, b)
     else:
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("shading", ["gouraud", "flat"])
+@pytest.mark.parametrize("model", ["blinn-phong", "cook-torrance"])
+def test_per_vertex_shading_scales_the_lit_specular_term_by_the_map(tmp_path, backend, shading, model):
+    """Gouraud and flat shading light the specular term per vertex (or face)
+    with the material's ks (F0) and multiply it by the map at the pixel: the
+    mapped image is the unmapped one with its specular term AOV times c."""
+    path = constant(tmp_path, "spec.png", (200, 90, 150))
+    c = colour_of(path)
+    mapped = lit_quad(tmp_path, {"model": model, "specular_map": path.name, "texture_filter": "nearest"}, shading)
+    plain = rz.render(lit_quad(tmp_path, {"model": model}, shading), backend=backend, aovs=("specular",))
+    specular = plain.aov["specular"]
+    assert specular.max() > 1e-3  # the lobe is in the picture
+    expected = plain.rgb - specular + specular * c
+    np.testing.assert_allclose(rz.render(mapped, backend=backend).rgb, expected, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("backend", ["numba", "numpy"])

@@ -359,9 +359,10 @@ def _shadow_pass(n, px, py, pz, lighting, i, s):
 
 
 @jit
-def _phong_family_pass(n, model, shininess, variant, s):
-    """SPEC = the Phong or Blinn-Phong lobe (times its normalization for the
-    normalized models, `models.phong_specular` and friends), 0 for others."""
+def _lobe_base_pass(n, model, s):
+    """BASE = the lobe's base, clamp01(R.V) for the Phong models or
+    clamp01(N.H) for the Blinn-Phong ones (HX .. HZ: the unit halfway
+    vector); for any other model SPEC = 0 and False (no lobe)."""
     phong = model == md.PHONG or model == md.PHONG_NORMALIZED
     blinn = model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED
     if phong:
@@ -380,6 +381,15 @@ def _phong_family_pass(n, model, shininess, variant, s):
     else:
         for k in range(n):
             s[SPEC, k] = s[NDL, k] * 0.0
+        return False
+    return True
+
+
+@jit
+def _phong_family_pass(n, model, shininess, variant, s):
+    """SPEC = the Phong or Blinn-Phong lobe (times its normalization for the
+    normalized models, `models.phong_specular` and friends), 0 for others."""
+    if not _lobe_base_pass(n, model, s):
         return
     _lobe_power_pass(n, s[BASE], s[SPEC], shininess)
     for k in range(n):
@@ -400,24 +410,7 @@ def _phong_family_points_pass(n, model, shininess, factor, variant, s):
     """`_phong_family_pass` with the shininess times `factor[k]` per point
     (a shininess map): `models.lobe_power_each` and the normalization of each
     point's own exponent, as `illuminate` computes them."""
-    phong = model == md.PHONG or model == md.PHONG_NORMALIZED
-    blinn = model == md.BLINN_PHONG or model == md.BLINN_PHONG_NORMALIZED
-    if phong:
-        for k in range(n):
-            ndl = s[NDL, k]
-            rx = 2.0 * ndl * s[NX, k] - s[LX, k]
-            ry = 2.0 * ndl * s[NY, k] - s[LY, k]
-            rz = 2.0 * ndl * s[NZ, k] - s[LZ, k]
-            s[BASE, k] = md.clamp01(rx * s[VX, k] + ry * s[VY, k] + rz * s[VZ, k])
-    elif blinn:
-        for k in range(n):
-            s[HX, k], s[HY, k], s[HZ, k] = s[LX, k] + s[VX, k], s[LY, k] + s[VY, k], s[LZ, k] + s[VZ, k]
-        _unit_pass(n, s[HX], s[HY], s[HZ], s[HX], s[HY], s[HZ], s[SPEC], s)
-        for k in range(n):
-            s[BASE, k] = md.clamp01(s[NX, k] * s[HX, k] + s[NY, k] * s[HY, k] + s[NZ, k] * s[HZ, k])
-    else:
-        for k in range(n):
-            s[SPEC, k] = s[NDL, k] * 0.0
+    if not _lobe_base_pass(n, model, s):
         return
     for k in range(n):
         s[SPEC, k] = md.lobe_power_each(s[BASE, k], shininess * factor[k]) * (s[NDL, k] > 0.0)

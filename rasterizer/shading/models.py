@@ -219,21 +219,22 @@ def phong_specular(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
     model", seed 004 "Specular Reflection", seed 002 "Phong Reflection Model").
     Zero where N . L <= 0: a light behind the surface gives no highlight
     (OpenGL)."""
+    return lobe_power(phong_lobe_base(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l), shininess) * (n_dot_l > 0.0)
+
+
+@jit
+def phong_lobe_base(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l):
+    """clamp01(R . V) with R = 2 (N . L) N - L: what Phong's lobe raises to the shininess."""
     rx = 2.0 * n_dot_l * nx - lx
     ry = 2.0 * n_dot_l * ny - ly
     rz = 2.0 * n_dot_l * nz - lz
-    r_dot_v = rx * vx + ry * vy + rz * vz
-    return lobe_power(clamp01(r_dot_v), shininess) * (n_dot_l > 0.0)
+    return clamp01(rx * vx + ry * vy + rz * vz)
 
 
 @jit
 def phong_specular_each(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l, shininess):
     """`phong_specular` with a shininess per point (`lobe_power_each`)."""
-    rx = 2.0 * n_dot_l * nx - lx
-    ry = 2.0 * n_dot_l * ny - ly
-    rz = 2.0 * n_dot_l * nz - lz
-    r_dot_v = rx * vx + ry * vy + rz * vz
-    return lobe_power_each(clamp01(r_dot_v), shininess) * (n_dot_l > 0.0)
+    return lobe_power_each(phong_lobe_base(nx, ny, nz, lx, ly, lz, vx, vy, vz, n_dot_l), shininess) * (n_dot_l > 0.0)
 
 
 @jit
