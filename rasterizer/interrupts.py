@@ -21,7 +21,6 @@ Standard library only: the command line imports this before anything heavy.
 from __future__ import annotations
 
 import contextlib
-import os
 import signal
 import threading
 
@@ -114,8 +113,10 @@ def _deliver(signum: int, handler) -> None:
     if callable(handler):
         handler(signum, None)
     elif handler == signal.SIG_DFL:
-        # The default action (terminate): send the signal again, now unheld.
-        os.kill(os.getpid(), signum)
+        # The default action (terminate): raise the signal again, now unheld,
+        # in this thread (raise(3)), so it acts before the next line runs; a
+        # signal sent to the process may be taken by another thread, later.
+        signal.raise_signal(signum)
     # SIG_IGN: ignored, as it would have been.
 
 

@@ -98,7 +98,7 @@ def test_a_signal_inside_the_commit_is_held_until_every_file_is_in_place(tmp_pat
 
     def replace(src, dst):
         if not seen:
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.raise_signal(signal.SIGINT)
         seen.append(dst)
         return real_replace(src, dst)
 
@@ -120,7 +120,7 @@ def test_a_signal_while_writing_leaves_the_old_files_and_no_temporary(tmp_path):
 
     def writer(f):
         f.write(b"partial")
-        os.kill(os.getpid(), signal.SIGTERM)
+        signal.raise_signal(signal.SIGTERM)
         f.write(b"never")
 
     with interrupts.handling():
@@ -332,18 +332,32 @@ def test_the_signal_helpers_restore_the_previous_handlers():
 
 def test_a_held_sigint_reaches_the_default_handler_as_keyboard_interrupt():
     code = textwrap.dedent("""
-        import os, signal
+        import signal
         from rasterizer import interrupts
         try:
             with interrupts.deferred():
-                os.kill(os.getpid(), signal.SIGINT)
+                signal.raise_signal(signal.SIGINT)
                 print("section finished", flush=True)
         except KeyboardInterrupt:
             print("then KeyboardInterrupt", flush=True)
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert out.stdout.split("\n")[:2] == ["section finished", "then KeyboardInterrupt"]
+    assert out.stdout.split("\n")[:2] == ["section finished", "then KeyboardInterrupt"], out.stderr[-2000:]
 
+
+
+def test_a_held_sigterm_with_the_default_action_ends_the_process_as_the_section_ends():
+    code = textwrap.dedent("""
+        import signal
+        from rasterizer import interrupts
+        with interrupts.deferred():
+            signal.raise_signal(signal.SIGTERM)
+            print("section finished", flush=True)
+        print("after the section", flush=True)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert out.returncode == -signal.SIGTERM, (out.returncode, out.stderr[-2000:])
+    assert out.stdout.split("\n") == ["section finished", ""]
 
 def test_sigterm_stops_a_sweep_and_its_workers_without_a_half_written_file(tmp_path):
     _compiled(tmp_path)
