@@ -608,9 +608,8 @@ def surface_map_warnings(scene: Scene, names) -> list[str]:
     """What the surface maps of the materials `names` (used by objects)
     cannot do here: shininess and normal maps need Phong shading (Gouraud and
     flat shading light vertices and faces), a shininess map does not change
-    Cook-Torrance's roughness, a grey bump map is a height field (only RGB
-    normal maps are applied), and the ray cast applies none. One warning per
-    kind, naming the materials."""
+    Cook-Torrance's roughness, and the ray cast applies none. One warning
+    per kind, naming the materials."""
     out = []
     materials = [scene.materials[n] for n in names if n in scene.materials]
 
@@ -636,19 +635,6 @@ def surface_map_warnings(scene: Scene, names) -> list[str]:
     if found:
         out.append(f"a shininess map does not change Cook-Torrance's roughness (materials {shown(found)}): "
                    "it is ignored there; set roughness instead")
-    from rasterizer.scene.textures import TextureError, is_grey
-
-    grey = []
-    for m in materials:
-        if m.normal_map is not None:
-            try:
-                if is_grey(m.normal_map):
-                    grey.append(m.name)
-            except TextureError:  # reported by validation
-                pass
-    if grey:
-        out.append(f"the bump maps of {shown(grey)} are grey (height fields): only RGB tangent-space normal maps "
-                   "are applied, so they are ignored")
     return out
 
 
@@ -661,6 +647,20 @@ def _material_maps(m: Material) -> tuple[str, ...]:
         filt = "nearest" if m.texture_filter == "nearest" else "bilinear"
         out.append(f"opacity {m.opacity_map.name} (cut-out below {m.alpha_cutoff:g}; {filt}, {m.texture_wrap})")
     for field in surface_map_fields(m):
+        name = SURFACE_MAP_NAMES[field]
         extra = f", x and y times {m.bump_scale:g}" if field == "normal_map" and m.bump_scale != 1.0 else ""
-        out.append(f"{SURFACE_MAP_NAMES[field]} {getattr(m, field).name} ({m.texture_filter}, {m.texture_wrap}{extra})")
+        if field == "normal_map" and _is_height_field(m.normal_map):
+            name = "bump (a height field, as its normal map)"
+            extra = f", heights times {m.bump_scale:g}" if m.bump_scale != 1.0 else ""
+        out.append(f"{name} {getattr(m, field).name} ({m.texture_filter}, {m.texture_wrap}{extra})")
     return tuple(out)
+
+
+def _is_height_field(path) -> bool:
+    """Whether a normal map is grey (`scene.textures.is_grey`); False for a file validation reports as broken."""
+    from rasterizer.scene.textures import TextureError, is_grey
+
+    try:
+        return is_grey(path)
+    except TextureError:
+        return False

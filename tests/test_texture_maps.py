@@ -247,13 +247,55 @@ def test_tangents_follow_the_texture_and_its_handedness():
     assert (t[:, 3] == 1.0).all()
 
 
-def test_a_grey_bump_map_is_a_height_field_and_is_ignored_with_a_warning(tmp_path):
+def test_a_height_field_has_the_normals_of_its_central_differences_across_the_wrapped_edges():
+    from rasterizer.scene.textures import height_normals
+
+    h = np.array([[0.0, 0.5, 1.0, 0.25]])  # one row: v's differences wrap (or clamp) onto itself, 0
+    du_repeat = np.array([0.5 - 0.25, 1.0 - 0.0, 0.25 - 0.5, 0.0 - 1.0]) / 2  # neighbours across the edge
+    du_clamp = np.array([0.5 - 0.0, 1.0 - 0.0, 0.25 - 0.5, 0.25 - 1.0]) / 2  # the edge texel itself
+    for wrap, du in (("repeat", du_repeat), ("clamp", du_clamp)):
+        n = np.stack([-du, np.zeros(4), np.ones(4)], axis=-1)
+        expected = n / np.linalg.norm(n, axis=-1, keepdims=True)
+        np.testing.assert_allclose(height_normals(h, wrap)[0], expected, rtol=0, atol=1e-15)
+    # Rows: v grows with the row index (row 0 is v's low end), so h rising with the row tilts -y.
+    n = height_normals(np.array([[0.0], [0.2], [0.4]]), "clamp")[1, 0]
+    np.testing.assert_allclose(n, np.array([0.0, -0.2, 1.0]) / math.hypot(0.2, 1.0), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("axis", ["u", "v"])
+def test_a_grey_bump_map_is_the_normal_map_of_its_heights(tmp_path, backend, axis):
+    """A 64 x 64 ramp rising one grey level per texel along u (or v), read
+    with clamping and nearest filtering: inside the image every texel's
+    central difference is 1/255, so the tangent-space normal is
+    (-bm / 255, 0, 1) (or (0, -bm / 255, 1)) normalized everywhere on the
+    quad (T = +x, B = +y, N = +z as in the tilted-map test above), and the
+    Lambert radiance is kd max(N . L, 0). The texels hold the normal in
+    float32 and bm = 40 scales its x (or y) error: 1e-5 relative covers that."""
+    levels = np.arange(64, dtype=np.uint8)
+    image = np.tile(levels, (64, 1)) if axis == "u" else np.tile(levels[::-1, None], (1, 64))  # top row: high v
+    heights = png(tmp_path / "height.png", image)
+    material = {"normal_map": heights.name, "bump_scale": 40.0, "texture_wrap": "clamp", "texture_filter": "nearest"}
+    rgb = rz.render(lambert_quad(tmp_path, material), backend=backend).rgb
+    slope = -40.0 / 255.0
+    normal = np.array([slope, 0.0, 1.0] if axis == "u" else [0.0, slope, 1.0])
+    normal /= np.linalg.norm(normal)
+    light = -np.array(DOWN_LIGHT["direction"]) / np.linalg.norm(DOWN_LIGHT["direction"])
+    expected = np.array([0.5, 0.4, 0.3]) * max(float(normal @ light), 0.0)
+    plain = rz.render(lambert_quad(tmp_path, {}), backend=backend).rgb
+    assert np.abs(plain[24, 24] - expected).max() > 0.01  # the relief is in the picture
+    np.testing.assert_allclose(rgb[8:40, 8:40].reshape(-1, 3), np.broadcast_to(expected, (32 * 32, 3)), rtol=1e-5)
+
+
+def test_the_plan_lists_a_grey_bump_map_as_a_height_field_and_warns_of_nothing(tmp_path):
     from rasterizer.plan import plan
 
     heights = png(tmp_path / "height.png", np.random.default_rng(3).integers(0, 256, (16, 16)))
-    scene = lambert_quad(tmp_path, {"normal_map": heights.name})
-    assert any("bump maps of 'm' are grey (height fields)" in w for w in plan(scene).warnings)
-    np.testing.assert_array_equal(rz.render(scene).rgb, rz.render(lambert_quad(tmp_path, {})).rgb)
+    scene = lambert_quad(tmp_path, {"normal_map": heights.name, "bump_scale": 2.0})
+    described = plan(scene)
+    assert not any("bump" in w or "height" in w for w in described.warnings), described.warnings
+    assert "bump (a height field, as its normal map) height.png (trilinear, repeat, heights times 2)" in str(described)
+    assert np.abs(rz.render(scene).rgb - rz.render(lambert_quad(tmp_path, {})).rgb).max() > 0.01
 
 
 # -- backends, threads, and scenes without maps --------------------------------------------------

@@ -10,7 +10,9 @@ they are decoded from sRGB to linear RGB (`scene.vertex_colors.srgb_to_linear`,
 the same curve as vertex colours) before anything is filtered: averaging
 encoded values would darken every mip level. Data maps are not colours:
 a shininess map is read as grey luminance and a normal map as its stored
-RGB, both linear (`decode_map`).
+RGB, both linear (`decode_map`). A grey bump map (r = g = b everywhere, the
+height field older exporters write as `bump`) is turned into the normal map
+of that height field (`height_normals`) before it is filtered.
 
 Orientation: texture coordinate (0, 0) is the image's bottom-left corner and
 (1, 1) its top-right (OpenGL's and OBJ's convention), so the decoded array's
@@ -38,7 +40,7 @@ import numpy as np
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.files import InputRefused, checked_input
 
-__all__ = ["WRAPS", "FILTERS", "DECODINGS", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "decode_opacity",
+__all__ = ["WRAPS", "FILTERS", "DECODINGS", "HEIGHT_DECODINGS", "height_normals", "MAX_TEXTURE_PIXELS", "TextureError", "decode_texture", "decode_opacity",
            "decode_map", "is_grey", "checked_texture", "mip_pyramid", "texture_bytes"]
 
 #: How texture coordinates outside [0, 1] read the image (`texture_wrap`).
@@ -159,17 +161,41 @@ def decode_opacity(path, *, shown: str | None = None) -> np.ndarray:
 
 
 #: How each kind of map's texels are decoded (`decode_map`): a colour map from sRGB
-#: (`decode_texture`), a grey map's luminance and a normal map's RGB as stored (data, linear).
-DECODINGS = ("colour", "grey", "vector")
+#: (`decode_texture`), a grey map's luminance and a normal map's RGB as stored (data, linear),
+#: and a grey bump map's heights as the normal map of the height field, its differences
+#: taken across the edges as the map's wrap mode reads it (`height_normals`).
+HEIGHT_DECODINGS = {"repeat": "height, repeat", "clamp": "height, clamp"}
+DECODINGS = ("colour", "grey", "vector") + tuple(HEIGHT_DECODINGS.values())
+
+
+def height_normals(heights: np.ndarray, wrap: str) -> np.ndarray:
+    """(H, W, 3) unit tangent-space normals of the height field `heights`
+    (H, W), row 0 at v's low end and column 0 at u's, in units where a rise
+    of 1 (black to white) over one texel is a 45 degree slope: the normal of
+    the surface z = h(u, v), (-dh/du, -dh/dv, 1) normalized, with central
+    differences (h[c + 1] - h[c - 1]) / 2. Across the image's edges the
+    neighbours are those the wrap mode reads: the opposite edge ("repeat"),
+    or the edge texel itself ("clamp", a one-sided half difference there).
+    The normal map's multiplier (`bump_scale`, MTL `-bm`) scales x and y
+    afterwards, which for a height field is the same as scaling the heights."""
+    h = np.asarray(heights, dtype=np.float64)
+    mode = "wrap" if wrap == "repeat" else "edge"
+    padded = np.pad(h, 1, mode=mode)
+    du = 0.5 * (padded[1:-1, 2:] - padded[1:-1, :-2])
+    dv = 0.5 * (padded[2:, 1:-1] - padded[:-2, 1:-1])
+    n = np.stack([-du, -dv, np.ones_like(h)], axis=-1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
 def decode_map(path, decoding: str, *, shown: str | None = None) -> np.ndarray:
     """The map at `path` as a read-only (H, W, 4) float32 array, row 0 the
     image's bottom row, decoded as `decoding` says: "colour" (`decode_texture`:
     sRGB to linear), "grey" (Pillow's "L" luminance of the stored values / 255
-    in r, g and b: a shininess map is data, not a colour), or "vector" (the
-    stored RGB / 255: a normal map's components, not sRGB-decoded). Alpha is
-    1 in the data decodings. Cached like `decode_texture`."""
+    in r, g and b: a shininess map is data, not a colour), "vector" (the
+    stored RGB / 255: a normal map's components, not sRGB-decoded), or one
+    of `HEIGHT_DECODINGS` (the luminance / 255 as heights, stored as the
+    vector decoding of their normals, (n + 1) / 2: `height_normals`). Alpha
+    is 1 in the data decodings. Cached like `decode_texture`."""
     path = Path(path)
     if decoding == "colour":
         return decode_texture(path, shown=shown)
@@ -181,7 +207,7 @@ def decode_map(path, decoding: str, *, shown: str | None = None) -> np.ndarray:
 
     try:
         with Image.open(path) as img:
-            if decoding == "grey":
+            if decoding == "grey" or decoding in HEIGHT_DECODINGS.values():
                 values = np.repeat(np.asarray(img.convert("L"), dtype=np.uint8)[..., None], 3, axis=2)
             else:
                 values = np.asarray(img.convert("RGB"), dtype=np.uint8)
@@ -189,14 +215,19 @@ def decode_map(path, decoding: str, *, shown: str | None = None) -> np.ndarray:
         raise TextureError(shown, f"not an image Pillow can decode ({type(exc).__name__}: {exc})") from None
     out = np.ones(values.shape[:2] + (4,), dtype=np.float32)
     out[..., :3] = values / 255.0
-    out = np.ascontiguousarray(out[::-1])
+    out = out[::-1]
+    for wrap, height_decoding in HEIGHT_DECODINGS.items():
+        if decoding == height_decoding:
+            out[..., :3] = 0.5 * (height_normals(out[..., 0], wrap) + 1.0)
+    out = np.ascontiguousarray(out)
     out.flags.writeable = False
     return _keep(key, out)
 
 
 def is_grey(path, *, shown: str | None = None) -> bool:
     """Whether the image at `path` stores one value per texel (r = g = b
-    everywhere): a bump map that is a height field, not a normal map."""
+    everywhere): a bump map that is a height field, not a normal map
+    (decoded by one of `HEIGHT_DECODINGS`)."""
     rgb = decode_map(path, "vector", shown=shown)[..., :3]
     return bool((rgb[..., 0] == rgb[..., 1]).all() and (rgb[..., 1] == rgb[..., 2]).all())
 

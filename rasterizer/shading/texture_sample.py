@@ -282,16 +282,17 @@ _TABLE_CACHE_SIZE = 2
 
 def material_texture_key(material, field: str = "diffuse_map", decoding: str = "colour") -> tuple | None:
     """What a material's map `field` is sampled with, or None without one.
-    A grey normal map (a height field, `scene.textures.is_grey`) is None: only
-    RGB normal maps are applied (`plan.texture_warnings` says so)."""
+    A grey normal map (a height field, `scene.textures.is_grey`) is decoded
+    as the normal map of its heights, across its edges as its wrap mode
+    reads it (`scene.textures.HEIGHT_DECODINGS`)."""
     path = getattr(material, field, None)
     if path is None:
         return None
     if field == "normal_map":
-        from rasterizer.scene.textures import is_grey
+        from rasterizer.scene.textures import HEIGHT_DECODINGS, is_grey
 
         if is_grey(path):
-            return None
+            decoding = HEIGHT_DECODINGS[material.texture_wrap]
     return (str(path), material.texture_wrap, material.texture_filter,
             tuple(material.texture_scale), tuple(material.texture_offset), decoding)
 
