@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -30,6 +29,7 @@ import rasterizer as rz
 from rasterizer.scene import area_lights as al
 from rasterizer.scene.errors import SceneError
 from rasterizer.scene.validate import scene_from_dict
+from tests.threads import at_one_and_two_threads, image_bytes
 
 
 def _looking_down(light: dict, objects=(), *, size=33, pixel=0.1, shadows=False, floor=40.0, divisions=1,
@@ -251,15 +251,7 @@ def test_backends_agree_bit_for_bit(shading, precision):
 @pytest.mark.parametrize("visibility", ["zbuffer", "raycast"])
 def test_same_bytes_at_one_and_two_threads(visibility):
     s = scene_from_dict(_looking_down({**RECT, "samples": 8}, [BALL], size=64, shadows=True, pixel=0.06, floor=8.0))
-    before = numba.get_num_threads()
-    images = []
-    try:
-        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-            numba.set_num_threads(threads)
-            r = rz.render(s, visibility=visibility)
-            images.append((r.rgb.tobytes(), r.to_uint8().tobytes()))
-    finally:
-        numba.set_num_threads(before)
+    images = at_one_and_two_threads(lambda: image_bytes(rz.render(s, visibility=visibility)))
     assert images[0] == images[1]
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 from PIL import Image
@@ -30,6 +29,7 @@ import rasterizer as rz
 from rasterizer.memory import estimate
 from rasterizer.scene import SceneError, scene_from_dict
 from rasterizer.scene.textures import decode_map
+from tests.threads import at_one_and_two_threads, image_bytes
 
 QUAD = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
 UV01 = [[0, 0], [1, 0], [1, 1], [0, 1]]
@@ -341,15 +341,7 @@ def test_backends_agree_with_a_shininess_map(tmp_path):
 @pytest.mark.parametrize("shading", ["phong", "gouraud"])
 def test_same_bytes_at_one_and_two_threads(tmp_path, visibility, shading):
     scene = all_maps(tmp_path, shading)
-    before = numba.get_num_threads()
-    images = []
-    try:
-        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-            numba.set_num_threads(threads)
-            r = rz.render(scene, visibility=visibility)
-            images.append((r.rgb.tobytes(), r.to_uint8().tobytes()))
-    finally:
-        numba.set_num_threads(before)
+    images = at_one_and_two_threads(lambda: image_bytes(rz.render(scene, visibility=visibility)))
     assert images[0] == images[1]
 
 
