@@ -3,7 +3,8 @@
 `python -m benchmarks.performance` rewrites the page; the sections other
 benchmarks own ("## Shadows" and "## Area-light shadows" by
 `benchmarks.shadows`, "## First run" by `benchmarks.first_run`, "## Per-pixel
-shading, term by term" by `benchmarks.shade_breakdown --write`) are carried
+shading, term by term" by `benchmarks.shade_breakdown --write`, "## Compile
+time per kernel set" by `benchmarks.compile_steps --write`) are carried
 over as they were, and each of those benchmarks replaces only its own section."""
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 #: Headings of the sections other benchmarks write, in page order.
-OWNED = ("## First run", "## Shadows", "## Area-light shadows", "## Per-pixel shading, term by term")
+OWNED = ("## First run", "## Compile time per kernel set", "## Shadows", "## Area-light shadows",
+         "## Per-pixel shading, term by term")
 
 
 def section_of(page: str, heading: str) -> str | None:

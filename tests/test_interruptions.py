@@ -359,6 +359,7 @@ def test_a_held_sigterm_with_the_default_action_ends_the_process_as_the_section_
     assert out.returncode == -signal.SIGTERM, (out.returncode, out.stderr[-2000:])
     assert out.stdout.split("\n") == ["section finished", ""]
 
+
 def test_sigterm_stops_a_sweep_and_its_workers_without_a_half_written_file(tmp_path):
     _compiled(tmp_path)
     scene = tmp_path / "slow.toml"
