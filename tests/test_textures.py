@@ -365,6 +365,28 @@ def test_obj_quirks_corpus(tmp_path):
         scene_from_dict({"objects": [{"file": "textured_missing.obj", "strict": True}]}, base_dir=DATA)
 
 
+
+def test_a_grey_map_bump_of_an_exporter_is_its_height_field():
+    """tests/data/obj/bump_height.*: `map_Bump -bm 0.5` naming a grey PNG is
+    applied as the normal map of its heights, the heights times 0.5."""
+    import dataclasses
+
+    from rasterizer.plan import plan
+
+    scene = rz.load_scene(DATA / "bump_height.obj")
+    (name,) = [n for n in scene.materials if n.endswith("/bumpy")]
+    material = scene.materials[name]
+    assert material.normal_map == (DATA / "bump_height.png").resolve() and material.bump_scale == 0.5
+    described = plan(scene)
+    assert not any("bump" in w or "height" in w for w in list(scene.warnings) + list(described.warnings))
+    assert "bump (a height field, as its normal map) bump_height.png" in str(described)
+    assert "heights times 0.5" in str(described)
+    flat = dataclasses.replace(scene, materials={**scene.materials,
+                                                 name: dataclasses.replace(material, normal_map=None)})
+    bumped, plain = rz.render(scene, width=64, height=48), rz.render(flat, width=64, height=48)
+    assert (bumped.face >= 0).any()
+    assert np.abs(bumped.rgb - plain.rgb).max() > 0.01
+
 def test_the_bundled_scene_and_its_no_mipmap_twin_differ_only_far_away():
     a = rz.render(rz.load_scene(ROOT / "scenes" / "textured_plane.toml"))
     b = rz.render(rz.load_scene(ROOT / "scenes" / "textured_plane_nomip.toml"))
