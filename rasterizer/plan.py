@@ -608,8 +608,7 @@ def surface_map_warnings(scene: Scene, names) -> list[str]:
     """What the surface maps of the materials `names` (used by objects)
     cannot do here: shininess and normal maps need Phong shading (Gouraud and
     flat shading light vertices and faces), a shininess map does not change
-    Cook-Torrance's roughness, and the ray cast applies none. One warning
-    per kind, naming the materials."""
+    Cook-Torrance's roughness. One warning per kind, naming the materials."""
     out = []
     materials = [scene.materials[n] for n in names if n in scene.materials]
 
@@ -619,13 +618,8 @@ def surface_map_warnings(scene: Scene, names) -> list[str]:
     def shown(found):
         return ", ".join(map(repr, found))
 
-    if scene.render.visibility == "raycast":
-        found = [m.name for m in materials if surface_map_fields(m)]
-        if found:
-            out.append(f'the ray cast (visibility = "raycast") does not apply specular, shininess, ambient or normal '
-                       f"maps (materials {shown(found)}): it shades with the materials' own values")
-        return out
-    if scene.render.shading != "phong":
+    # The ray cast lights every hit point, as Phong shading lights every pixel.
+    if scene.render.shading != "phong" and scene.render.visibility != "raycast":
         for field, what in (("shininess_map", "shininess"), ("normal_map", "normal")):
             found = having(field)
             if found:

@@ -224,6 +224,33 @@ def test_a_tilted_normal_map_gives_the_analytic_diffuse_value(tmp_path, backend,
     np.testing.assert_allclose(rgb[8:40, 8:40].reshape(-1, 3), np.broadcast_to(expected, (32 * 32, 3)), rtol=1e-12)
 
 
+
+@pytest.mark.parametrize("mirrored", [False, True])
+def test_the_ray_cast_applies_the_surface_maps_as_phong_shading_does(tmp_path, mirrored):
+    """At each hit as Phong shading at each pixel: constant specular and
+    ambient maps of colour c are the material with ks * c and ka * c, bit
+    for bit, and a constant tilted normal map gives the analytic diffuse
+    value through the hit's tangent frame (T = -x where the uvs are mirrored)."""
+    uvs = [[1, 0], [0, 0], [0, 1], [1, 1]] if mirrored else UV01
+    spec, amb = constant(tmp_path, "spec.png", (200, 90, 150)), constant(tmp_path, "amb.png", (60, 180, 240))
+    cs, ca = colour_of(spec), colour_of(amb)
+    mapped = lit_quad(tmp_path, {"specular_map": spec.name, "ambient_map": amb.name, "texture_filter": "nearest"},
+                      uvs=uvs, visibility="raycast")
+    reference = lit_quad(tmp_path, {"specular": scaled([0.7, 0.6, 0.5], cs), "ambient": scaled([0.4, 0.5, 0.6], ca)},
+                         uvs=uvs, visibility="raycast")
+    a, b = rz.render(mapped).rgb, rz.render(reference).rgb
+    assert np.abs(b - rz.render(lit_quad(tmp_path, {}, uvs=uvs, visibility="raycast")).rgb).max() > 1e-3
+    np.testing.assert_array_equal(a, b)
+    tilt = constant(tmp_path, "tilt.png", (200, 90, 230))
+    material = {"normal_map": tilt.name, "bump_scale": 2.0, "diffuse": [0.5, 0.4, 0.3]}
+    rgb = rz.render(lambert_quad(tmp_path, material, uvs=uvs, visibility="raycast")).rgb
+    x, y, z = decoded_normal(tilt, 2.0)
+    normal = np.array([-x if mirrored else x, y, z])
+    normal /= np.linalg.norm(normal)
+    light = -np.array(DOWN_LIGHT["direction"]) / np.linalg.norm(DOWN_LIGHT["direction"])
+    expected = np.array([0.5, 0.4, 0.3]) * max(float(normal @ light), 0.0)
+    np.testing.assert_allclose(rgb[8:40, 8:40].reshape(-1, 3), np.broadcast_to(expected, (32 * 32, 3)), rtol=1e-12)
+
 def test_tangents_follow_the_texture_and_its_handedness():
     from rasterizer.geometry.tangents import vertex_tangents
 
@@ -398,9 +425,8 @@ def test_maps_that_need_phong_shading_warn(tmp_path):
     assert not [w for w in plan(all_maps(tmp_path)).warnings if "Phong" in w]
     ct = lit_quad(tmp_path, {"model": "cook-torrance", "shininess_map": constant(tmp_path, "g.png", 90).name})
     assert any("does not change Cook-Torrance's roughness" in w for w in plan(ct).warnings)
-    raycast = all_maps(tmp_path, visibility="raycast")
-    assert any("does not apply specular, shininess, ambient or normal maps" in w
-               for w in plan(raycast).warnings)
+    # The ray cast lights each hit as Phong shading lights each pixel: nothing to warn of.
+    assert plan(all_maps(tmp_path, visibility="raycast")).warnings == plan(all_maps(tmp_path)).warnings
 
 
 def test_gouraud_ignores_shininess_and_normal_maps(tmp_path):

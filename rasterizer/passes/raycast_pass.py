@@ -7,8 +7,10 @@ reported per object, and the normal AOV is the exact surface normal. It needs no
 not run for it. Diffuse maps multiply kd at each hit's texture coordinates
 (`hit_colors`, level 0 of the map: nearest, or bilinear for the bilinear and
 trilinear filters, since a ray has no footprint here); opacity maps cut hits
-out in `visibility.raycast` itself. Vertex colours and the surface maps
-(specular, shininess, ambient, normal) are not applied (`plan` warns)."""
+out in `visibility.raycast` itself. The surface maps (specular, shininess,
+ambient, normal) are read the same way and applied as Phong shading applies
+them (`hit_surface`, with each mesh hit's tangent frame from the ray cast).
+Vertex colours are not applied (`plan` warns)."""
 
 from __future__ import annotations
 
@@ -26,9 +28,11 @@ class RaycastPass(VisibilityPass):
     def find_visible(self, frame) -> None:
         from rasterizer.visibility.raycast import raycast
 
+        from rasterizer.passes.inputs import surface_mapped
+
         settings = frame.settings
         frame.visible = raycast(frame.scene, frame.matrices.view_from_world, settings.width, settings.height,
-                                settings.samples)
+                                settings.samples, tangents=surface_mapped(frame.plan))
 
     def shade(self, frame) -> None:
         from rasterizer.pack import material_rows
@@ -43,10 +47,14 @@ class RaycastPass(VisibilityPass):
         # One shadow ray per hit point and casting light, for the colour and the terms alike.
         shadow = _shadow_rays(frame, hits.p_view[hit]) if hit.any() else None
         colors = hit_colors(inputs, rows[hits.obj[hit]], hits.uv[hit]) if hit.any() else None
+        normals, surface = hits.n_view[hit], None
+        if hit.any() and inputs.surface_mapped:
+            surface, normals = hit_surface(inputs, rows[hits.obj[hit]], hits.uv[hit], hits.tangent[hit], normals)
         if hit.any():
             rgb[hit] = shade_points(
-                np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(hits.n_view[hit]),
+                np.ascontiguousarray(hits.p_view[hit]), np.ascontiguousarray(normals),
                 np.ascontiguousarray(rows[hits.obj[hit]]), inputs, "numpy", shadow=shadow, colors=colors,
+                surface=surface,
             )
         frame.rgb = rgb
         from rasterizer.shading.aov import term_names
@@ -57,8 +65,8 @@ class RaycastPass(VisibilityPass):
 
             # The terms at the same hit points, lit the same way; the background where nothing is hit.
             point_names = [n for n in names if n != "background"]
-            values = point_terms(hits.p_view[hit], hits.n_view[hit], rows[hits.obj[hit]], inputs, point_names,
-                                 light_rows(frame.plan.kept_lights), colors=colors, shadow=shadow)
+            values = point_terms(hits.p_view[hit], normals, rows[hits.obj[hit]], inputs, point_names,
+                                 light_rows(frame.plan.kept_lights), colors=colors, shadow=shadow, surface=surface)
             for name in names:
                 image = np.zeros((len(hits.obj), 3))
                 if name == "background":
@@ -108,6 +116,39 @@ def hit_colors(inputs, material: np.ndarray, uv: np.ndarray) -> np.ndarray | Non
         zero = np.zeros(int(sel.sum()))
         out[sel] = np.stack(read(maps, int(k), uv[sel, 0], uv[sel, 1], zero, zero, zero, zero), axis=1)
     return out
+
+
+def hit_surface(inputs, material: np.ndarray, uv: np.ndarray, tangent: np.ndarray,
+                normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The surface maps at N hits of material rows `material`: their (N, 7)
+    factors of ka, ks and the shininess (`surface_maps.surface_factors`) and
+    their view-space normals bent by the normal maps (`surface_maps.bent_normal`
+    with each hit's own tangent frame, `tangent` (N, 4)), each map read at the
+    hit's texture coordinates with no footprint (level 0), as `hit_colors`
+    reads the diffuse maps; the NumPy path of `surface_maps.modulate_surface`."""
+    from rasterizer.jit import python_function
+    from rasterizer.shading import surface_maps as sm
+    from rasterizer.shading.bundles import S_NORMAL
+
+    maps = inputs.textures
+    factors = np.ones((len(material), 7))
+    out = np.array(normals, dtype=np.float64)
+    surface_factors = python_function(sm.surface_factors)
+    bent_normal = python_function(sm.bent_normal)
+    for m in np.unique(material):
+        sel = material == m
+        count = int(sel.sum())
+        zero = np.zeros(count)
+        at = (uv[sel, 0], uv[sel, 1], zero, zero, zero, zero)
+        factors[sel] = np.stack(np.broadcast_arrays(*surface_factors(int(m), maps, at)), axis=1)
+        if maps.surface_maps[m, S_NORMAL] >= 0:
+            # Each hit's tangent is its own "vertex": barycentrics (1, 0, 0) read it unchanged.
+            own = np.arange(count)
+            v = out[sel]
+            bent = bent_normal(np.ones(count), zero, zero, own, own, own, int(m), maps._replace(tangent=tangent[sel]),
+                               at, v[:, 0], v[:, 1], v[:, 2])
+            out[sel] = np.stack(bent, axis=1)
+    return factors, out
 
 
 def _shadow_rays(frame, p_view):

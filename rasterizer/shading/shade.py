@@ -456,17 +456,25 @@ def _back_colours(p, n, material, back_rows, front_rgb, s: ShadingInputs, backen
 
 
 def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingInputs, backend: str,
-                 shadow: np.ndarray | None = None, colors: np.ndarray | None = None) -> np.ndarray:
+                 shadow: np.ndarray | None = None, colors: np.ndarray | None = None,
+                 surface: np.ndarray | None = None) -> np.ndarray:
     """Radiance (N, 3) float64 at N view-space points, lit in `s.precision`.
     `shadow`: (L, N) shares of each light reaching each point, given by the
     caller (the ray cast's shadow rays); else from the inputs' shadow maps
     when there are any. `colors`: (N, 3) kd factors (vertex colours, read
-    with the VERTEX_COLOR bit), or None."""
+    with the VERTEX_COLOR bit), or None. `surface`: (N, 7) factors of ka, ks
+    and the shininess per point (the ray cast's surface maps,
+    `passes.raycast_pass.hit_surface`; the NumPy backend only), or None:
+    vertices and faces carry no per-point map factors."""
     colored = colors is not None and s.colored
     colors = np.ascontiguousarray(colors if colored else np.zeros((0, 3)), dtype=s.dtype)
     variant = s.variant if colored else s.variant & ~VERTEX_COLOR
-    # Points lit here (vertices, faces, ray hits) carry no per-point map factors.
-    variant &= ~SURFACE_MAPS_BIT
+    if surface is None:
+        variant &= ~SURFACE_MAPS_BIT
+    elif backend != "numpy":
+        raise ValueError("per-point surface factors are lit by the NumPy backend only")
+    else:
+        surface = np.ascontiguousarray(surface, dtype=s.dtype)
     out = np.empty((len(p), 3), dtype=np.float64)
     ga = s.ambient()
     env = s.env()
@@ -487,8 +495,9 @@ def shade_points(p: np.ndarray, n: np.ndarray, material: np.ndarray, s: ShadingI
         sel = material == m
         q, v = p[sel], n[sel]
         color = (colors[sel, 0], colors[sel, 1], colors[sel, 2]) if colored else None
+        factors = None if surface is None else tuple(surface[sel, c] for c in range(7))
         rgb = _illuminate(q[:, 0], q[:, 1], q[:, 2], v[:, 0], v[:, 1], v[:, 2], s.materials, int(m), s.lights, *ga, env, variant,
-                          None if shadow is None else shadow[:, sel], color)
+                          None if shadow is None else shadow[:, sel], color, factors)
         out[sel] = np.stack(rgb, axis=1)
     return out
 

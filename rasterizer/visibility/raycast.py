@@ -22,9 +22,12 @@ rasterizer's perspective-correct weights), an analytic shape (0, 0), as a
 primitive's mesh has none. Cut-outs apply as in the fills: a hit whose
 material's opacity map (`visibility.cutout.opacity_at`, level 0, nearest or
 bilinear as the fills read it) is below the cutoff there is not a hit, for
-camera and shadow rays alike; the shading pass reads the diffuse map at the
-hit (`passes.raycast_pass`, level 0: a ray has no footprint here, so
-trilinear filtering reads bilinear on the full-size image).
+camera and shadow rays alike; the shading pass reads the diffuse and the
+surface maps at the hit (`passes.raycast_pass`, level 0: a ray has no
+footprint here, so trilinear filtering reads bilinear on the full-size
+image). For normal maps a mesh hit also carries its tangent frame: the
+vertices' tangents (`geometry.tangents`, from the world-space mesh as the
+pack computes them) mixed by the same barycentrics, turned into view space.
 
 Everything is float64 NumPy; the cost is O(objects x pixels) for analytic
 shapes and O(triangles x pixels) for meshes, fine for reference images.
@@ -57,6 +60,9 @@ class RayHits:
     obj: np.ndarray  # (N,) int64 object index, -1 where none
     z_view: np.ndarray  # (N,) view-space z of the hit
     uv: np.ndarray | None = None  # (N, 2) texture coordinates of the hit ((0, 0): none)
+    # (N, 4) view-space tangent and handedness of the hit (`geometry.tangents`, interpolated as the
+    # normal is; zero on primitives and meshes without uvs), when asked for (normal maps); else None.
+    tangent: np.ndarray | None = None
 
 
 def camera_rays(scene: Scene, width: int, height: int, samples: int = 1):
@@ -135,9 +141,10 @@ def _plane(o, d, half, cull=False):
     return t, n
 
 
-def _mesh(o, d, mesh, cull=False, keep=None):
+def _mesh(o, d, mesh, cull=False, keep=None, tangent=None):
     """Moller-Trumbore over every triangle; the nearest hit per ray, its
-    interpolated normal and texture coordinates ((0, 0) without uvs).
+    interpolated normal and texture coordinates ((0, 0) without uvs), and
+    with `tangent` (V, 4) per vertex, its interpolated tangent (else None).
     `keep(uv)`: which candidate hits a cut-out keeps (None: all).
 
     det = e1 . (d x e2) = -d . (e1 x e2) is positive where the ray meets the
@@ -145,6 +152,7 @@ def _mesh(o, d, mesh, cull=False, keep=None):
     best_t = np.full(len(o), np.inf)
     best_n = np.zeros_like(o)
     best_uv = np.zeros((len(o), 2))
+    best_tangent = None if tangent is None else np.zeros((len(o), 4))
     p, nrm, uvs = mesh.positions, mesh.normals, mesh.uvs
     for tri in mesh.triangles:
         a, b, c = p[tri[0]], p[tri[1]], p[tri[2]]
@@ -173,17 +181,36 @@ def _mesh(o, d, mesh, cull=False, keep=None):
             # The rasterizer's interpolation (exact for equal corner normals).
             w1, w2 = u[hit][:, None], v[hit][:, None]
             best_n[hit] = _mix3(1.0 - w1 - w2, w1, w2, nrm[tri[0]], nrm[tri[1]], nrm[tri[2]])
-    return best_t, best_n, best_uv
+            if tangent is not None:
+                best_tangent[hit] = _mix3(1.0 - w1 - w2, w1, w2, tangent[tri[0]], tangent[tri[1]], tangent[tri[2]])
+    return best_t, best_n, best_uv, best_tangent
 
 
-def _object_hits(oo, dd, obj, cull: bool, keep):
-    """(t, object-space normal, uv) of one object's nearest hits along rays (oo, dd) in its object space."""
+def _world_tangents(obj, mesh) -> np.ndarray | None:
+    """(V, 4) world-space tangent frames of a mesh's vertices, as the pack
+    computes them for the rasterizer (`passes.inputs.view_tangents`: from
+    the world-space positions, normals and uvs); None without uvs."""
+    if mesh.uvs is None:
+        return None
+    from rasterizer.geometry.tangents import vertex_tangents
+    from rasterizer.geometry.transforms import apply_directions, apply_points
+
+    m = world_from_object(obj.transform)
+    return vertex_tangents(apply_points(m, mesh.positions), mesh.triangles, mesh.uvs,
+                           apply_directions(normal_matrix(m), mesh.normals))
+
+
+def _object_hits(oo, dd, obj, cull: bool, keep, tangents: bool = False):
+    """(t, object-space normal, uv, world-space tangent or None) of one
+    object's nearest hits along rays (oo, dd) in its object space; the
+    tangents only with `tangents` and for meshes with uvs."""
     from rasterizer.geometry.build import mesh_from_spec
 
     spec = obj.mesh
     kind = spec.primitive if spec.kind == "primitive" and spec.primitive in ANALYTIC else None
     if kind is None:
-        return _mesh(oo, dd, mesh_from_spec(spec), cull, keep)
+        mesh = mesh_from_spec(spec)
+        return _mesh(oo, dd, mesh, cull, keep, _world_tangents(obj, mesh) if tangents else None)
     if kind in ("sphere", "uv-sphere"):
         t, n_obj = _sphere(oo, dd, float(spec.params.get("radius", 1.0)), cull)
     elif kind == "cube":
@@ -194,7 +221,7 @@ def _object_hits(oo, dd, obj, cull: bool, keep):
     if keep is not None and not keep(np.zeros((1, 2)))[0]:
         # A primitive has no texture coordinates: its map's texel at (0, 0) cuts all of it or none.
         t = np.full_like(t, np.inf)
-    return t, n_obj, uv
+    return t, n_obj, uv, None
 
 
 def cut_out_tests(scene: Scene):
@@ -217,13 +244,18 @@ def cut_out_tests(scene: Scene):
     return [None if k < 0 else test(int(k)) for k in map_of_object]
 
 
-def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, samples: int = 1) -> RayHits:
-    """Nearest analytic hit per sample ray, in view space."""
+def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, samples: int = 1,
+            tangents: bool = False) -> RayHits:
+    """Nearest analytic hit per sample ray, in view space; with `tangents`,
+    each hit's tangent frame too (`RayHits.tangent`)."""
+    from rasterizer.geometry.transforms import apply_directions
+
     o, d = camera_rays(scene, width, height, samples)
     n_rays = len(o)
     best_t = np.full(n_rays, np.inf)
     best_n = np.zeros((n_rays, 3))
     best_uv = np.zeros((n_rays, 2))
+    best_tangent = np.zeros((n_rays, 4)) if tangents else None
     best_obj = np.full(n_rays, -1, dtype=np.int64)
     keeps = cut_out_tests(scene)
     for index, obj in enumerate(scene.objects):
@@ -232,7 +264,7 @@ def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, 
         # Facing is decided in object space: pack keeps faces counter-clockwise
         # seen from outside under mirrors too, so the object-space side is the
         # side the rasterizer culls.
-        t, n_obj, uv = _object_hits(oo, dd, obj, obj.cull_backfaces, keeps[index])
+        t, n_obj, uv, tangent = _object_hits(oo, dd, obj, obj.cull_backfaces, keeps[index], tangents)
         # t is the same parameter in object and view space (the ray is mapped
         # linearly), so hits of different objects compare directly.
         nearer = t < best_t
@@ -244,6 +276,11 @@ def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, 
             best_t[nearer] = t[nearer]
             best_uv[nearer] = uv[nearer]
             best_obj[nearer] = index
+            if tangents:
+                # A tangent is a direction along the surface: it moves with the view's rotation.
+                frame = np.zeros((int(nearer.sum()), 4)) if tangent is None else tangent[nearer]
+                best_tangent[nearer, :3] = apply_directions(view_from_world[:3, :3], frame[:, :3])
+                best_tangent[nearer, 3] = frame[:, 3]
     p_view = o + np.where(np.isfinite(best_t), best_t, 0.0)[:, None] * d
     z = p_view[:, 2]
     cam = scene.camera
@@ -251,7 +288,7 @@ def raycast(scene: Scene, view_from_world: np.ndarray, width: int, height: int, 
     visible = np.isfinite(best_t) & (-z >= cam.near) & (-z <= cam.far)
     best_obj[~visible] = -1
     best_t[~visible] = np.inf
-    return RayHits(best_t, p_view, best_n, best_obj, z, best_uv)
+    return RayHits(best_t, p_view, best_n, best_obj, z, best_uv, best_tangent)
 
 
 def window_depth(z_view: np.ndarray, scene: Scene) -> np.ndarray:
@@ -300,6 +337,6 @@ def light_reaches(scene: Scene, view_from_world: np.ndarray, p_view: np.ndarray,
     for index, obj in enumerate(scene.objects):
         m = view_from_world @ world_from_object(obj.transform)
         oo, dd = _to_object(m, o, d)
-        t, _, _ = _object_hits(oo, dd, obj, False, keeps[index])
+        t, _, _, _ = _object_hits(oo, dd, obj, False, keeps[index])
         blocked |= np.isfinite(t) & (t < t_max * (1.0 - SHADOW_RAY_OFFSET))
     return 1.0 - blocked
