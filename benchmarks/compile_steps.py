@@ -39,7 +39,7 @@ def child() -> None:
 
     class _Count(numba_event.Listener):
         def on_start(self, event):
-            pass
+            """A compile is counted when it ends (`on_end`)."""
 
         def on_end(self, event):
             compiled[0] += 1
