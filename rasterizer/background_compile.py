@@ -26,6 +26,7 @@ when the interpreter exited beside LLVM (issue 20; docs/reliability.md).
 
 from __future__ import annotations
 
+import contextlib
 import copyreg
 import hashlib
 import json
@@ -63,12 +64,11 @@ def state_dir() -> Path:
     directory only where that cannot be written."""
     where = os.environ.get("NUMBA_CACHE_DIR")
     folder = Path(where) if where else Path(__file__).resolve().parent / "__pycache__"
-    try:
+    # A folder that cannot be made or written: the temporary directory below.
+    with contextlib.suppress(OSError):
         folder.mkdir(parents=True, exist_ok=True)
         if os.access(folder, os.W_OK):
             return folder
-    except OSError:
-        pass
     key = hashlib.sha256(str(folder).encode()).hexdigest()[:16]
     uid = os.getuid() if hasattr(os, "getuid") else 0
     fallback = Path(tempfile.gettempdir()) / f"rasterizer-compile-{uid}-{key}"
@@ -192,10 +192,8 @@ def stop_running() -> None:
     with _guard:
         _stopped[0] = True
         for child, job in list(_running):
-            try:
+            with contextlib.suppress(OSError):  # it has exited already
                 child.kill()
-            except OSError:  # it has exited already
-                pass
             # The command may exit before the waiting thread's cleanup runs, and
             # a child killed before it read its job leaves the file: no temporary file may stay.
             Path(job).unlink(missing_ok=True)
