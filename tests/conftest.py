@@ -8,6 +8,7 @@ Jitted paths compile on first use, so examples have no deadline.
 """
 
 import os
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -23,6 +24,17 @@ settings.register_profile(
     "thorough", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# Every child process a test starts (the command line, a script, a notebook's
+# kernel) imports this checkout, as the test process does (pytest puts the
+# root first on sys.path). Without it a child started in another folder
+# imports the installed copy instead: after an edit, older code than the test
+# process runs; on a non-editable install (the README's test command), a copy
+# with a Numba cache of its own, which the children compiled from cold while
+# the session's warm-up had compiled the checkout's (about 90 kernels, a
+# minute of CI's compiling).
+CHECKOUT = Path(__file__).resolve().parents[1]
+os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(CHECKOUT), os.environ.get("PYTHONPATH")) if p)
 
 # A command-line first run on a cold Numba cache starts a detached compiler
 # (rasterizer.background_compile) that would outlive the session and load the

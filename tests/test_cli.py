@@ -124,6 +124,20 @@ def test_python_dash_m_help():
     assert "usage" in r.stdout
 
 
+def test_a_command_started_from_another_folder_runs_this_checkout(tmp_path):
+    """The children the tests start import the code under test, wherever they
+    start (tests/conftest.py puts the checkout on PYTHONPATH), not a copy
+    installed beside it with its own, cold Numba cache."""
+    from pathlib import Path
+
+    import rasterizer
+
+    r = subprocess.run([sys.executable, "-c", "import rasterizer; print(rasterizer.__file__)"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert Path(r.stdout.strip()).resolve() == Path(rasterizer.__file__).resolve()
+
+
 def test_no_command_is_usage_error(capsys):
     assert main([]) == 2
     assert main(["frobnicate"]) == 2
