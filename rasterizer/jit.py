@@ -7,6 +7,11 @@ leaf math handle, instead of raising inside a kernel) and `fastmath` off
 unless a caller opts in for shading arithmetic only (DESIGN section 7).
 Under NUMBA_DISABLE_JIT=1 the functions run as plain Python.
 
+`share_compiles(lock_dir)` makes processes that fill one Numba cache at once
+(the test session's workers) compile each function and signature once
+between them: the first to need it compiles it under a lock file, the
+others wait and load it from the cache.
+
 `python_function` gives the NumPy path the same leaf math as plain Python
 working on arrays: the function's body, with every jitted function it calls
 (directly or through a project module) swapped for its Python body too, so
@@ -15,7 +20,9 @@ the NumPy path never triggers a Numba compile.
 
 from __future__ import annotations
 
+import hashlib
 import types
+from pathlib import Path
 
 
 def jit(fn=None, *, parallel: bool = False, fastmath: bool = False):
@@ -24,11 +31,75 @@ def jit(fn=None, *, parallel: bool = False, fastmath: bool = False):
     options = dict(cache=True, nogil=True, parallel=parallel, fastmath=fastmath, error_model="numpy")
 
     def decorate(body):
-        return _typed_without_literals(numba.njit(**options)(body))
+        return project_dispatcher(numba.njit(**options)(body))
 
     if fn is None:
         return decorate
     return decorate(fn)
+
+
+def project_dispatcher(dispatcher):
+    """A Numba dispatcher with the project's compile policy: nested calls
+    typed without literals, compiles shared between processes (`share_compiles`)."""
+    return _compiled_once_between_processes(_typed_without_literals(dispatcher))
+
+
+#: The folder of the lock files `share_compiles` turned on, or None.
+_compile_lock_dir: list = [None]
+
+
+def share_compiles(lock_dir: Path | None) -> Path | None:
+    """From now on (until called with None), compile every project kernel
+    under a lock file in `lock_dir`, one per function and signature.
+
+    Processes filling one Numba cache at once (the test session's xdist
+    workers, two `rasterizer warmup`s) then compile each function once
+    between them. Each process runs its own steps (`warmup.warm_all` splits
+    them), but the steps share kernels and callees (the lighting's
+    `light_points` is in every shading kernel): without the locks, a process
+    that needs a function another one is compiling compiled it again from
+    the start (a clean-clone CI run's warm-up compiled 45 s of its 211 s
+    twice). With them it waits for the rest of the other's compile and
+    loads the result from the cache. The call graph has no cycles, and a
+    process holds only the locks of the compiles on its own stack, so no two
+    wait for each other. Returns the folder it was using before, if any."""
+    before = _compile_lock_dir[0]
+    _compile_lock_dir[0] = None if lock_dir is None else Path(lock_dir)
+    return before
+
+
+def _compiled_once_between_processes(dispatcher):
+    """`dispatcher.compile` (every compile goes through it: calls from Python
+    and from other kernels' typing) taking the function's lock file first,
+    while `share_compiles` is on and the signature is not loaded yet.
+
+    Numba looks in its on-disk cache inside `compile`, before compiling, so
+    a process that waited finds there what the other one compiled."""
+    original = getattr(dispatcher, "compile", None)
+    if original is None:  # NUMBA_DISABLE_JIT: the plain function
+        return dispatcher
+    from numba.core import sigutils
+
+    from rasterizer.file_locks import exclusive
+
+    def compile(sig):
+        lock_dir = _compile_lock_dir[0]
+        if lock_dir is None:
+            return original(sig)
+        args, _ = sigutils.normalize_signature(sig)
+        if tuple(args) in dispatcher.overloads:
+            return original(sig)
+        fn = dispatcher.py_func
+        key = f"{fn.__module__}.{fn.__qualname__}{tuple(args)}".encode()
+        held = exclusive(lock_dir / f"rasterizer-compile-{hashlib.sha1(key).hexdigest()[:20]}.lock", wait=True)
+        try:
+            return original(sig)
+        finally:
+            if held is not None:  # None: the lock could not be taken (an unwritable folder); compile anyway
+                held.close()
+
+    dispatcher.compile = compile
+    return dispatcher
 
 
 def _typed_without_literals(dispatcher):

@@ -146,7 +146,6 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
     from rasterizer.passes.registry import VISIBILITY_PASSES
 
     start = time.perf_counter()
-    warm_front_end()
     with _loading():
         if precision != "float64" and VISIBILITY_PASSES[method].needs_screen:
             from rasterizer.frontend.screen import load_view_kernels
@@ -155,6 +154,9 @@ def warm_up(method: str = "zbuffer", mode: str = "phong", variant: int = ALL, fu
             load_view_kernels(shading_dtype(precision))  # the view-space pass in the shading float type
         for kernel in VISIBILITY_PASSES[method].kernels(mode, variant, fused, precision):
             kernel.load()
+    # The front end last: `warm_all`'s first steps then compile shading kernels
+    # in one process while another compiles the front end, which they all need.
+    warm_front_end()
     _done.add(key)
     if variant & CUTOUT:
         _done.add(key[:5])  # the cut-out kernel set includes the one without
@@ -235,7 +237,21 @@ def warm_all(progress=None, lock_dir=None) -> float:
     the work: each step is taken under its own lock file there, a step
     another process holds is passed over and loaded at the end (from the
     cache, once that process has let go), so no step compiles twice. (The
-    test session's workers do this, `tests/conftest.py`.)"""
+    test session's workers do this, `tests/conftest.py`.) The steps share
+    kernels and callees, so the processes also compile each function under
+    a lock of its own there (`jit.share_compiles`) for the time of the call."""
+    from rasterizer import jit
+
+    before = jit.share_compiles(lock_dir) if lock_dir is not None else None
+    try:
+        return _warm_steps(progress, lock_dir)
+    finally:
+        if lock_dir is not None:
+            jit.share_compiles(before)
+
+
+def _warm_steps(progress, lock_dir) -> float:
+    """`warm_all`'s steps, each under its step lock with `lock_dir`."""
     steps = [("front end", warm_front_end)]
     for method, mode, fused, precision in every_plan():
         # With the TEXTURE and CUTOUT bits: the textured and cut-out scenes' kernels too

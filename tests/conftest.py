@@ -55,8 +55,12 @@ def warm_kernels():
     from rasterizer import warmup
 
     if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) > 1:
+        from rasterizer import jit
         from rasterizer.background_compile import state_dir
 
+        # For the whole session: the kernels only some tests compile (the
+        # scalar `illuminate` and its twins) are compiled once too.
+        jit.share_compiles(state_dir())
         warmup.warm_all(lock_dir=state_dir())
     else:
         warmup.warm_up()

@@ -47,3 +47,91 @@ def test_a_literal_argument_does_not_compile_a_second_copy():
     np.testing.assert_array_equal(out, values * 2.0)
     index_types = {sig[0] for sig in _scaled.signatures}
     assert index_types == {numba.types.int64}, _scaled.signatures
+
+
+_SHARED_KERNELS = '''
+from rasterizer.jit import jit
+
+
+@jit
+def leaf(x):
+    return x * 0.5 + 1.0
+
+
+@jit
+def kernel(values):
+    total = 0.0
+    for k in range(values.shape[0]):
+{body}
+    return total
+'''
+
+_SHARED_CHILD = r'''
+import sys, time
+from pathlib import Path
+import numpy as np
+import numba.core.event as ev
+from rasterizer import jit
+
+compiled = []
+
+
+class Count(ev.Listener):
+    def on_start(self, event):
+        """Counted at the end."""
+
+    def on_end(self, event):
+        compiled.append(event.data["dispatcher"].py_func.__name__)
+
+
+ev.register("numba:compile", Count())
+if sys.argv[1] == "shared":
+    jit.share_compiles(Path(sys.argv[2]))
+go = Path(sys.argv[3])
+while not go.exists():  # both children start compiling at the same moment
+    time.sleep(0.005)
+import shared_kernels
+
+print(shared_kernels.kernel(np.arange(5.0)), sorted(compiled))
+'''
+
+
+def _compile_in_two_processes(tmp_path, mode):
+    """Two processes on one empty Numba cache, released at the same moment,
+    each calling a kernel (with a callee) that takes a second or so to compile:
+    the functions each one compiled and the kernel's value."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    body = "\n".join(f"        total += leaf(values[k] + {i}.0) * {i + 1}.0" for i in range(120))
+    (tmp_path / "shared_kernels.py").write_text(_SHARED_KERNELS.replace("{body}", body))
+    (tmp_path / "locks").mkdir()
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
+               PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    go = tmp_path / "go"
+    children = [subprocess.Popen([sys.executable, "-c", textwrap.dedent(_SHARED_CHILD), mode,
+                                  str(tmp_path / "locks"), str(go)], env=env, cwd=tmp_path,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    import time
+
+    time.sleep(1.5)  # both imported NumPy, Numba and the project, and are waiting
+    go.touch()
+    outs = []
+    for child in children:
+        out, err = child.communicate(timeout=300)
+        assert child.returncode == 0, err
+        outs.append(out.strip())
+    return outs
+
+
+def test_processes_sharing_compiles_compile_each_function_once_between_them(tmp_path):
+    """`jit.share_compiles`: of two processes that need the same kernel at once
+    on an empty cache, one compiles it (and its callee), the other waits and
+    loads it from the cache; both compute the same value. (Without the locks,
+    mode "alone", both compile both functions.)"""
+    outs = _compile_in_two_processes(tmp_path, "shared")
+    assert len({line.split(" ", 1)[0] for line in outs}) == 1, outs
+    compiled = sorted(line.split(" ", 1)[1] for line in outs)
+    assert compiled == ["['kernel', 'leaf']", "[]"], compiled

@@ -34,7 +34,7 @@ def signatures():
     return found
 
 leaks = []
-state = {"snapshot": None, "where": "before the render"}
+state = {"snapshot": None, "where": "before the render", "depth": 0}
 
 def check(where):
     now = signatures()
@@ -46,9 +46,16 @@ def check(where):
 
 def wrap(fn, label):
     def wrapped(*a, **k):
-        check("inside warm-up")  # what ran since the last warm-up call must not have compiled
-        out = fn(*a, **k)
-        state["snapshot"], state["where"] = signatures(), f"the stages after {label}"
+        # A warm-up call inside another (warm_up loads the front end) is part of it.
+        if state["depth"] == 0:
+            check("inside warm-up")  # what ran since the last warm-up call must not have compiled
+        state["depth"] += 1
+        try:
+            out = fn(*a, **k)
+        finally:
+            state["depth"] -= 1
+        if state["depth"] == 0:
+            state["snapshot"], state["where"] = signatures(), f"the stages after {label}"
         return out
     return wrapped
 

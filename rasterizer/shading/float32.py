@@ -183,7 +183,9 @@ def float32_twin(fn):
         import numba
 
         options = {k: v for k, v in fn.targetoptions.items() if k in ("nogil", "parallel", "fastmath", "error_model")}
-        twin = numba.njit(cache=True, **options)(twin_body)
+        from rasterizer.jit import project_dispatcher
+
+        twin = project_dispatcher(numba.njit(cache=True, **options)(twin_body))
     else:
         twin = twin_body
     # Registered before its globals are rewritten: recursion resolves to it.
