@@ -250,9 +250,33 @@ def warm_all(progress=None, lock_dir=None) -> float:
             jit.share_compiles(before)
 
 
+def _kernel_key(kernel) -> tuple:
+    """What tells two `Kernel`s apart: their name and loader, a partial by its function and arguments."""
+    load = kernel.load
+    if isinstance(load, functools.partial):
+        return kernel.name, load.func, load.args, tuple(sorted(load.keywords.items()))
+    return kernel.name, load
+
+
+def shared_kernels() -> list:
+    """The kernels that more than one shading mode or precision runs (each
+    visibility pass's fills and resolves), each once, in `every_plan` order."""
+    from rasterizer.passes.registry import VISIBILITY_PASSES
+
+    users: dict = {}
+    for method, mode, fused, precision in every_plan():
+        for kernel in VISIBILITY_PASSES[method].kernels(mode, ALL | TEXTURE | CUTOUT, fused, precision):
+            users.setdefault(_kernel_key(kernel), (kernel, set()))[1].add((mode, precision))
+    return [kernel for kernel, plans in users.values() if len(plans) > 1]
+
+
 def _warm_steps(progress, lock_dir) -> float:
     """`warm_all`'s steps, each under its step lock with `lock_dir`."""
     steps = [("front end", warm_front_end)]
+    # The fills and resolves every shading mode shares, as steps of their own: with several
+    # processes, one compiles them while another starts on the lighting, instead of one
+    # waiting for the other's fill (`jit.share_compiles`) inside the first shading steps.
+    steps += [(kernel.name, kernel.load) for kernel in shared_kernels()]
     for method, mode, fused, precision in every_plan():
         # With the TEXTURE and CUTOUT bits: the textured and cut-out scenes' kernels too
         # (a superset of the others).

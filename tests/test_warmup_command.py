@@ -56,21 +56,26 @@ def test_warm_all_with_a_lock_dir_passes_over_a_step_another_process_holds_and_l
     monkeypatch.setattr(warmup, "warm_front_end", lambda: calls.append("front end") or 0.0)
     monkeypatch.setattr(warmup, "warm_encode", lambda: calls.append("encode") or 0.0)
     monkeypatch.setattr(warmup, "warm_up", lambda m, s, v, fused, precision: calls.append((m, s, fused, precision)))
+    from rasterizer.passes.base import Kernel
+
+    shared = [Kernel(name, lambda name=name: calls.append(name)) for name in ("a fill", "a resolve")]
+    monkeypatch.setattr(warmup, "shared_kernels", lambda: shared)
     plans = warmup.every_plan()
-    held = exclusive(tmp_path / "rasterizer-warm-step-1.lock")  # the first plan's step, as another worker would
+    # The first plan's step (after the front end and the shared kernels), as another worker would.
+    held = exclusive(tmp_path / f"rasterizer-warm-step-{1 + len(shared)}.lock")
     assert held is not None
     worker = threading.Thread(target=warmup.warm_all, kwargs={"lock_dir": tmp_path})
     worker.start()
     deadline = time.monotonic() + 30
-    while len(calls) < len(plans) + 1 and time.monotonic() < deadline:
+    while len(calls) < len(plans) + 3 and time.monotonic() < deadline:
         time.sleep(0.01)
     time.sleep(0.05)
-    assert calls == ["front end", *plans[1:], "encode"]  # all but the held step, which waits
+    assert calls == ["front end", "a fill", "a resolve", *plans[1:], "encode"]  # all but the held step, which waits
     assert worker.is_alive()
     held.close()
     worker.join(30)
     assert not worker.is_alive()
-    assert calls == ["front end", *plans[1:], "encode", plans[0]]
+    assert calls == ["front end", "a fill", "a resolve", *plans[1:], "encode", plans[0]]
 
 
 def test_the_warmup_child_warms_every_kernel_and_says_its_progress(monkeypatch, tmp_path, capsys):
@@ -112,3 +117,23 @@ def test_compile_notice_fires_once_on_a_slow_load_and_never_on_a_fast_one():
     with warmup._loading():  # outside the block: no notice at all
         time.sleep(0.1)
     assert said == [1]
+
+
+def test_the_shared_steps_are_the_visibility_kernels_every_shading_mode_runs():
+    """`warm_all` compiles the fills and resolves first, as steps of their own
+    (`warmup.shared_kernels`): each is run by several shading modes or
+    precisions, and no shading kernel (one per mode and precision) is among them."""
+    from rasterizer.passes.registry import VISIBILITY_PASSES
+    from rasterizer.shading.variants import ALL, CUTOUT, TEXTURE
+
+    shared = warmup.shared_kernels()
+    names = [k.name for k in shared]
+    assert len(names) == len(set(names)), names
+    assert not [n for n in names if "shading" in n], names
+    for needed in ("z-buffer fill and resolve", "scanline ET/AET walk", "A-buffer fill with cut-outs and compositing"):
+        assert needed in names, names
+    for kernel in shared:
+        users = {(mode, precision) for method, mode, fused, precision in warmup.every_plan()
+                 for k in VISIBILITY_PASSES[method].kernels(mode, ALL | TEXTURE | CUTOUT, fused, precision)
+                 if warmup._kernel_key(k) == warmup._kernel_key(kernel)}
+        assert len(users) > 1, (kernel.name, users)
