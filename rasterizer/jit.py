@@ -20,6 +20,7 @@ the NumPy path never triggers a Numba compile.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import types
 from pathlib import Path
@@ -58,12 +59,15 @@ def share_compiles(lock_dir: Path | None) -> Path | None:
     them), but the steps share kernels and callees (the lighting's
     `light_points` is in every shading kernel): without the locks, a process
     that needs a function another one is compiling compiled it again from
-    the start (a clean-clone CI run's warm-up compiled 45 s of its 211 s
-    twice). With them it waits for the rest of the other's compile and
+    the start (two `warm_all`s on one empty cache compiled 45 s of their
+    211 s twice). With them it waits for the rest of the other's compile and
     loads the result from the cache. The call graph has no cycles, and a
     process holds only the locks of the compiles on its own stack, so no two
     wait for each other. Returns the folder it was using before, if any."""
     before = _compile_lock_dir[0]
+    if lock_dir is not None:
+        with contextlib.suppress(OSError):  # a folder that cannot be made: compiles go unlocked (below)
+            Path(lock_dir).mkdir(parents=True, exist_ok=True)
     _compile_lock_dir[0] = None if lock_dir is None else Path(lock_dir)
     return before
 
@@ -79,6 +83,7 @@ def _compiled_once_between_processes(dispatcher):
     if original is None:  # NUMBA_DISABLE_JIT: the plain function
         return dispatcher
     from numba.core import sigutils
+    from numba.core.compiler_lock import global_compiler_lock
 
     from rasterizer.file_locks import exclusive
 
@@ -91,12 +96,19 @@ def _compiled_once_between_processes(dispatcher):
             return original(sig)
         fn = dispatcher.py_func
         key = f"{fn.__module__}.{fn.__qualname__}{tuple(args)}".encode()
-        held = exclusive(lock_dir / f"rasterizer-compile-{hashlib.sha1(key).hexdigest()[:20]}.lock", wait=True)
-        try:
-            return original(sig)
-        finally:
-            if held is not None:  # None: the lock could not be taken (an unwritable folder); compile anyway
-                held.close()
+        # Numba's own (in-process, re-entrant) compiler lock first: a thread never
+        # holds a lock file while it waits for another thread's compile, which
+        # may need that same file.
+        with global_compiler_lock:
+            held = None
+            # A lock that cannot be taken (an unwritable folder): compile anyway, unshared.
+            with contextlib.suppress(OSError):
+                held = exclusive(lock_dir / f"rasterizer-compile-{hashlib.sha1(key).hexdigest()[:20]}.lock", wait=True)
+            try:
+                return original(sig)
+            finally:
+                if held is not None:
+                    held.close()
 
     dispatcher.compile = compile
     return dispatcher

@@ -228,6 +228,10 @@ def every_plan() -> list[tuple[str, str, bool, str]]:
     return plans
 
 
+#: The folder of the per-function compile locks, inside `warm_all`'s lock folder.
+COMPILE_LOCKS = "rasterizer-compile-locks"
+
+
 def warm_all(progress=None, lock_dir=None) -> float:
     """Compile (or load) every kernel any render can use, and the 8-bit
     encode: what `rasterizer warmup` runs. `progress(name, done, total)`
@@ -239,10 +243,11 @@ def warm_all(progress=None, lock_dir=None) -> float:
     cache, once that process has let go), so no step compiles twice. (The
     test session's workers do this, `tests/conftest.py`.) The steps share
     kernels and callees, so the processes also compile each function under
-    a lock of its own there (`jit.share_compiles`) for the time of the call."""
+    a lock of its own (`jit.share_compiles`, in its folder COMPILE_LOCKS)
+    for the time of the call."""
     from rasterizer import jit
 
-    before = jit.share_compiles(lock_dir) if lock_dir is not None else None
+    before = jit.share_compiles(Path(lock_dir) / COMPILE_LOCKS) if lock_dir is not None else None
     try:
         return _warm_steps(progress, lock_dir)
     finally:

@@ -60,7 +60,7 @@ def warm_kernels():
 
         # For the whole session: the kernels only some tests compile (the
         # scalar `illuminate` and its twins) are compiled once too.
-        jit.share_compiles(state_dir())
+        jit.share_compiles(state_dir() / warmup.COMPILE_LOCKS)
         warmup.warm_all(lock_dir=state_dir())
     else:
         warmup.warm_up()
