@@ -54,8 +54,9 @@ def share_compiles(lock_dir: Path | None) -> Path | None:
     under a lock file in `lock_dir`, one per function and signature.
 
     Processes filling one Numba cache at once (the test session's xdist
-    workers, two `rasterizer warmup`s) then compile each function once
-    between them. Each process runs its own steps (`warmup.warm_all` splits
+    workers; `rasterizer warmup` and the background compiler take turns
+    under one lock per cache instead, `background_compile`) then compile
+    each function once between them. Each process runs its own steps (`warmup.warm_all` splits
     them), but the steps share kernels and callees (the lighting's
     `light_points` is in every shading kernel): without the locks, a process
     that needs a function another one is compiling compiled it again from
