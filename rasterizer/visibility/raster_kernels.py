@@ -180,12 +180,22 @@ def run_pixel(g, k):
     e0 = g[0] + k * g[3]
     e1 = g[1] + k * g[4]
     e2 = g[2] + k * g[5]
-    d = screen_depth(e0, e1, e2, g[6], g[7], g[8], g[9])
+    b0, b1, b2 = run_weights(g, k)
+    return screen_depth(e0, e1, e2, g[6], g[7], g[8], g[9]), b0, b1, b2
+
+
+@jit
+def run_weights(g, k):
+    """`run_pixel` without the depth, for a resolve whose fill kept the depth
+    (a division per pixel less)."""
+    e0 = g[0] + k * g[3]
+    e1 = g[1] + k * g[4]
+    e2 = g[2] + k * g[5]
     w0, w1, w2 = perspective_weights(e0, e1, e2, g[10], g[11], g[12])
     b0 = mix3(w0, w1, w2, g[13], g[14], g[15])
     b1 = mix3(w0, w1, w2, g[16], g[17], g[18])
     b2 = mix3(w0, w1, w2, g[19], g[20], g[21])
-    return d, b0, b1, b2
+    return b0, b1, b2
 
 
 @jit
