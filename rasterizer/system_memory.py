@@ -40,6 +40,8 @@ def available_memory() -> tuple[int, str]:
 
 
 def _read_meminfo() -> dict[str, int]:
+    """/proc/meminfo's figures in bytes, up to MemAvailable (its third line;
+    every render asks, so the other fifty are not parsed)."""
     out: dict[str, int] = {}
     try:
         with open("/proc/meminfo") as f:
@@ -48,6 +50,8 @@ def _read_meminfo() -> dict[str, int]:
                 parts = rest.split()
                 if parts and parts[0].isdigit():
                     out[name] = int(parts[0]) * (1024 if len(parts) > 1 and parts[1] == "kB" else 1)
+                if name == "MemAvailable":
+                    break
     except OSError:
         pass
     return out
