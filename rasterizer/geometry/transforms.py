@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from rasterizer.geometry.normals import cross3
 from rasterizer.scene.schema import Camera, Transform
 from rasterizer.scene.world_range import unit_direction
 
@@ -56,8 +57,8 @@ def view_from_world(camera: Camera) -> np.ndarray:
     """gluLookAt: the camera's basis as rows, then the eye moved to the origin."""
     eye = np.asarray(camera.position, dtype=np.float64)
     forward = unit_direction(np.asarray(camera.look_at, dtype=np.float64) - eye)
-    right = unit_direction(np.cross(forward, unit_direction(np.asarray(camera.up, dtype=np.float64))))
-    up = np.cross(right, forward)
+    right = unit_direction(cross3(forward, unit_direction(np.asarray(camera.up, dtype=np.float64))))
+    up = cross3(right, forward)
     m = np.eye(4)
     m[0, :3] = right
     m[1, :3] = up

@@ -32,20 +32,25 @@ class StageClock:
         self.done = 0
 
     def __call__(self, name: str):
-        clock = self
+        return _Stage(self, name)
 
-        class _Stage:
-            def __enter__(self):
-                self.start = time.perf_counter()
 
-            def __exit__(self, *exc):
-                clock.times[name] = time.perf_counter() - self.start
-                clock.done += 1
-                if clock.progress is not None and exc[0] is None:
-                    clock.progress(name, clock.done, len(STAGES))
-                return False
+class _Stage:
+    """One stage's timing block: its wall time into the clock's `times` on exit."""
 
-        return _Stage()
+    def __init__(self, clock: StageClock, name: str):
+        self.clock, self.name = clock, name
+
+    def __enter__(self):
+        self.start = time.perf_counter()
+
+    def __exit__(self, *exc):
+        clock = self.clock
+        clock.times[self.name] = time.perf_counter() - self.start
+        clock.done += 1
+        if clock.progress is not None and exc[0] is None:
+            clock.progress(self.name, clock.done, len(STAGES))
+        return False
 
 
 @dataclass(eq=False)
