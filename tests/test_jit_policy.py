@@ -1,6 +1,13 @@
-"""The jit decorator's typing policy (`rasterizer.jit`): a kernel called from
+"""The jit decorator's compile policy (`rasterizer.jit`): a kernel called from
 another kernel compiles once per argument types, never once more for a
-literal constant or a parallel loop's unsigned index."""
+literal constant or a parallel loop's unsigned index; and processes sharing
+compiles (`share_compiles`) compile each function once between them."""
+
+import os
+import subprocess
+import sys
+import textwrap
+import time
 
 import numba
 import numpy as np
@@ -100,11 +107,6 @@ def _compile_in_two_processes(tmp_path, mode):
     """Two processes on one empty Numba cache, released at the same moment,
     each calling a kernel (with a callee) that takes a second or so to compile:
     the functions each one compiled and the kernel's value."""
-    import os
-    import subprocess
-    import sys
-    import textwrap
-
     body = "\n".join(f"        total += leaf(values[k] + {i}.0) * {i + 1}.0" for i in range(120))
     (tmp_path / "shared_kernels.py").write_text(_SHARED_KERNELS.replace("{body}", body))
     (tmp_path / "locks").mkdir()
@@ -114,8 +116,6 @@ def _compile_in_two_processes(tmp_path, mode):
     children = [subprocess.Popen([sys.executable, "-c", textwrap.dedent(_SHARED_CHILD), mode,
                                   str(tmp_path / "locks"), str(go)], env=env, cwd=tmp_path,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
-    import time
-
     time.sleep(1.5)  # both imported NumPy, Numba and the project, and are waiting
     go.touch()
     outs = []
