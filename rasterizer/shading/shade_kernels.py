@@ -32,7 +32,7 @@ from rasterizer.shading.lighting_kernels import (B_B, B_CB, B_CG, B_CR, B_G, B_K
 from rasterizer.shading.surface_maps import modulate_surface
 from rasterizer.shading.texture_sample import modulate_diffuse
 from rasterizer.visibility.edges import mix3, screen_depth
-from rasterizer.visibility.raster_kernels import pixel_edges, run_end, run_geometry, run_pixel, run_weights
+from rasterizer.visibility.raster_kernels import pixel_edges, run_end, run_depth, run_geometry, run_pixel, run_weights
 
 #: The float type lighting runs in, and its float32 twins' value.
 SHADING_FLOAT = np.float64
@@ -374,22 +374,16 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
             r2, g2, b2 = lit[i2, 0], lit[i2, 1], lit[i2, 2]
             f = triangles.face[s]
             rgb_run, depth_run, face_run = run_outputs(rgb, depth, face, row, col, end)
-            # Without the depth where the fill kept it (a division per pixel less, `run_weights`).
-            if depth_known:
+            for k in range(end - col):
+                w0, w1, w2 = run_weights(run, k)
+                rgb_run[3 * k] = mix3(w0, w1, w2, r0, r1, r2)
+                rgb_run[3 * k + 1] = mix3(w0, w1, w2, g0, g1, g2)
+                rgb_run[3 * k + 2] = mix3(w0, w1, w2, b0, b1, b2)
+                face_run[k] = f
+            # The depth only where the fill did not keep it (a division per pixel).
+            if not depth_known:
                 for k in range(end - col):
-                    w0, w1, w2 = run_weights(run, k)
-                    rgb_run[3 * k] = mix3(w0, w1, w2, r0, r1, r2)
-                    rgb_run[3 * k + 1] = mix3(w0, w1, w2, g0, g1, g2)
-                    rgb_run[3 * k + 2] = mix3(w0, w1, w2, b0, b1, b2)
-                    face_run[k] = f
-            else:
-                for k in range(end - col):
-                    d, w0, w1, w2 = run_pixel(run, k)
-                    depth_run[k] = d
-                    rgb_run[3 * k] = mix3(w0, w1, w2, r0, r1, r2)
-                    rgb_run[3 * k + 1] = mix3(w0, w1, w2, g0, g1, g2)
-                    rgb_run[3 * k + 2] = mix3(w0, w1, w2, b0, b1, b2)
-                    face_run[k] = f
+                    depth_run[k] = run_depth(run, k)
             col, end = next_run(ids, row, end, background, depth_known, rgb, depth, face)
 
 

@@ -177,17 +177,24 @@ def run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row):
 def run_pixel(g, k):
     """Window depth and source barycentrics at pixel k of a run
     (`run_geometry`): bit for bit `resolve_pixel` at that pixel."""
+    b0, b1, b2 = run_weights(g, k)
+    return run_depth(g, k), b0, b1, b2
+
+
+@jit
+def run_depth(g, k):
+    """Window depth at pixel k of a run (`run_geometry`)."""
     e0 = g[0] + k * g[3]
     e1 = g[1] + k * g[4]
     e2 = g[2] + k * g[5]
-    b0, b1, b2 = run_weights(g, k)
-    return screen_depth(e0, e1, e2, g[6], g[7], g[8], g[9]), b0, b1, b2
+    return screen_depth(e0, e1, e2, g[6], g[7], g[8], g[9])
 
 
 @jit
 def run_weights(g, k):
-    """`run_pixel` without the depth, for a resolve whose fill kept the depth
-    (a division per pixel less)."""
+    """Source barycentrics at pixel k of a run (`run_geometry`): `run_pixel`
+    without the depth, for a resolve whose fill kept the depth (a division
+    per pixel less)."""
     e0 = g[0] + k * g[3]
     e1 = g[1] + k * g[4]
     e2 = g[2] + k * g[5]
