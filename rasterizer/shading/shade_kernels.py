@@ -32,7 +32,9 @@ from rasterizer.shading.lighting_kernels import (B_B, B_CB, B_CG, B_CR, B_G, B_K
 from rasterizer.shading.surface_maps import modulate_surface
 from rasterizer.shading.texture_sample import modulate_diffuse
 from rasterizer.visibility.edges import mix3, screen_depth
-from rasterizer.visibility.raster_kernels import pixel_edges, run_end, run_depth, run_geometry, run_pixel, run_weights
+from rasterizer.visibility.raster_kernels import (pixel_edges, run_depth, run_depth_stepped, run_end, run_geometry,
+                                                  run_in_float, run_pixel, run_pixel_stepped, run_weights,
+                                                  run_weights_stepped)
 
 #: The float type lighting runs in, and its float32 twins' value.
 SHADING_FLOAT = np.float64
@@ -105,12 +107,21 @@ def resolve_run_into_batch(run, k0, take, a, sign, f, depth_known, batch, count,
     and LLVM vectorizes them: the same operations on each pixel as resolving
     it alone (`run_pixel`, `surface_point`), four pixels at a time."""
     w0s, w1s, w2s = weights[0, count:count + take], weights[1, count:count + take], weights[2, count:count + take]
-    for j in range(take):
-        d, b0, b1, b2 = run_pixel(run, k0 + j)
-        if not depth_known:
-            depth_run[j] = d
-        face_run[j] = f
-        w0s[j], w1s[j], w2s[j] = b0, b1, b2
+    exact, stepped = run_in_float(run, k0 + take)
+    if exact:
+        for j in range(take):
+            d, b0, b1, b2 = run_pixel_stepped(stepped, k0 + j)
+            if not depth_known:
+                depth_run[j] = d
+            face_run[j] = f
+            w0s[j], w1s[j], w2s[j] = b0, b1, b2
+    else:
+        for j in range(take):
+            d, b0, b1, b2 = run_pixel(run, k0 + j)
+            if not depth_known:
+                depth_run[j] = d
+            face_run[j] = f
+            w0s[j], w1s[j], w2s[j] = b0, b1, b2
     px, py, pz = batch[B_PX, count:count + take], batch[B_PY, count:count + take], batch[B_PZ, count:count + take]
     nx, ny, nz = batch[B_NX, count:count + take], batch[B_NY, count:count + take], batch[B_NZ, count:count + take]
     for j in range(take):
@@ -351,6 +362,15 @@ def run_outputs(rgb, depth, face, row, col, end):
     return rgb[row].reshape(-1)[3 * col:3 * end], depth[row, col:end], face[row, col:end]
 
 
+@jit
+def gouraud_out(rgb_run, face_run, k, w0, w1, w2, r0, g0, b0, r1, g1, b1, r2, g2, b2, f):
+    """Pixel k of a Gouraud run: the corner colours at weights (w0, w1, w2) and the face id."""
+    rgb_run[3 * k] = mix3(w0, w1, w2, r0, r1, r2)
+    rgb_run[3 * k + 1] = mix3(w0, w1, w2, g0, g1, g2)
+    rgb_run[3 * k + 2] = mix3(w0, w1, w2, b0, b1, b2)
+    face_run[k] = f
+
+
 @jit(parallel=True)
 def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth, face):
     """Resolve and interpolate vertex colours (`colours`: front and back, per
@@ -374,16 +394,24 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
             r2, g2, b2 = lit[i2, 0], lit[i2, 1], lit[i2, 2]
             f = triangles.face[s]
             rgb_run, depth_run, face_run = run_outputs(rgb, depth, face, row, col, end)
-            for k in range(end - col):
-                w0, w1, w2 = run_weights(run, k)
-                rgb_run[3 * k] = mix3(w0, w1, w2, r0, r1, r2)
-                rgb_run[3 * k + 1] = mix3(w0, w1, w2, g0, g1, g2)
-                rgb_run[3 * k + 2] = mix3(w0, w1, w2, b0, b1, b2)
-                face_run[k] = f
+            n = end - col
+            exact, stepped = run_in_float(run, n)
+            if exact:
+                for k in range(n):
+                    w0, w1, w2 = run_weights_stepped(stepped, k)
+                    gouraud_out(rgb_run, face_run, k, w0, w1, w2, r0, g0, b0, r1, g1, b1, r2, g2, b2, f)
+            else:
+                for k in range(n):
+                    w0, w1, w2 = run_weights(run, k)
+                    gouraud_out(rgb_run, face_run, k, w0, w1, w2, r0, g0, b0, r1, g1, b1, r2, g2, b2, f)
             # The depth only where the fill did not keep it (a division per pixel).
             if not depth_known:
-                for k in range(end - col):
-                    depth_run[k] = run_depth(run, k)
+                if exact:
+                    for k in range(n):
+                        depth_run[k] = run_depth_stepped(stepped, k)
+                else:
+                    for k in range(n):
+                        depth_run[k] = run_depth(run, k)
             col, end = next_run(ids, row, end, background, depth_known, rgb, depth, face)
 
 

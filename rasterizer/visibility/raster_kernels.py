@@ -17,6 +17,10 @@ from rasterizer.jit import jit
 from rasterizer.visibility.edges import edge_function, mix3, perspective_weights, screen_depth
 
 ROWS_PER_BAND = 16
+#: Edge functions whose values along a run stay below this in magnitude step
+#: exactly in float64 (`steps_in_float`). Within the guard band they exceed
+#: it only on images wider than 4096 pixels.
+FLOAT_EXACT_EDGE = 2**52
 
 
 @jit
@@ -59,6 +63,27 @@ def bin_triangles(bbox, rows_per_band, n_bands):
             ids[fill[band]] = t
             fill[band] += 1
     return counts, ids
+
+
+@jit
+def steps_in_float(e, step, n):
+    """Whether E + k step for k in 0..n-1 (int64, exact) can be computed as
+    float64(E) + float64(k) float64(step) with the same values: when both
+    ends are below FLOAT_EXACT_EDGE in magnitude. The values are linear in
+    k, so every one lies between the ends; each product k step is then the
+    difference of two of them (below 2**53) and each sum an integer below
+    2**53, all exact in float64."""
+    last = e + (n - 1) * step
+    return abs(e) < FLOAT_EXACT_EDGE and abs(last) < FLOAT_EXACT_EDGE
+
+
+@jit
+def stepped_index(k):
+    """Pixel k of a run as the float64 a float run (`run_in_float`) steps
+    by: through int32 (a run is at most MAX_IMAGE_SIDE wide), which LLVM
+    converts four at a time on AVX2, where int64 to float64 has no vector
+    instruction."""
+    return np.float64(np.int32(k))
 
 
 @jit(parallel=True)
@@ -112,13 +137,27 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                 # negative indices): LLVM vectorizes the depth test.
                 depth_span, tri_span = depth[row, lo:hi + 1], tri[row, lo:hi + 1]
                 k0 = lo - c0
-                for j in range(hi + 1 - lo):
-                    k = k0 + j
-                    d = screen_depth(e0 + k * step0, e1 + k * step1, e2 + k * step2, z0, z1, z2, a)
-                    if d < depth_span[j]:
-                        depth_span[j] = d
-                        tri_span[j] = t
-                count += max(hi + 1 - lo, 0)
+                n = hi + 1 - lo
+                # The depth reads E_1 and E_2 only; stepped in float64 where exact (`steps_in_float`).
+                f1, f2 = e1 + k0 * step1, e2 + k0 * step2
+                if steps_in_float(f1, step1, n) and steps_in_float(f2, step2, n):
+                    g1, g2, h1, h2 = np.float64(f1), np.float64(f2), np.float64(step1), np.float64(step2)
+                    for j in range(n):
+                        k = stepped_index(j)
+                        d = screen_depth(0.0, g1 + k * h1, g2 + k * h2, z0, z1, z2, a)
+                        # Written out, not a helper: a conditional store in a call kept
+                        # LLVM from vectorizing the loop (25 against 4.5 ms at 1080p).
+                        if d < depth_span[j]:
+                            depth_span[j] = d
+                            tri_span[j] = t
+                else:
+                    for j in range(n):
+                        k = k0 + j
+                        d = screen_depth(0, e1 + k * step1, e2 + k * step2, z0, z1, z2, a)
+                        if d < depth_span[j]:
+                            depth_span[j] = d
+                            tri_span[j] = t
+                count += max(n, 0)
         tests[band] = count
     return tests
 
@@ -174,6 +213,18 @@ def run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row):
 
 
 @jit
+def run_in_float(g, n):
+    """Do the edge functions of a run's (`run_geometry`) n pixels all step
+    exactly in float64 (`steps_in_float`)? (exact, the same tuple with its
+    edges and steps as float64): the form `run_pixel_stepped` and its kin
+    take, to be used only where `exact`."""
+    exact = (steps_in_float(g[0], g[3], n) and steps_in_float(g[1], g[4], n)
+             and steps_in_float(g[2], g[5], n))
+    return exact, (np.float64(g[0]), np.float64(g[1]), np.float64(g[2]), np.float64(g[3]), np.float64(g[4]),
+                   np.float64(g[5])) + g[6:]
+
+
+@jit
 def run_pixel(g, k):
     """Window depth and source barycentrics at pixel k of a run
     (`run_geometry`): bit for bit `resolve_pixel` at that pixel."""
@@ -182,12 +233,34 @@ def run_pixel(g, k):
 
 
 @jit
+def run_pixel_stepped(f, k):
+    """`run_pixel` on the float form of the run (`run_in_float`): the same
+    bits, without int64 products and conversions per pixel (which AVX2
+    cannot vectorize: 10.2 against 6.0 ms for a 1920x1080 Gouraud resolve
+    loop at 1 thread)."""
+    return run_pixel(f, stepped_index(k))
+
+
+@jit
 def run_depth(g, k):
-    """Window depth at pixel k of a run (`run_geometry`)."""
+    """Window depth at pixel k of a run (`run_geometry`, or its float form
+    with a float64 k: the same values)."""
     e0 = g[0] + k * g[3]
     e1 = g[1] + k * g[4]
     e2 = g[2] + k * g[5]
     return screen_depth(e0, e1, e2, g[6], g[7], g[8], g[9])
+
+
+@jit
+def run_depth_stepped(f, k):
+    """`run_depth` on the float form of the run (`run_in_float`)."""
+    return run_depth(f, stepped_index(k))
+
+
+@jit
+def run_weights_stepped(f, k):
+    """`run_weights` on the float form of the run (`run_in_float`)."""
+    return run_weights(f, stepped_index(k))
 
 
 @jit
