@@ -285,18 +285,20 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
     triangles, vertices, lighting = s.kernel_bundles()
     two_sided = bool((triangles.back_material >= 0).any())
     geometry = screen_geometry(screen)
+    # Each kernel returns its covered pixels per row (a pass over the face ids less).
     if mode == "phong":
-        for_precision(k.resolve_shade_phong, s.precision)(ids, geometry, triangles, vertices, lighting, options,
-                                                          rgb, depth, face, s.variant)
-        lit = -1  # counted below, from the face ids
+        covered_rows = for_precision(k.resolve_shade_phong, s.precision)(ids, geometry, triangles, vertices, lighting,
+                                                                         options, rgb, depth, face, s.variant)
+        lit = -1  # the covered pixels, counted below
     elif mode == "gouraud":
         vertex_rgb, vertex_back, lit = _vertex_colours(s, "numba", two_sided)
         vertex_rgb, vertex_back, shares = _mapped_shares(s, "vertex", "numba", two_sided, vertex_rgb, vertex_back)
-        k.resolve_shade_gouraud(ids, geometry, triangles, (vertex_rgb, vertex_back), options, rgb, depth, face)
+        covered_rows = k.resolve_shade_gouraud(ids, geometry, triangles, (vertex_rgb, vertex_back), options, rgb, depth,
+                                               face)
     elif mode == "flat":
         face_rgb, face_back, lit = _face_colours(s, "numba", two_sided)
         face_rgb, face_back, shares = _mapped_shares(s, "face", "numba", two_sided, face_rgb, face_back)
-        k.resolve_shade_flat(ids, geometry, triangles, (face_rgb, face_back), options, rgb, depth, face)
+        covered_rows = k.resolve_shade_flat(ids, geometry, triangles, (face_rgb, face_back), options, rgb, depth, face)
     else:
         raise ValueError(f"unknown shading mode {mode!r}")
     if mode != "phong" and shares:
@@ -307,7 +309,7 @@ def shade_visible(ids: np.ndarray, screen, inputs: ShadingInputs, mode: str, dep
         frags = resolve(screen, ids, "numba")
         for map_rows, share in shares:
             add_textured_diffuse(frags, frags.front, triangles, share, mode == "flat", s, "numba", rgb, map_rows)
-    covered = int(np.count_nonzero(face >= 0))
+    covered = int(covered_rows.sum())
     return rgb, depth, face, {"points_lit": covered if lit < 0 else lit, "covered_pixels": covered}
 
 

@@ -31,8 +31,8 @@ from rasterizer.shading.lighting_kernels import (B_B, B_CB, B_CG, B_CR, B_G, B_K
                                                  B_PZ, B_R, BATCH_ROWS, CHUNK, N_SCRATCH, light_points)
 from rasterizer.shading.surface_maps import modulate_surface
 from rasterizer.shading.texture_sample import modulate_diffuse
-from rasterizer.visibility.edges import mix3, screen_depth
-from rasterizer.visibility.raster_kernels import (pixel_edges, run_depth, run_depth_stepped, run_end, run_geometry,
+from rasterizer.visibility.edges import mix3
+from rasterizer.visibility.raster_kernels import (next_covered, run_depth, run_depth_stepped, run_end, run_geometry,
                                                   run_in_float, run_pixel, run_pixel_stepped, run_weights,
                                                   run_weights_stepped)
 
@@ -204,31 +204,44 @@ def _background_pixel(row, col, background, rgb):
 
 
 @jit
-def _empty_pixels(row, start, end, background, depth_known, rgb, depth, face):
-    """Pixels start .. end-1 of a row, which nothing covers: background,
-    infinite depth (unless `depth_known`: the fill's depth there is inf
-    already) and no face. Bound by
-    memory, so a plain loop: through `run_outputs`' slices it measured no
-    faster and its compile added about 2 s to a first run (the reshape and
-    slicing implementations, in the Phong kernel too)."""
-    r, g, b = background[0], background[1], background[2]
-    for c in range(start, end):
-        rgb[row, c, 0], rgb[row, c, 1], rgb[row, c, 2] = r, g, b
-        face[row, c] = -1
-        if not depth_known:
-            depth[row, c] = np.inf
+def row_outputs(rgb, depth, face, row):
+    """A row of the outputs, taken once per row: colour as one flat (3 W,)
+    line, depth and face id as (W,). A run's pixels are then slices of these
+    indexed from 0 (`rgb_line[3 * col:3 * end]`, ...): by a loop counter
+    from 0 the stores need no wraparound of negative indices, so LLVM
+    vectorizes the loops over a run. Taken per run instead, through a call
+    that returns the three slices, they cost about 165 ns a run (the
+    teapot's 31k runs at 1920x1080: 5 ms)."""
+    return rgb[row].reshape(-1), depth[row], face[row]
 
 
 @jit
-def next_run(ids, row, col, background, depth_known, rgb, depth, face):
-    """From `col` on, write the empty pixels of the row (background, inf, -1)
-    and return (start, end) of the next run of one screen triangle, or
-    (width, width) at the end of the row."""
+def _empty_pixels(start, end, background, depth_known, rgb_line, depth_line, face_line):
+    """Pixels start .. end-1 of a row (`row_outputs`), which nothing covers:
+    background, infinite depth (unless `depth_known`: the fill's depth there
+    is inf already) and no face. Colour and face id in one loop over slices
+    from 0: 3.1 against 4.3 ms for a 1920x1080 frame of background at 1
+    thread, element by element (the bound of its 66 MB of stores is 3.3 ms)."""
+    r, g, b = background[0], background[1], background[2]
+    rgb_run, face_run = rgb_line[3 * start:3 * end], face_line[start:end]
+    for k in range(end - start):
+        rgb_run[3 * k], rgb_run[3 * k + 1], rgb_run[3 * k + 2] = r, g, b
+        face_run[k] = -1
+    if not depth_known:
+        depth_run = depth_line[start:end]
+        for k in range(end - start):
+            depth_run[k] = np.inf
+
+
+@jit
+def next_run(ids, row, col, background, depth_known, rgb_line, depth_line, face_line):
+    """From `col` on, write the empty pixels of the row (background, inf, -1;
+    its `row_outputs`) and return (start, end) of the next run of one screen
+    triangle, or (width, width) at the end of the row."""
     width = ids.shape[1]
     start = col
-    while col < width and ids[row, col] < 0:
-        col += 1
-    _empty_pixels(row, start, col, background, depth_known, rgb, depth, face)
+    col = next_covered(ids, row, col)
+    _empty_pixels(start, col, background, depth_known, rgb_line, depth_line, face_line)
     if col == width:
         return col, col
     return col, run_end(ids, row, col)
@@ -247,17 +260,20 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
     `lighting_kernels.light_points` (vectorized passes) when the batch is
     full and at the end of the row. `options.depth_known`: `depth` already
     holds the fill's depths (the z-buffer's, the same values the resolve
-    computes)."""
+    computes). Returns the covered pixels per row."""
     g = geometry
     background, depth_known = options.background, options.depth_known
     height, width = ids.shape
+    covered = np.zeros(height, dtype=np.int64)
     for row in numba.prange(height):
         batch, group, scratch, cols, rows_m, picked = batch_buffers()
         weights = np.empty((3, CHUNK), dtype=np.float64)  # the resolve's barycentrics of the batch's pixels
         out = rgb[row]
+        rgb_line, depth_line, face_line = row_outputs(rgb, depth, face, row)
         count = 0
-        col, end = next_run(ids, row, 0, background, depth_known, rgb, depth, face)
+        col, end = next_run(ids, row, 0, background, depth_known, rgb_line, depth_line, face_line)
         while col < width:
+            covered[row] += end - col
             t = ids[row, col]
             run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
             s = g.source[t]
@@ -270,7 +286,7 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
                 # The run's pixels go into the batch as many at a time as it has room for.
                 take = min(end - c, CHUNK - count)
                 resolve_run_into_batch(run, c - col, take, a, sign, f, depth_known, batch, count, weights,
-                                       depth[row, c:c + take], face[row, c:c + take], cols, rows_m, c, m)
+                                       depth_line[c:c + take], face_line[c:c + take], cols, rows_m, c, m)
                 if variant & (vr.VERTEX_COLOR | vr.TEXTURE | vr.SURFACE_MAPS):
                     # The samplers, pixel by pixel, after the point and normal (a normal map turns the latter).
                     for q in range(count, count + take):
@@ -289,9 +305,10 @@ def resolve_shade_phong(ids, geometry, triangles, vertices, lighting, options, r
                 if count == CHUNK:
                     light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
                     count = 0
-            col, end = next_run(ids, row, end, background, depth_known, rgb, depth, face)
+            col, end = next_run(ids, row, end, background, depth_known, rgb_line, depth_line, face_line)
         if count > 0:
             light_batch(count, batch, group, scratch, cols, rows_m, picked, lighting, variant, out)
+    return covered
 
 
 @jit
@@ -352,14 +369,15 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, lighting, va
 
 
 @jit
-def run_outputs(rgb, depth, face, row, col, end):
-    """Pixels col .. end-1 of a row as slices indexed from 0: colour as one
-    flat (3 n,) run, depth and face id as (n,). Indexed from 0 by a loop
-    counter, the stores need no wraparound of negative indices, so LLVM
-    vectorizes the loop over a run (its divisions four pixels at a time)
-    with the same IEEE operations: 4.4 against 10.0 ms for 1080 runs of
-    1920 pixels of the Gouraud resolve, at 1 thread, the same bits."""
-    return rgb[row].reshape(-1)[3 * col:3 * end], depth[row, col:end], face[row, col:end]
+def run_depths(run, exact, stepped, depth_run):
+    """The window depth of every pixel of a run, into `depth_run` (its
+    slice): through the float form where `exact` (`run_in_float`)."""
+    if exact:
+        for k in range(depth_run.shape[0]):
+            depth_run[k] = run_depth_stepped(stepped, k)
+    else:
+        for k in range(depth_run.shape[0]):
+            depth_run[k] = run_depth(run, k)
 
 
 @jit
@@ -375,13 +393,16 @@ def gouraud_out(rgb_run, face_run, k, w0, w1, w2, r0, g0, b0, r1, g1, b1, r2, g2
 def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth, face):
     """Resolve and interpolate vertex colours (`colours`: front and back, per
     vertex) in one pass (Gouraud shading), in runs of one triangle along
-    each row as `resolve_shade_phong`."""
+    each row as `resolve_shade_phong`. Returns the covered pixels per row."""
     g = geometry
     background, depth_known = options.background, options.depth_known
     height, width = ids.shape
+    covered = np.zeros(height, dtype=np.int64)
     for row in numba.prange(height):
-        col, end = next_run(ids, row, 0, background, depth_known, rgb, depth, face)
+        rgb_line, depth_line, face_line = row_outputs(rgb, depth, face, row)
+        col, end = next_run(ids, row, 0, background, depth_known, rgb_line, depth_line, face_line)
         while col < width:
+            covered[row] += end - col
             t = ids[row, col]
             run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
             s = g.source[t]
@@ -393,7 +414,7 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
             r1, g1, b1 = lit[i1, 0], lit[i1, 1], lit[i1, 2]
             r2, g2, b2 = lit[i2, 0], lit[i2, 1], lit[i2, 2]
             f = triangles.face[s]
-            rgb_run, depth_run, face_run = run_outputs(rgb, depth, face, row, col, end)
+            rgb_run, depth_run, face_run = rgb_line[3 * col:3 * end], depth_line[col:end], face_line[col:end]
             n = end - col
             exact, stepped = run_in_float(run, n)
             if exact:
@@ -406,37 +427,41 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
                     gouraud_out(rgb_run, face_run, k, w0, w1, w2, r0, g0, b0, r1, g1, b1, r2, g2, b2, f)
             # The depth only where the fill did not keep it (a division per pixel).
             if not depth_known:
-                if exact:
-                    for k in range(n):
-                        depth_run[k] = run_depth_stepped(stepped, k)
-                else:
-                    for k in range(n):
-                        depth_run[k] = run_depth(run, k)
-            col, end = next_run(ids, row, end, background, depth_known, rgb, depth, face)
+                run_depths(run, exact, stepped, depth_run)
+            col, end = next_run(ids, row, end, background, depth_known, rgb_line, depth_line, face_line)
+    return covered
 
 
 @jit(parallel=True)
 def resolve_shade_flat(ids, geometry, triangles, colours, options, rgb, depth, face):
     """Resolve and look up face colours (`colours`: front and back, per
-    polygon) in one pass (flat shading)."""
+    polygon) in one pass (flat shading), in runs of one triangle along each
+    row as `resolve_shade_gouraud`. Returns the covered pixels per row."""
     g = geometry
     background, depth_known = options.background, options.depth_known
     height, width = ids.shape
+    covered = np.zeros(height, dtype=np.int64)
     for row in numba.prange(height):
-        for col in range(width):
+        rgb_line, depth_line, face_line = row_outputs(rgb, depth, face, row)
+        col, end = next_run(ids, row, 0, background, depth_known, rgb_line, depth_line, face_line)
+        while col < width:
+            covered[row] += end - col
             t = ids[row, col]
-            if t < 0:
-                _empty_pixels(row, col, col + 1, background, depth_known, rgb, depth, face)
-                continue
-            if not depth_known:
-                e0, e1, e2 = pixel_edges(g.x, g.y, t, col, row)
-                depth[row, col] = screen_depth(e0, e1, e2, g.z[t, 0], g.z[t, 1], g.z[t, 2], g.area[t])
             s = g.source[t]
             sign, _ = facing(g.front[t], 0, triangles.back_material[s])
             f = triangles.face[s]
-            for c in range(3):
-                rgb[row, col, c] = colours[1][f, c] if sign < 0 else colours[0][f, c]
-            face[row, col] = f
+            lit = colours[1] if sign < 0 else colours[0]
+            r, gr, b = lit[f, 0], lit[f, 1], lit[f, 2]
+            rgb_run, depth_run, face_run = rgb_line[3 * col:3 * end], depth_line[col:end], face_line[col:end]
+            for k in range(end - col):
+                rgb_run[3 * k], rgb_run[3 * k + 1], rgb_run[3 * k + 2] = r, gr, b
+                face_run[k] = f
+            if not depth_known:
+                run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
+                exact, stepped = run_in_float(run, end - col)
+                run_depths(run, exact, stepped, depth_run)
+            col, end = next_run(ids, row, end, background, depth_known, rgb_line, depth_line, face_line)
+    return covered
 
 
 @jit(parallel=True)
