@@ -152,7 +152,11 @@ def test_render_makes_no_python_call_per_triangle(scenes, overrides):
     for n, scene in scenes.items():
         render(scene, **overrides)
         counts[n] = _python_calls(lambda: render(scene, **overrides))
-    assert counts[1_000_000] == counts[1_000]
+    # The same calls but a few: the frame buffer pool (`frame_buffers.empty`)
+    # takes its bookkeeping calls only for arrays above its MIN_BYTES, and the
+    # 1M-triangle frame has more of those (its screen triangles and vertices).
+    # Python work per triangle or vertex would add a million calls.
+    assert 0 <= counts[1_000_000] - counts[1_000] < 100
 
 
 def test_scene_hash_is_computed_once_per_scene(scenes, monkeypatch):

@@ -1,7 +1,8 @@
 """Edge functions stepped in float64 along a run (`raster_kernels.run_in_float`)
 give the int64 path's values bit for bit, and runs whose edge functions are
-too large for that take the int64 path: the z-buffer fill against the NumPy
-backend, the fused resolve-and-shade against the two-pass path, on
+too large for that take the int64 path: the fused resolve-and-shade against
+the two-pass path (and the z-buffer fill, int64 throughout, against the
+NumPy backend), on
 triangles whose edge functions reach 2**55 (which the guard band allows on
 images wider than 4096 pixels; `setup_snapped` takes such coordinates on a
 small raster)."""

@@ -144,9 +144,12 @@ def transform_vertices(clip_from_world: np.ndarray, positions: np.ndarray, width
     from rasterizer.conventions import GUARD_BAND
     from rasterizer.frontend import setup_kernels as k
 
+    from rasterizer import frame_buffers
+
     n = len(positions)
-    v = ScreenVertices(np.empty((n, 4)), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
-                       np.empty(n), np.empty(n), width, height)
+    # Every element is written (the kernel's contract); pooled, as the frame's other large arrays.
+    v = ScreenVertices(frame_buffers.empty((n, 4)), frame_buffers.empty(n, np.int64), frame_buffers.empty(n, np.int64),
+                       frame_buffers.empty(n, np.int64), frame_buffers.empty(n), frame_buffers.empty(n), width, height)
     k.project_vertices(np.ascontiguousarray(clip_from_world, dtype=np.float64),
                          np.ascontiguousarray(positions, dtype=np.float64), GUARD_BAND, width, height,
                          v.clip, v.outcode, v.x, v.y, v.z, v.inv_w)
@@ -157,15 +160,19 @@ def setup_vertices(vertices: ScreenVertices, triangles: np.ndarray, cull_back: n
     """Clip, orient and bound (T, 3) triangles over `transform_vertices`'
     output (Numba): the same ScreenTriangles, bit for bit, as the NumPy
     backend's `setup_triangles(clip_triangles(...))`."""
+    from rasterizer import frame_buffers
     from rasterizer.conventions import GUARD_BAND
     from rasterizer.frontend import setup_kernels as k
 
     v = vertices
     triangles = np.ascontiguousarray(triangles, dtype=np.int64)
     cull = np.zeros(len(triangles), np.bool_) if cull_back is None else np.ascontiguousarray(cull_back, dtype=np.bool_)
-    x, y, z, inv_w, area, bias, bbox, bary, source, front = k.assemble_triangles(
-        triangles, v.clip, v.outcode, v.x, v.y, v.z, v.inv_w, cull, GUARD_BAND, v.width, v.height
-    )
+    status, offset, straddler_of, clipped = k.count_screen_triangles(triangles, v.outcode, v.clip, v.x, v.y, cull,
+                                                                     GUARD_BAND, v.width, v.height)
+    out = tuple(frame_buffers.empty(shape, dtype) for shape, dtype in k.screen_array_shapes(int(offset[-1])))
+    k.write_screen_triangles(triangles, v.x, v.y, v.z, v.inv_w, cull, v.width, v.height, status, offset, straddler_of,
+                             clipped, out)
+    x, y, z, inv_w, area, bias, bbox, bary, source, front = out
     return ScreenTriangles(x=x, y=y, z=z, inv_w=inv_w, area=area, bias=bias, bbox=bbox, bary=bary, source=source,
                            front=front, width=v.width, height=v.height)
 

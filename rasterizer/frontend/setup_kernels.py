@@ -9,12 +9,14 @@ corner kept in between:
    outcode against the clip planes, and for vertices inside every plane the
    divide, viewport map and snap. A vertex is shared by about six
    triangles, so this is where the floating-point work happens, once.
-2. `assemble_triangles`, per triangle: triangles whose three corners are inside
-   gather their snapped corners and are oriented and bounded; the rare
+2. `count_screen_triangles`, per triangle: which triangles have all three
+   corners inside (kept unless culled or covering no pixel centre); the rare
    straddling ones are clipped (`geometry.clipping.clip_polygon`) and fanned,
    serially, into a side buffer. A prefix sum over per-triangle output counts
    places every output triangle where the NumPy backend puts it (submission
-   order, clipped pieces in fan order), then a parallel pass writes them.
+   order, clipped pieces in fan order); the caller allocates the rows, then
+   `write_screen_triangles`, a parallel pass, gathers the kept triangles'
+   snapped corners, orients and bounds them, and copies the clipped pieces.
 
 The leaf math (plane distances, polygon clipping, viewport, snapping, fill
 rule, pixel ranges) is the NumPy backend's own, so both give the same bits
@@ -30,7 +32,7 @@ from rasterizer.geometry.clipping import MAX_POLYGON, N_PLANES, NON_FINITE, clip
 from rasterizer.jit import jit
 from rasterizer.frontend.screen_math import pixel_range, snap, top_left_bias, viewport
 
-#: `assemble_triangles` status of a source triangle.
+#: `count_screen_triangles` status of a source triangle.
 DROPPED, KEPT, STRADDLING = 0, 1, 2
 
 
@@ -162,17 +164,21 @@ def _clip_straddlers(ids, triangles, clip, cull, guard, width, height):
 
 
 @jit(parallel=True)
-def assemble_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard, width, height):
-    """Screen triangles (the fields of `frontend.setup.ScreenTriangles`, in
-    that order) of packed triangles over `project_vertices`' output."""
+def count_screen_triangles(triangles, outcode, clip, sx, sy, cull, guard, width, height):
+    """The first half of the per-triangle setup: each packed triangle's
+    status (`_classify`), the straddlers clipped (`_clip_straddlers`), and
+    the output rows as a prefix sum of per-triangle counts, in submission
+    order: (status, offset (T + 1,), straddler_of (T,), clipped). The
+    caller allocates offset[T] rows (`screen_array_shapes`) for
+    `write_screen_triangles`: from the frame buffer pool, which a 1M-triangle
+    frame's 241 MB of screen triangles would otherwise take fresh, page by
+    page, and give back to the system after it."""
     n = triangles.shape[0]
     status = np.empty(n, np.int8)
     _classify(triangles, outcode, sx, sy, cull, width, height, status)
     straddlers = np.flatnonzero(status == STRADDLING)
-    cx, cy, cz, cw, carea, cbias, cbbox, cbary, csrc, cfront, cfirst, ccount = _clip_straddlers(
-        straddlers, triangles, clip, cull, guard, width, height
-    )
-    # Output rows: a prefix sum of per-triangle counts, in submission order.
+    clipped = _clip_straddlers(straddlers, triangles, clip, cull, guard, width, height)
+    ccount = clipped[11]
     offset = np.empty(n + 1, np.int64)
     offset[0] = 0
     s = 0
@@ -182,13 +188,24 @@ def assemble_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard,
             s += 1
         else:
             offset[t + 1] = offset[t] + (status[t] == KEPT)
-    x, y, z, iw, area, bias, bbox, bary, src, front = _screen_arrays(offset[n])
     # Which straddler each straddling triangle is (for the parallel copy).
     straddler_of = np.full(n, -1, np.int64)
     for i in range(len(straddlers)):
         straddler_of[straddlers[i]] = i
+    return status, offset, straddler_of, clipped
+
+
+@jit(parallel=True)
+def write_screen_triangles(triangles, sx, sy, sz, inv_w, cull, width, height, status, offset, straddler_of, clipped,
+                           out):
+    """The second half: screen triangles (the fields of
+    `frontend.setup.ScreenTriangles`, in that order, `out`: uninitialized,
+    every row is written) of packed triangles over `project_vertices`'
+    output, as `count_screen_triangles` planned them."""
+    cx, cy, cz, cw, carea, cbias, cbbox, cbary, csrc, cfront, cfirst, ccount = clipped
+    x, y, z, iw, area, bias, bbox, bary, src, front = out
     eye = np.eye(3)
-    for t in numba.prange(n):
+    for t in numba.prange(triangles.shape[0]):
         o = offset[t]
         if status[t] == KEPT:
             a, b, c = triangles[t, 0], triangles[t, 1], triangles[t, 2]
@@ -206,4 +223,10 @@ def assemble_triangles(triangles, clip, outcode, sx, sy, sz, inv_w, cull, guard,
                 for c in range(4):
                     bbox[o + p, c] = cbbox[q, c]
                 area[o + p], src[o + p], front[o + p] = carea[q], csrc[q], cfront[q]
-    return x, y, z, iw, area, bias, bbox, bary, src, front
+
+
+def screen_array_shapes(n):
+    """(shape, dtype) of each array of n screen triangles, in `ScreenTriangles`
+    field order (as `_screen_arrays` makes them)."""
+    return (((n, 3), np.int64), ((n, 3), np.int64), ((n, 3), np.float64), ((n, 3), np.float64), ((n,), np.int64),
+            ((n, 3), np.int64), ((n, 4), np.int64), ((n, 3, 3), np.float64), ((n,), np.int64), ((n,), np.bool_))

@@ -18,8 +18,11 @@ from rasterizer.visibility.edges import edge_function, mix3, perspective_weights
 
 ROWS_PER_BAND = 16
 #: Edge functions whose values along a run stay below this in magnitude step
-#: exactly in float64 (`steps_in_float`). Within the guard band they exceed
-#: it only on images wider than 4096 pixels.
+#: exactly in float64 (`steps_in_float`): the resolves' runs. Within the
+#: guard band they exceed it only on images wider than 4096 pixels. (The
+#: z-buffer fill keeps int64: stepped in float64 it gained 2 ms on a
+#: full-screen quad at 1920x1080 but lost 8-10 ms on a 1M-triangle sphere,
+#: whose spans are a pixel or two, at 1 thread.)
 FLOAT_EXACT_EDGE = 2**52
 
 
@@ -137,27 +140,13 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                 # negative indices): LLVM vectorizes the depth test.
                 depth_span, tri_span = depth[row, lo:hi + 1], tri[row, lo:hi + 1]
                 k0 = lo - c0
-                n = hi + 1 - lo
-                # The depth reads E_1 and E_2 only; stepped in float64 where exact (`steps_in_float`).
-                f1, f2 = e1 + k0 * step1, e2 + k0 * step2
-                if steps_in_float(f1, step1, n) and steps_in_float(f2, step2, n):
-                    g1, g2, h1, h2 = np.float64(f1), np.float64(f2), np.float64(step1), np.float64(step2)
-                    for j in range(n):
-                        k = stepped_index(j)
-                        d = screen_depth(0.0, g1 + k * h1, g2 + k * h2, z0, z1, z2, a)
-                        # Written out, not a helper: a conditional store in a call kept
-                        # LLVM from vectorizing the loop (25 against 4.5 ms at 1080p).
-                        if d < depth_span[j]:
-                            depth_span[j] = d
-                            tri_span[j] = t
-                else:
-                    for j in range(n):
-                        k = k0 + j
-                        d = screen_depth(0, e1 + k * step1, e2 + k * step2, z0, z1, z2, a)
-                        if d < depth_span[j]:
-                            depth_span[j] = d
-                            tri_span[j] = t
-                count += max(n, 0)
+                for j in range(hi + 1 - lo):
+                    k = k0 + j
+                    d = screen_depth(e0 + k * step0, e1 + k * step1, e2 + k * step2, z0, z1, z2, a)
+                    if d < depth_span[j]:
+                        depth_span[j] = d
+                        tri_span[j] = t
+                count += max(hi + 1 - lo, 0)
         tests[band] = count
     return tests
 
