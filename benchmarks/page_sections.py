@@ -5,7 +5,9 @@ benchmarks own ("## Shadows" and "## Area-light shadows" by
 `benchmarks.shadows`, "## First run" by `benchmarks.first_run`, "## Per-pixel
 shading, term by term" by `benchmarks.shade_breakdown --write`, "## Compile
 time per kernel set" by `benchmarks.compile_steps --write`) are carried
-over as they were, and each of those benchmarks replaces only its own section."""
+over as they were, and each of those benchmarks replaces only its own
+section. "## The test suite, cold" is written by hand (from a clean-clone
+`.ci/run`) and carried over the same way."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from pathlib import Path
 
 #: Headings of the sections other benchmarks write, in page order.
 OWNED = ("## First run", "## Compile time per kernel set", "## Shadows", "## Area-light shadows",
-         "## Per-pixel shading, term by term")
+         "## Per-pixel shading, term by term", "## The test suite, cold")
 
 
 def section_of(page: str, heading: str) -> str | None:

@@ -702,7 +702,10 @@ def write_report(path: Path, runs, teapot, memory, scaling, quick, command, elap
         "square root and one division for vectors of moderate size, whole specular exponents are raised by "
         "repeated squaring); the lighting runs in batches of 128 pixels (or vertices) per material, in "
         "passes LLVM vectorizes (`shading/lighting_kernels.py`, the same bits as lighting one pixel at a time); the "
-        "view-space positions and normals are one parallel pass." + _resolve_vs_lighting(runs) + "\n")
+        "view-space positions and normals are one parallel pass; the resolves step a run's edge functions in "
+        "float64 where that is exact, so their loops vectorize on AVX2 (which has no int64 multiply or "
+        "conversion vectors), and scan ids eight at a time; setup writes into pooled frame buffers instead of "
+        "fresh pages." + _resolve_vs_lighting(runs) + "\n")
     _precision_section(L, runs)
     text = "\n".join(L) + "\n"
     # Sections other benchmarks write (benchmarks.first_run, benchmarks.shadows) are kept as they were.
@@ -733,7 +736,7 @@ def _resolve_vs_lighting(runs) -> str:
     size = next(c["name"].split()[1] for c in quads if c["pixels"] == biggest)
     return (f" What remains: on one full-screen quad at {size} and 1 thread, the shade stage takes "
             f"{shade['gouraud']:.1f} ms with Gouraud shading (the per-pixel resolve of edge functions, depth and "
-            f"perspective-correct barycentrics, scalar float64, then colours interpolated) and {shade['phong']:.1f} "
+            f"perspective-correct barycentrics in float64, then colours interpolated) and {shade['phong']:.1f} "
             f"ms with Phong shading (the same resolve plus per-pixel lighting): lighting is still "
             f"{100 * (1 - shade['gouraud'] / shade['phong']):.0f}% of it.")
 
