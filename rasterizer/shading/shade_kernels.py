@@ -33,8 +33,7 @@ from rasterizer.shading.surface_maps import modulate_surface
 from rasterizer.shading.texture_sample import modulate_diffuse
 from rasterizer.visibility.edges import mix3
 from rasterizer.visibility.raster_kernels import (next_covered, run_depth, run_depth_stepped, run_end, run_geometry,
-                                                  run_in_float, run_pixel, run_pixel_stepped, run_weights,
-                                                  run_weights_stepped)
+                                                  run_in_float, run_weights, run_weights_stepped)
 
 #: The float type lighting runs in, and its float32 twins' value.
 SHADING_FLOAT = np.float64
@@ -105,23 +104,20 @@ def resolve_run_into_batch(run, k0, take, a, sign, f, depth_known, batch, count,
     (`surface_point`'s arithmetic), destination column and material row.
     Every loop runs over slices indexed from 0, so no index can wrap around
     and LLVM vectorizes them: the same operations on each pixel as resolving
-    it alone (`run_pixel`, `surface_point`), four pixels at a time."""
+    it alone (`run_pixel`: its weights, then its depth; `surface_point`),
+    four pixels at a time."""
     w0s, w1s, w2s = weights[0, count:count + take], weights[1, count:count + take], weights[2, count:count + take]
     exact, stepped = run_in_float(run, k0 + take)
     if exact:
         for j in range(take):
-            d, b0, b1, b2 = run_pixel_stepped(stepped, k0 + j)
-            if not depth_known:
-                depth_run[j] = d
-            face_run[j] = f
-            w0s[j], w1s[j], w2s[j] = b0, b1, b2
+            w0s[j], w1s[j], w2s[j] = run_weights_stepped(stepped, k0 + j)
     else:
         for j in range(take):
-            d, b0, b1, b2 = run_pixel(run, k0 + j)
-            if not depth_known:
-                depth_run[j] = d
-            face_run[j] = f
-            w0s[j], w1s[j], w2s[j] = b0, b1, b2
+            w0s[j], w1s[j], w2s[j] = run_weights(run, k0 + j)
+    if not depth_known:
+        run_depths(run, exact, stepped, depth_run, k0)
+    for j in range(take):
+        face_run[j] = f
     px, py, pz = batch[B_PX, count:count + take], batch[B_PY, count:count + take], batch[B_PZ, count:count + take]
     nx, ny, nz = batch[B_NX, count:count + take], batch[B_NY, count:count + take], batch[B_NZ, count:count + take]
     for j in range(take):
@@ -369,15 +365,15 @@ def light_batch(count, batch, group, scratch, dest, rows_m, picked, lighting, va
 
 
 @jit
-def run_depths(run, exact, stepped, depth_run):
-    """The window depth of every pixel of a run, into `depth_run` (its
-    slice): through the float form where `exact` (`run_in_float`)."""
+def run_depths(run, exact, stepped, depth_run, k0):
+    """The window depth of pixels k0, k0 + 1, ... of a run, into `depth_run`
+    (their slice): through the float form where `exact` (`run_in_float`)."""
     if exact:
         for k in range(depth_run.shape[0]):
-            depth_run[k] = run_depth_stepped(stepped, k)
+            depth_run[k] = run_depth_stepped(stepped, k0 + k)
     else:
         for k in range(depth_run.shape[0]):
-            depth_run[k] = run_depth(run, k)
+            depth_run[k] = run_depth(run, k0 + k)
 
 
 @jit
@@ -427,7 +423,7 @@ def resolve_shade_gouraud(ids, geometry, triangles, colours, options, rgb, depth
                     gouraud_out(rgb_run, face_run, k, w0, w1, w2, r0, g0, b0, r1, g1, b1, r2, g2, b2, f)
             # The depth only where the fill did not keep it (a division per pixel).
             if not depth_known:
-                run_depths(run, exact, stepped, depth_run)
+                run_depths(run, exact, stepped, depth_run, 0)
             col, end = next_run(ids, row, end, background, depth_known, rgb_line, depth_line, face_line)
     return covered
 
@@ -459,7 +455,7 @@ def resolve_shade_flat(ids, geometry, triangles, colours, options, rgb, depth, f
             if not depth_known:
                 run = run_geometry(g.x, g.y, g.z, g.area, g.inv_w, g.corner_bary, t, col, row)
                 exact, stepped = run_in_float(run, end - col)
-                run_depths(run, exact, stepped, depth_run)
+                run_depths(run, exact, stepped, depth_run, 0)
             col, end = next_run(ids, row, end, background, depth_known, rgb_line, depth_line, face_line)
     return covered
 

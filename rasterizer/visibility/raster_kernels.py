@@ -229,7 +229,7 @@ def run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row):
 def run_in_float(g, n):
     """Do the edge functions of a run's (`run_geometry`) n pixels all step
     exactly in float64 (`steps_in_float`)? (exact, the same tuple with its
-    edges and steps as float64): the form `run_pixel_stepped` and its kin
+    edges and steps as float64): the form `run_weights_stepped` and its kin
     take, to be used only where `exact`."""
     exact = (steps_in_float(g[0], g[3], n) and steps_in_float(g[1], g[4], n)
              and steps_in_float(g[2], g[5], n))
@@ -243,15 +243,6 @@ def run_pixel(g, k):
     (`run_geometry`): bit for bit `resolve_pixel` at that pixel."""
     b0, b1, b2 = run_weights(g, k)
     return run_depth(g, k), b0, b1, b2
-
-
-@jit
-def run_pixel_stepped(f, k):
-    """`run_pixel` on the float form of the run (`run_in_float`): the same
-    bits, without int64 products and conversions per pixel (which AVX2
-    cannot vectorize: 10.2 against 6.0 ms for a 1920x1080 Gouraud resolve
-    loop at 1 thread)."""
-    return run_pixel(f, stepped_index(k))
 
 
 @jit
