@@ -21,6 +21,7 @@ Standard library only: the command line imports this before anything heavy.
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 
@@ -51,8 +52,42 @@ class Interrupted(BaseException):
         return 128 + self.signum
 
 
+#: Python functions that native code calls back: llvmlite's object-cache
+#: hooks, which LLVM calls while Numba compiles (package, function name). An
+#: exception raised inside them cannot cross the C frames: Python prints
+#: "Exception ignored on calling ctypes callback function" and a traceback,
+#: drops it, and the compile goes on as if the signal had never come.
+_NATIVE_CALLBACKS = (("llvmlite", "_raw_object_cache_notify"), ("llvmlite", "_raw_object_cache_getbuffer"))
+#: Seconds before a signal that arrived inside such a callback is sent again.
+RESEND_AFTER = 0.02
+
+
 def _raise(signum, frame):
+    if _inside_native_callback(frame):
+        _resend_later(signum)
+        return
     raise Interrupted(signum)
+
+
+def _inside_native_callback(frame) -> bool:
+    """Whether `frame` runs inside one of `_NATIVE_CALLBACKS`: it, or a frame
+    that called it, is one of them."""
+    while frame is not None:
+        code = frame.f_code
+        path = code.co_filename.replace("\\", "/")
+        if any(code.co_name == name and f"/{package}/" in path for package, name in _NATIVE_CALLBACKS):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _resend_later(signum: int) -> None:
+    """Send `signum` to this process again shortly, from a timer thread: by
+    then the callback has returned (they are short), and the handler raises
+    `Interrupted` where it can propagate."""
+    timer = threading.Timer(RESEND_AFTER, os.kill, (os.getpid(), signum))
+    timer.daemon = True
+    timer.start()
 
 
 def _in_main_thread() -> bool:

@@ -383,3 +383,66 @@ def test_sigterm_stops_a_sweep_and_its_workers_without_a_half_written_file(tmp_p
     assert _files(tmp_path) == written
     assert all(name == "slow.toml" or (name.startswith("sw_") and name.endswith(".png")) for name in written)
     assert len(written) - 1 < 6
+
+
+_FAKE_CALLBACK = '''
+import os, signal, sys, time
+from rasterizer import interrupts
+
+def _raw_object_cache_notify():
+    """Stands in for llvmlite's hook (same name, same package path): a signal
+    taken here must not raise, since native code called it."""
+    os.kill(os.getpid(), signal.SIGTERM)
+    deadline = time.monotonic() + 0.2
+    while time.monotonic() < deadline:  # the handler runs here, inside the "callback"
+        pass
+    print("callback returned", flush=True)
+'''
+
+
+def test_a_signal_inside_a_native_callback_is_sent_again_after_it_not_raised_in_it(monkeypatch):
+    """Raised inside llvmlite's object-cache hook, Interrupted would be
+    printed as "Exception ignored on calling ctypes callback function" and
+    lost, and the compile would go on; the handler sends it again instead."""
+    from rasterizer import interrupts
+
+    resent = []
+    monkeypatch.setattr(interrupts, "_resend_later", resent.append)
+    frames = []
+    ns: dict = {"frames": frames}
+    exec(compile("import sys\ndef _raw_object_cache_notify():\n    frames.append(sys._getframe())\n",
+                 "/site-packages/llvmlite/binding/executionengine.py", "exec"), ns)
+    ns["_raw_object_cache_notify"]()
+    assert interrupts._raise(signal.SIGTERM, frames[0]) is None
+    assert resent == [signal.SIGTERM]
+    with pytest.raises(interrupts.Interrupted):  # anywhere else it raises at once
+        interrupts._raise(signal.SIGTERM, sys._getframe())
+    assert resent == [signal.SIGTERM]
+
+
+def test_a_signal_taken_inside_a_native_callback_interrupts_right_after_it(tmp_path):
+    """With real signals: the stand-in hook runs to its end, then the resent
+    SIGTERM raises Interrupted in the code that called it, within a moment."""
+    script = tmp_path / "child.py"
+    script.write_text(
+        "import time\n"
+        "from rasterizer import interrupts\n"
+        "interrupts.install()\n"
+        "ns = {}\n"
+        f"exec(compile({_FAKE_CALLBACK!r}, '/site-packages/llvmlite/binding/executionengine.py', 'exec'), ns)\n"
+        "hook = ns['_raw_object_cache_notify']  # compiled as if it were llvmlite's own code\n"
+        "try:\n"
+        "    hook()\n"
+        "    returned = time.monotonic()\n"
+        "    time.sleep(5)\n"
+        "    print('not interrupted', flush=True)\n"
+        "except interrupts.Interrupted as exc:\n"
+        "    print(f'interrupted by {exc.name} after {time.monotonic() - returned:.3f} s', flush=True)\n")
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60,
+                         cwd=Path(__file__).resolve().parents[1])
+    lines = run.stdout.splitlines()
+    assert run.returncode == 0, run.stderr
+    assert "Exception ignored" not in run.stderr and "Traceback" not in run.stderr
+    assert lines[0] == "callback returned"
+    assert lines[1].startswith("interrupted by SIGTERM after ")
+    assert float(lines[1].split()[-2]) < 1.0
