@@ -27,6 +27,7 @@ get the same array.
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 from collections import OrderedDict
@@ -52,7 +53,9 @@ def empty(shape, dtype=np.float64) -> np.ndarray:
     possibly one a dropped result used before."""
     shape = (int(shape),) if np.isscalar(shape) else tuple(int(s) for s in shape)
     dtype = np.dtype(dtype)
-    if int(np.prod(shape, dtype=np.int64)) * dtype.itemsize < MIN_BYTES:
+    # math.prod of Python ints: np.prod would build an array per call (a
+    # render asks for about twenty buffers).
+    if math.prod(shape) * dtype.itemsize < MIN_BYTES:
         return np.empty(shape, dtype)
     key = (shape, dtype.str)
     with _lock:
