@@ -395,7 +395,7 @@ def _raw_object_cache_notify():
     os.kill(os.getpid(), signal.SIGTERM)
     deadline = time.monotonic() + 0.2
     while time.monotonic() < deadline:  # the handler runs here, inside the "callback"
-        pass
+        time.sleep(0.001)
     print("callback returned", flush=True)
 '''
 
