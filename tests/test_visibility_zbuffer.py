@@ -136,3 +136,69 @@ def test_perspective_barycentrics_sum_to_one_and_stay_in_range(backend):
     b = frags.bary[frags.covered]
     np.testing.assert_allclose(b.sum(axis=1), 1.0, atol=1e-12)
     assert (b >= -1e-12).all() and (b <= 1 + 1e-12).all()
+
+
+# -- Triangles wholly behind a band's farthest depth (one level of hierarchical z) ----------------
+
+#: Wide enough that a band's box (16 rows) reaches `raster_kernels.HIDDEN_TEST_PIXELS`; two whole bands.
+WIDE_W, WIDE_H = 320, 32
+
+
+def _cover(z, inset=0):
+    """Two triangles over the whole wide raster (a quad), corner depths z (4,)."""
+    s = 256
+    x0, y0, x1, y1 = -s + inset * s, -s + inset * s, (WIDE_W + 1) * s, (WIDE_H + 1) * s
+    quad = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    return [(quad[0], quad[1], quad[2]), (quad[0], quad[2], quad[3])], [(z[0], z[1], z[2]), (z[0], z[2], z[3])]
+
+
+def _wide_fill(layers, backend):
+    tris, depths = [], []
+    for z in layers:
+        t, d = _cover(z)
+        tris += t
+        depths += d
+    arr = np.asarray(tris, dtype=np.int64)
+    screen = setup_snapped(arr[:, :, 0], arr[:, :, 1], np.asarray(depths, float), None, None, None, WIDE_W, WIDE_H)
+    return zbuffer(screen, backend), zbuffer_visible_stats(screen)
+
+
+def zbuffer_visible_stats(screen):
+    from rasterizer.visibility.zbuffer import zbuffer_visible
+
+    return zbuffer_visible(screen, "numba")[2]
+
+
+def test_layers_behind_the_first_are_counted_but_not_tested():
+    """Near to far: every later layer is wholly behind the first; its tests
+    are spared and still counted, and the image is the NumPy backend's."""
+    layers = [(0.2, 0.25, 0.3, 0.2), (0.5, 0.5, 0.5, 0.5), (0.31, 0.9, 0.8, 0.7)]
+    (a, stats), (b, _) = _wide_fill(layers, "numba"), _wide_fill(layers, "numpy")
+    np.testing.assert_array_equal(a.triangle, b.triangle)
+    np.testing.assert_array_equal(a.depth, b.depth)
+    assert stats["depth_tests"] == b.stats["depth_tests"] == 3 * WIDE_W * WIDE_H
+    assert stats["depth_tests_spared"] == 2 * WIDE_W * WIDE_H
+    assert set(np.unique(a.triangle)) == {0, 1}
+
+
+def test_far_to_near_and_touching_layers_are_tested():
+    """Far to near every layer passes; behind a front layer of constant depth
+    (stored exactly), a layer whose nearest corner touches it, or lies
+    within the depth rounding above it, is tested, not skipped: the same
+    pixels as the NumPy backend."""
+    far_to_near = [(0.9, 0.9, 0.9, 0.9), (0.6, 0.7, 0.6, 0.5), (0.2, 0.25, 0.3, 0.2)]
+    touching = [(0.3, 0.3, 0.3, 0.3), (0.3, 0.6, 0.6, 0.6), (0.3 + 2**-54, 0.6, 0.6, 0.6)]
+    for layers in (far_to_near, touching):
+        (a, stats), (b, _) = _wide_fill(layers, "numba"), _wide_fill(layers, "numpy")
+        np.testing.assert_array_equal(a.triangle, b.triangle)
+        np.testing.assert_array_equal(a.depth, b.depth)
+        assert stats["depth_tests"] == b.stats["depth_tests"]
+        assert stats["depth_tests_spared"] == 0
+
+
+@given(layers=st.lists(st.tuples(*[st.floats(0, 1)] * 4), min_size=1, max_size=5))
+def test_skipping_hidden_layers_keeps_the_numpy_backends_pixels(layers):
+    (a, stats), (b, _) = _wide_fill(layers, "numba"), _wide_fill(layers, "numpy")
+    np.testing.assert_array_equal(a.triangle, b.triangle)
+    np.testing.assert_array_equal(a.depth, b.depth)
+    assert stats["depth_tests"] == b.stats["depth_tests"]

@@ -14,7 +14,7 @@ import numpy as np
 
 from rasterizer.conventions import PIXEL_CENTER_FIXED, SUBPIXEL_SCALE
 from rasterizer.jit import jit
-from rasterizer.visibility.edges import edge_function, mix3, perspective_weights, screen_depth
+from rasterizer.visibility.edges import DEPTH_ROUNDING, edge_function, mix3, perspective_weights, screen_depth
 
 ROWS_PER_BAND = 16
 #: Edge functions whose values along a run stay below this in magnitude step
@@ -24,6 +24,11 @@ ROWS_PER_BAND = 16
 #: full-screen quad at 1920x1080 but lost 8-10 ms on a 1M-triangle sphere,
 #: whose spans are a pixel or two, at 1 thread.)
 FLOAT_EXACT_EDGE = 2**52
+#: Triangles whose box in a band has at least this many pixels are first
+#: tested against the band's farthest depth (`wholly_behind`): a pass over the
+#: band's 16 rows that pays only where it can spare the depth tests of a
+#: triangle that large.
+HIDDEN_TEST_PIXELS = 4096
 
 
 @jit
@@ -89,6 +94,29 @@ def stepped_index(k):
     return np.float64(np.int32(k))
 
 
+@jit
+def farthest_depth(depth, row_lo, row_hi):
+    """The largest depth in rows row_lo..row_hi of the buffer."""
+    far = -np.inf
+    for row in range(row_lo, row_hi + 1):
+        line = depth[row]
+        for col in range(line.shape[0]):
+            far = max(far, line[col])
+    return far
+
+
+@jit
+def wholly_behind(z0, z1, z2, far):
+    """Whether every depth `screen_depth` computes for a triangle with corner
+    depths z0, z1, z2 at a covered pixel centre is above `far`: the exact
+    depth there is a convex combination of the corners', so at least the
+    smallest, and the computed one is within DEPTH_ROUNDING max|z_k| of it.
+    Then no depth test of the triangle passes (ties fail too), against any
+    depth at or below `far`."""
+    z_abs = max(abs(z0), max(abs(z1), abs(z2)))
+    return min(z0, min(z1, z2)) - DEPTH_ROUNDING * z_abs > far
+
+
 @jit(parallel=True)
 def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
     """Depth-test every covered pixel centre into `depth` and `tri`, which
@@ -96,9 +124,12 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
 
     Triangles are binned into bands of rows first; each band walks its own
     triangles in submission order, row by row over the exact covered span.
-    Returns the number of depth tests (covered fragments) per band."""
+    A large triangle wholly behind everything the band holds is skipped
+    (`wholly_behind`): its spans are counted, not tested. Returns per band
+    the number of depth tests (covered fragments) and, of them, those
+    spared that way: (n_bands, 2)."""
     band_start, ids = bin_triangles(bbox, rows_per_band, n_bands)
-    tests = np.zeros(n_bands, dtype=np.int64)
+    tests = np.zeros((n_bands, 2), dtype=np.int64)
     height, width = depth.shape
     for band in numba.prange(n_bands):
         row_lo = band * rows_per_band
@@ -111,6 +142,12 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                 depth_row[col] = np.inf
                 tri_row[col] = -1
         count = 0
+        spared = 0
+        # The farthest depth the band holds (Greene's hierarchical z, one level):
+        # inf after the clear; recomputed only when a large triangle asks and
+        # something was written since.
+        band_far = np.inf
+        band_far_stale = False
         for i in range(band_start[band], band_start[band + 1]):
             t = ids[i]
             r0 = max(bbox[t, 2], row_lo)
@@ -121,6 +158,13 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
             y0, y1, y2 = y[t, 0], y[t, 1], y[t, 2]
             z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
             a = area[t]
+            hidden = False
+            if (r1 - r0 + 1) * (c1 - c0 + 1) >= HIDDEN_TEST_PIXELS:
+                if band_far_stale:
+                    band_far = farthest_depth(depth, row_lo, min(row_hi, height - 1))
+                    band_far_stale = False
+                hidden = wholly_behind(z0, z1, z2, band_far)
+            band_far_stale = band_far_stale or not hidden
             # Stepping one pixel right changes E_k by -dy_k * 256: exact in int64.
             step0 = -(y2 - y1) * SUBPIXEL_SCALE
             step1 = -(y0 - y2) * SUBPIXEL_SCALE
@@ -138,6 +182,10 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                 hi = min(hi0, min(hi1, hi2))
                 # The span through slices indexed from 0 (no wraparound of
                 # negative indices): LLVM vectorizes the depth test.
+                count += max(hi + 1 - lo, 0)
+                if hidden:
+                    spared += max(hi + 1 - lo, 0)
+                    continue  # every depth test of the span would fail: counted, not run
                 depth_span, tri_span = depth[row, lo:hi + 1], tri[row, lo:hi + 1]
                 k0 = lo - c0
                 for j in range(hi + 1 - lo):
@@ -146,8 +194,8 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                     if d < depth_span[j]:
                         depth_span[j] = d
                         tri_span[j] = t
-                count += max(hi + 1 - lo, 0)
-        tests[band] = count
+        tests[band, 0] = count
+        tests[band, 1] = spared
     return tests
 
 

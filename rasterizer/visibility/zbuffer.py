@@ -59,12 +59,13 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba", cutouts=Non
                 screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, screen.inv_w, cutouts,
                 depth, tri, n_bands, raster.ROWS_PER_BAND).sum())
             return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen)}
-        tests = int(
-            raster.zbuffer_fill(
-                screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, depth, tri,
-                n_bands, raster.ROWS_PER_BAND,
-            ).sum()
-        )
+        per_band = raster.zbuffer_fill(screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, depth, tri,
+                                       n_bands, raster.ROWS_PER_BAND)
+        tests = int(per_band[:, 0].sum())
+        # The tests a hidden triangle's spans did not need to run (`raster_kernels.wholly_behind`).
+        spared = int(per_band[:, 1].sum())
+        return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen),
+                            "depth_tests_spared": spared}
     else:
         depth = np.full((height, width), DEPTH_EMPTY, dtype=np.float64)
         tri = np.full((height, width), NO_FACE, dtype=np.int64)
