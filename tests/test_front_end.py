@@ -84,3 +84,14 @@ def test_empty_and_single_inputs(n):
     a, b = both_backends(m, positions, triangles, np.zeros(n, bool), 16, 16)
     assert len(b) == n
     assert_same_screen(a, b)
+
+
+def test_pooled_screen_arrays_have_the_layout_the_kernels_allocate():
+    """`setup_kernels.screen_array_shapes` (what setup takes from the frame
+    buffer pool) and `_screen_arrays` (what the clipper allocates inside
+    Numba) describe the same ScreenTriangles fields."""
+    from rasterizer.frontend import setup_kernels as k
+
+    made = k._screen_arrays(5)
+    planned = k.screen_array_shapes(5)
+    assert [(a.shape, a.dtype) for a in made] == [(shape, np.dtype(dtype)) for shape, dtype in planned]

@@ -141,10 +141,9 @@ class ScreenVertices:
 def transform_vertices(clip_from_world: np.ndarray, positions: np.ndarray, width: int, height: int) -> ScreenVertices:
     """Per vertex, once (Numba): clip coordinates, outcodes and, for vertices
     inside every clip plane, the snapped screen position."""
+    from rasterizer import frame_buffers
     from rasterizer.conventions import GUARD_BAND
     from rasterizer.frontend import setup_kernels as k
-
-    from rasterizer import frame_buffers
 
     n = len(positions)
     # Every element is written (the kernel's contract); pooled, as the frame's other large arrays.

@@ -104,8 +104,8 @@ def resolve_run_into_batch(run, k0, take, a, sign, f, depth_known, batch, count,
     (`surface_point`'s arithmetic), destination column and material row.
     Every loop runs over slices indexed from 0, so no index can wrap around
     and LLVM vectorizes them: the same operations on each pixel as resolving
-    it alone (`run_pixel`: its weights, then its depth; `surface_point`),
-    four pixels at a time."""
+    it alone (`raster_kernels.resolve_pixel`, `surface_point`), four pixels
+    at a time."""
     w0s, w1s, w2s = weights[0, count:count + take], weights[1, count:count + take], weights[2, count:count + take]
     exact, stepped = run_in_float(run, k0 + take)
     if exact:

@@ -180,12 +180,12 @@ def zbuffer_fill(x, y, z, area, bias, bbox, depth, tri, n_bands, rows_per_band):
                 lo2, hi2 = span_columns(e2, step2, bias[t, 2], c0, c1)
                 lo = max(lo0, max(lo1, lo2))
                 hi = min(hi0, min(hi1, hi2))
-                # The span through slices indexed from 0 (no wraparound of
-                # negative indices): LLVM vectorizes the depth test.
                 count += max(hi + 1 - lo, 0)
                 if hidden:
                     spared += max(hi + 1 - lo, 0)
                     continue  # every depth test of the span would fail: counted, not run
+                # The span through slices indexed from 0 (no wraparound of
+                # negative indices): LLVM vectorizes the depth test.
                 depth_span, tri_span = depth[row, lo:hi + 1], tri[row, lo:hi + 1]
                 k0 = lo - c0
                 for j in range(hi + 1 - lo):
@@ -262,7 +262,8 @@ def run_geometry(x, y, z, area, inv_w, corner_bary, t, col, row):
     row starting at (col, row): edge functions there and their exact integer
     steps per pixel to the right (E_k(col + k) = E_k(col) + k step_k, the
     same int64 values as evaluating each pixel), depths, 1 / w and corner
-    barycentrics. Consumed by `run_pixel`."""
+    barycentrics. Consumed by `run_weights` and `run_depth` (and their
+    float forms, `run_in_float`)."""
     e0, e1, e2 = pixel_edges(x, y, t, col, row)
     step0 = -(y[t, 2] - y[t, 1]) * SUBPIXEL_SCALE
     step1 = -(y[t, 0] - y[t, 2]) * SUBPIXEL_SCALE
@@ -286,17 +287,9 @@ def run_in_float(g, n):
 
 
 @jit
-def run_pixel(g, k):
-    """Window depth and source barycentrics at pixel k of a run
-    (`run_geometry`): bit for bit `resolve_pixel` at that pixel."""
-    b0, b1, b2 = run_weights(g, k)
-    return run_depth(g, k), b0, b1, b2
-
-
-@jit
 def run_depth(g, k):
     """Window depth at pixel k of a run (`run_geometry`, or its float form
-    with a float64 k: the same values)."""
+    with a float64 k: the same values): bit for bit `resolve_pixel`'s."""
     e0 = g[0] + k * g[3]
     e1 = g[1] + k * g[4]
     e2 = g[2] + k * g[5]
@@ -317,9 +310,9 @@ def run_weights_stepped(f, k):
 
 @jit
 def run_weights(g, k):
-    """Source barycentrics at pixel k of a run (`run_geometry`): `run_pixel`
-    without the depth, for a resolve whose fill kept the depth (a division
-    per pixel less)."""
+    """Source barycentrics at pixel k of a run (`run_geometry`, or its float
+    form): bit for bit `resolve_pixel`'s, without the depth, which a resolve
+    whose fill kept it does not compute (a division per pixel less)."""
     e0 = g[0] + k * g[3]
     e1 = g[1] + k * g[4]
     e2 = g[2] + k * g[5]

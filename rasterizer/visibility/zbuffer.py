@@ -58,7 +58,8 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba", cutouts=Non
             tests = int(zbuffer_fill_cutout(
                 screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, screen.inv_w, cutouts,
                 depth, tri, n_bands, raster.ROWS_PER_BAND).sum())
-            return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen)}
+            return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen),
+                                "depth_tests_spared": 0}
         per_band = raster.zbuffer_fill(screen.x, screen.y, screen.z, screen.area, screen.bias, screen.bbox, depth, tri,
                                        n_bands, raster.ROWS_PER_BAND)
         tests = int(per_band[:, 0].sum())
@@ -70,7 +71,8 @@ def zbuffer_visible(screen: ScreenTriangles, backend: str = "numba", cutouts=Non
         depth = np.full((height, width), DEPTH_EMPTY, dtype=np.float64)
         tri = np.full((height, width), NO_FACE, dtype=np.int64)
         tests = _fill_numpy(screen, depth, tri, cutouts)
-    return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen)}
+    # The NumPy fill (like the cut-out kernel above) tests every fragment: no hidden-triangle skip.
+    return tri, depth, {"depth_tests": tests, "fragments": tests, "triangles": len(screen), "depth_tests_spared": 0}
 
 
 def pixel_edges(screen: ScreenTriangles, t: np.ndarray, col: np.ndarray, row: np.ndarray):
